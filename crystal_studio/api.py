@@ -1,0 +1,109 @@
+"""The Python API: load a scene or mesh, render it (see DESIGN.md, "Python API")."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+import renderer
+from renderer import CancelToken, Frame
+
+from .compile import compile_scene
+from .errors import SceneError
+from .mesh import Mesh, load_mesh
+from .presets import list_presets, preset_path
+from .scene import Scene
+from .scene import load_scene as _load_scene_file
+
+
+def load_scene(source) -> Scene:
+    """Load a scene from a JSON path, a bundled preset name, a dict or a Scene.
+
+    Raises
+    ------
+    SceneError
+        Unknown preset, unreadable file or invalid content (the message names
+        the file and the JSON path).
+    """
+    if (
+        isinstance(source, str)
+        and not os.path.exists(source)
+        and not source.endswith(".json")
+        and os.sep not in source
+    ):
+        if source in list_presets():
+            return _load_scene_file(preset_path(source)).with_origin(
+                preset_path(source).parent, source
+            )
+        raise SceneError(
+            f"no such file or preset; presets are {', '.join(list_presets())}", source=source
+        )
+    if isinstance(source, (str, os.PathLike)):
+        source = Path(source)
+    return _load_scene_file(source)
+
+
+def _resolve(scene, width, height, samples):
+    scene = load_scene(scene) if not isinstance(scene, Scene) else scene
+    w = int(width if width is not None else scene.image.width)
+    h = int(height if height is not None else scene.image.height)
+    n = int(samples if samples is not None else scene.shading.antialiasing.samples)
+    if w < 1 or h < 1 or w > 16384 or h > 16384:
+        raise SceneError(f"image size: expected 1…16384 pixels a side, found {w}×{h}")
+    if n < 1 or n > 4096:
+        raise SceneError(f"samples: expected 1…4096, found {n}")
+    return compile_scene(scene), w, h, n
+
+
+def render_progressive(
+    scene,
+    width: int | None = None,
+    height: int | None = None,
+    samples: int | None = None,
+    *,
+    cancel: CancelToken | None = None,
+    preview: bool = True,
+) -> Iterator[Frame]:
+    """Yield Frames coarse → fine (preview, full resolution, AA waves).
+
+    Parameters
+    ----------
+    scene : Scene, dict, path or preset name
+    width, height, samples : int, optional
+        Override the scene's image size and AA samples.
+    cancel : CancelToken, optional
+        Stops the render; no frame follows a cancel.
+    preview : bool
+        Start with a quarter-resolution preview.
+    """
+    inputs, w, h, n = _resolve(scene, width, height, samples)
+    yield from renderer.render_progressive(inputs, w, h, n, cancel=cancel, preview=preview)
+
+
+def render(
+    scene,
+    width: int | None = None,
+    height: int | None = None,
+    samples: int | None = None,
+    *,
+    cancel: CancelToken | None = None,
+) -> Frame | None:
+    """Render to completion and return the final Frame (None if cancelled).
+
+    ``frame.rgb`` is float32 H×W×3 linear; ``frame.aovs`` holds ``depth``,
+    ``normal``, ``shadow`` and ``object_id`` as described in DESIGN.md.
+    """
+    inputs, w, h, n = _resolve(scene, width, height, samples)
+    return renderer.render(inputs, w, h, n, cancel=cancel)
+
+
+__all__ = [
+    "CancelToken",
+    "Frame",
+    "Mesh",
+    "load_mesh",
+    "load_scene",
+    "render",
+    "render_progressive",
+]

@@ -1,0 +1,240 @@
+"""The ``crystal-studio`` command line (see DESIGN.md, "CLI").
+
+Bad input prints one line, ``crystal-studio: error: …``, and exits 1;
+usage errors exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import sys
+import time
+import warnings
+from pathlib import Path
+
+from .errors import CrystalStudioError
+
+SUBCOMMANDS = ("render", "mesh", "presets", "schema", "open")
+AOVS = ("depth", "normal", "shadow", "object_id")
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _size(text: str) -> tuple[int, int]:
+    m = re.fullmatch(r"\s*(\d+)\s*[xX×]\s*(\d+)\s*", text)
+    if not m:
+        raise argparse.ArgumentTypeError(f"expected WxH such as 800x600, found {text!r}")
+    w, h = int(m.group(1)), int(m.group(2))
+    if not (1 <= w <= 16384 and 1 <= h <= 16384):
+        raise argparse.ArgumentTypeError(f"expected 1…16384 pixels a side, found {text!r}")
+    return w, h
+
+
+def _positive(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, found {text!r}") from None
+    if not 1 <= n <= 4096:
+        raise argparse.ArgumentTypeError(f"expected 1…4096, found {n}")
+    return n
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (exposed for docs and tests)."""
+    p = _Parser(prog="crystal-studio", description="Design and render crystal-like materials.")
+    sub = p.add_subparsers(dest="command", parser_class=_Parser)
+    r = sub.add_parser("render", help="render a scene or preset to an image")
+    r.add_argument("scene", help="scene JSON path or bundled preset name")
+    r.add_argument("-o", "--output", required=True, help="output image (.png, .tif, .jpg)")
+    r.add_argument("--size", type=_size, help="image size WxH (default: the scene's)")
+    r.add_argument("--aa", type=_positive, help="anti-aliasing samples per pixel")
+    r.add_argument(
+        "--aov",
+        action="append",
+        choices=AOVS,
+        default=[],
+        help="also write OUT.NAME.npy (repeatable)",
+    )
+    r.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    m = sub.add_parser("mesh", help="mesh tools")
+    msub = m.add_subparsers(dest="mesh_command", parser_class=_Parser, required=True)
+    mi = msub.add_parser("inspect", help="print a mesh's statistics")
+    mi.add_argument("input", help="mesh file (.obj)")
+    mi.add_argument("--json", action="store_true", help="print JSON")
+    sub.add_parser("presets", help="list the bundled presets")
+    sub.add_parser("schema", help="print the scene JSON Schema")
+    o = sub.add_parser("open", help="open the studio (default when no command is given)")
+    o.add_argument("path", nargs="?", help="scene JSON, preset name or mesh to open")
+    return p
+
+
+class _Progress:
+    """One status line on stderr, rewritten in place on a terminal."""
+
+    def __init__(self, quiet: bool):
+        self.quiet = quiet
+        self.tty = sys.stderr.isatty()
+        self.t0 = time.perf_counter()
+
+    def update(self, frame) -> None:
+        if self.quiet:
+            return
+        done = frame.samples / max(frame.total_samples, 1)
+        bar = "#" * int(20 * done) + "-" * (20 - int(20 * done))
+        line = (
+            f"[{bar}] {frame.pass_name:7s} samples {frame.samples}/{frame.total_samples}"
+            f"  {time.perf_counter() - self.t0:6.2f} s"
+        )
+        sys.stderr.write(("\r" + line) if self.tty else line + "\n")
+        sys.stderr.flush()
+
+    def done(self) -> None:
+        if not self.quiet and self.tty:
+            sys.stderr.write("\n")
+
+
+def aov_path(output: str | os.PathLike, name: str) -> Path:
+    """``OUT.png`` → ``OUT.NAME.npy``."""
+    out = Path(output)
+    return out.with_name(f"{out.stem}.{name}.npy")
+
+
+def cmd_render(args) -> int:
+    from .api import load_scene, render_progressive
+    from .images import WRITE_FORMATS, save_array, save_image
+
+    out = Path(args.output)
+    if out.suffix.lower() not in WRITE_FORMATS:
+        raise CrystalStudioError(
+            f"unsupported output format '{out.suffix}'; expected one of "
+            f"{', '.join(sorted(WRITE_FORMATS))}",
+            source=out,
+        )
+    if not out.parent.exists():
+        raise CrystalStudioError("output folder does not exist", source=out.parent)
+    scene = load_scene(args.scene)
+    w, h = args.size if args.size else (None, None)
+    progress = _Progress(args.quiet)
+    final = None
+    for frame in render_progressive(scene, w, h, args.aa, preview=False):
+        progress.update(frame)
+        final = frame
+    progress.done()
+    save_image(out, final.rgb)
+    for name in dict.fromkeys(args.aov):
+        save_array(aov_path(out, name), final.aovs[name])
+    if not args.quiet:
+        print(f"wrote {out}", file=sys.stderr)
+    return 0
+
+
+def cmd_mesh_inspect(args) -> int:
+    from .mesh import load_mesh, mesh_stats
+
+    path = Path(args.input)
+    if not path.exists():
+        raise CrystalStudioError("no such file", source=path)
+    stats = mesh_stats(load_mesh(path))
+    if args.json:
+        print(json.dumps(stats, indent=2))
+        return 0
+    lo, hi = stats["bounds"]
+    rows = [
+        ("file", stats.get("source") or path),
+        ("vertices", stats["vertex_count"]),
+        ("triangles", stats["triangle_count"]),
+        ("bounds", f"[{', '.join(f'{v:g}' for v in lo)}] … [{', '.join(f'{v:g}' for v in hi)}]"),
+        ("uvs", "yes" if stats["has_uvs"] else "no"),
+        ("normals", "from file" if stats["has_normals"] else "computed"),
+        ("degenerate triangles", stats["degenerate_triangles"]),
+    ]
+    if stats["has_uvs"]:
+        rows.append(("degenerate UV triangles", stats["degenerate_uv_triangles"]))
+    if stats.get("materials"):
+        rows.append(("materials", ", ".join(stats["materials"])))
+    width = max(len(k) for k, _ in rows)
+    for k, v in rows:
+        print(f"{k:<{width}}  {v}")
+    return 0
+
+
+def cmd_presets(args) -> int:
+    from .presets import DEFAULT_PRESET, list_presets, preset_description
+
+    names = list_presets()
+    width = max((len(n) for n in names), default=0)
+    for n in names:
+        mark = " (default)" if n == DEFAULT_PRESET else ""
+        print(f"{n:<{width}}  {preset_description(n)}{mark}")
+    return 0
+
+
+def cmd_schema(args) -> int:
+    from .scene import scene_json_schema
+
+    print(json.dumps(scene_json_schema(), indent=2))
+    return 0
+
+
+def cmd_open(args) -> int:
+    """Open the studio. Until the Qt studio lands, render the scene to a PNG instead."""
+    from .api import load_scene, render
+    from .images import save_image
+    from .presets import DEFAULT_PRESET
+
+    source = args.path or DEFAULT_PRESET
+    scene = load_scene(source)
+    out_dir = Path(os.environ.get("CRYSTAL_STUDIO_OUT", Path.cwd() / "out"))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    name = Path(str(source)).stem if args.path else DEFAULT_PRESET
+    out = out_dir / f"{name}.png"
+    t0 = time.perf_counter()
+    frame = render(scene)
+    save_image(out, frame.rgb)
+    print(
+        f"The studio window is not built yet; rendered {source} "
+        f"({frame.width}×{frame.height}, {frame.samples} samples, "
+        f"{time.perf_counter() - t0:.2f} s) to {out}"
+    )
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``crystal-studio`` console script."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or (argv[0] not in SUBCOMMANDS and not argv[0].startswith("-")):
+        argv = ["open", *argv]
+    args = build_parser().parse_args(argv)
+    handlers = {
+        "render": cmd_render,
+        "presets": cmd_presets,
+        "schema": cmd_schema,
+        "open": cmd_open,
+        "mesh": cmd_mesh_inspect,
+    }
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")
+            warnings.showwarning = _warn_line
+            return handlers[args.command](args)
+    except CrystalStudioError as e:
+        print(f"crystal-studio: error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("crystal-studio: interrupted", file=sys.stderr)
+        return 130
+
+
+def _warn_line(message, category, filename, lineno, file=None, line=None):
+    print(f"crystal-studio: warning: {message}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

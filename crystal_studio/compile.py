@@ -1,0 +1,293 @@
+"""Compile a scene description into the renderer's arrays (RenderInputs).
+
+Each stage is cached by the hash of what it depends on, so editing a light
+does not reload meshes, re-transform geometry or re-decode textures:
+
+- meshes: by file (path, mtime, size) or primitive spec (in :mod:`.mesh`);
+- world-space geometry: by (mesh content hash, transform);
+- the merged geometry of all objects: by the tuple of their geometry keys;
+- decoded textures: by (path, mtime, size, colour space) (in :mod:`.images`);
+- the packed texture atlas: by the tuple of texture keys.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+
+from renderer import config as RC
+from renderer.inputs import Camera as RCamera
+from renderer.inputs import RenderInputs, Textures, background_row, default_material, light_row
+from renderer.transforms import model_matrix, uv_affine
+from renderer.vertex import transform_normals, transform_points
+
+from .errors import CrystalStudioError, SceneError
+from .images import load_image
+from .mesh import Mesh, load_mesh
+from .resources import resolve_path
+from .scene import Scene
+
+_FIT = {"stretch": RC.FIT_STRETCH, "fit": RC.FIT_FIT, "fill": RC.FIT_FILL, "tile": RC.FIT_TILE}
+_WRAP = {"repeat": RC.WRAP_REPEAT, "clamp": RC.WRAP_CLAMP}
+_SLOT_FIELDS = (
+    ("texture", RC.SLOT_DIFFUSE, "srgb", "diffuse_map"),
+    ("specular_map", RC.SLOT_SPECULAR, "linear", "specular_map"),
+    ("normal_map", RC.SLOT_NORMAL, "linear", "normal_map"),
+)
+
+
+class _LRU:
+    """A small thread-safe least-recently-used cache."""
+
+    def __init__(self, size: int):
+        self.size, self._d, self._lock = size, OrderedDict(), threading.Lock()
+
+    def get(self, key, build):
+        with self._lock:
+            if key in self._d:
+                self._d.move_to_end(key)
+                return self._d[key]
+        value = build()
+        with self._lock:
+            self._d[key] = value
+            while len(self._d) > self.size:
+                self._d.popitem(last=False)
+        return value
+
+    def clear(self):
+        with self._lock:
+            self._d.clear()
+
+
+_geometry = _LRU(32)
+_merged = _LRU(8)
+_atlas = _LRU(8)
+#: Counts of cache misses per stage, for tests and the studio's log.
+stats = {"geometry": 0, "merged": 0, "atlas": 0}
+
+
+def clear_caches() -> None:
+    """Forget every compiled stage."""
+    for c in (_geometry, _merged, _atlas):
+        c.clear()
+
+
+@dataclass(frozen=True)
+class _WorldGeometry:
+    positions: np.ndarray
+    normals: np.ndarray
+    uvs: np.ndarray
+    triangles: np.ndarray
+
+
+def _world(mesh: Mesh, transform) -> tuple[tuple, _WorldGeometry]:
+    t = (tuple(transform.translate), tuple(transform.rotate_deg), tuple(transform.scale_xyz))
+    key = (mesh.content_hash, t)
+
+    def build():
+        stats["geometry"] += 1
+        m = model_matrix(*t)
+        uvs = mesh.uvs if mesh.uvs is not None else np.zeros((len(mesh.positions), 2), np.float32)
+        return _WorldGeometry(
+            transform_points(mesh.positions, m),
+            transform_normals(mesh.normals, m),
+            np.ascontiguousarray(uvs, np.float32),
+            mesh.triangles,
+        )
+
+    return key, _geometry.get(key, build)
+
+
+def _merge(parts: list[tuple[tuple, _WorldGeometry]]):
+    key = tuple(k for k, _ in parts)
+
+    def build():
+        stats["merged"] += 1
+        geo = [g for _, g in parts]
+        offsets = np.cumsum([0] + [len(g.positions) for g in geo[:-1]]) if geo else []
+        if not geo:
+            z3, z2 = np.zeros((0, 3), np.float32), np.zeros((0, 2), np.float32)
+            return z3, z3, z2, np.zeros((0, 3), np.int32), np.zeros(0, np.int32)
+        return (
+            np.concatenate([g.positions for g in geo]),
+            np.concatenate([g.normals for g in geo]),
+            np.concatenate([g.uvs for g in geo]),
+            np.concatenate([g.triangles + o for g, o in zip(geo, offsets, strict=True)]).astype(np.int32),
+            np.concatenate([np.full(len(g.triangles), i, np.int32) for i, g in enumerate(geo)]),
+        )
+
+    return _merged.get(key, build)
+
+
+class _TextureTable:
+    """Collects the textures a scene uses and gives each an index in the atlas."""
+
+    def __init__(self):
+        self.keys: list[tuple] = []
+        self.arrays: list[np.ndarray] = []
+
+    def add(self, path, colorspace: str) -> int:
+        arr = load_image(path, colorspace)
+        key = (str(path), colorspace, id(arr))
+        if key in self.keys:
+            return self.keys.index(key)
+        self.keys.append(key)
+        self.arrays.append(arr)
+        return len(self.keys) - 1
+
+    def pack(self) -> Textures:
+        def build():
+            stats["atlas"] += 1
+            return Textures.pack(self.arrays)
+
+        return _atlas.get(tuple(self.keys), build)
+
+
+def _with_path(err: CrystalStudioError, json_path: str) -> CrystalStudioError:
+    """Prefix a load error with the JSON path of the entry that referenced the file."""
+    err.message = f"{json_path}: {err.message}"
+    err.args = (err._format(),)
+    return err
+
+
+def _material_rows(obj, mesh: Mesh, base_dir, table: _TextureTable, where: str):
+    mat = obj.material
+    row, slots = default_material(
+        mat.base_color, mat.ambient, mat.diffuse, mat.specular, mat.shininess
+    )
+    row[RC.MAT_NORMAL_STRENGTH] = mat.normal_strength
+    row[RC.MAT_NORMAL_GREEN] = 1.0 if mat.normal_map_convention == "opengl" else -1.0
+    mtl = mesh.materials[0] if mesh.materials else None
+    for field, slot, space, mtl_field in _SLOT_FIELDS:
+        ref = getattr(mat, field)
+        if ref is not None:
+            path, extra = ref.path, ()
+            affine, wrap = uv_affine(ref.scale, ref.offset, ref.rotation_deg), _WRAP[ref.wrap]
+        elif mtl is not None and getattr(mtl, mtl_field):
+            # The OBJ's MTL names the map and the scene does not: use the MTL's.
+            path, extra = getattr(mtl, mtl_field), (mtl.base_dir,) if mtl.base_dir else ()
+            affine, wrap = uv_affine(), RC.WRAP_REPEAT
+        else:
+            continue
+        try:
+            resolved = resolve_path(path, base_dir, what="texture", extra_dirs=extra)
+            index = table.add(resolved, space)
+        except CrystalStudioError as e:
+            raise _with_path(e, f"{where}.material.{field}") from None
+        slots[slot, 0] = index
+        slots[slot, 1:7] = affine
+        slots[slot, 7] = wrap
+    return row, slots
+
+
+def _lights(scene: Scene) -> np.ndarray:
+    rows = []
+    for light in scene.lights:
+        if light.kind == "ambient":
+            rows.append(light_row(RC.LIGHT_AMBIENT, light.color, light.intensity))
+        elif light.kind == "directional":
+            rows.append(
+                light_row(RC.LIGHT_DIRECTIONAL, light.color, light.intensity, light.direction)
+            )
+        else:
+            rows.append(
+                light_row(
+                    RC.LIGHT_POINT,
+                    light.color,
+                    light.intensity,
+                    light.position,
+                    1.0 if light.falloff == "inverse_square" else 0.0,
+                )
+            )
+    return np.array(rows, np.float32).reshape(-1, RC.LIGHT_STRIDE)
+
+
+def _background(scene: Scene, table: _TextureTable) -> np.ndarray:
+    bg = scene.image.background
+    if bg.mode == "image":
+        try:
+            path = resolve_path(bg.image.path, scene.base_dir, what="background image")
+            index = table.add(path, "srgb")
+        except CrystalStudioError as e:
+            raise _with_path(e, "image.background.image.path") from None
+        return background_row(RC.BG_IMAGE, bg.color, tex_index=index, fit=_FIT[bg.image.fit])
+    mode = RC.BG_GRADIENT if bg.mode == "gradient" else RC.BG_COLOR
+    return background_row(mode, bg.color, bg.gradient.top, bg.gradient.bottom)
+
+
+def _camera(scene: Scene) -> RCamera:
+    c = scene.camera
+    return RCamera(
+        tuple(c.position),
+        tuple(c.target),
+        tuple(c.up),
+        float(c.fov_y_deg),
+        float(c.near),
+        float(c.far),
+        c.projection == "orthographic",
+        float(c.ortho_height),
+    )
+
+
+def _flags(scene: Scene) -> np.ndarray:
+    s = scene.shading
+    f = np.zeros(RC.N_FLAGS, np.int32)
+    f[RC.FLAG_TEXTURE] = s.texture_mapping
+    f[RC.FLAG_SPECULAR_MAP] = s.specular_mapping
+    f[RC.FLAG_NORMAL_MAP] = s.normal_mapping
+    f[RC.FLAG_SHADOWS] = s.shadows
+    f[RC.FLAG_CULL_BACK] = s.backface_culling
+    return f
+
+
+def compile_scene(scene: Scene) -> RenderInputs:
+    """Turn a validated :class:`~crystal_studio.scene.Scene` into RenderInputs.
+
+    Raises
+    ------
+    CrystalStudioError
+        A mesh or texture that cannot be found or read; the message names the
+        JSON path of the entry (``objects[0].mesh``) and the file.
+    """
+    if not isinstance(scene, Scene):
+        raise SceneError(f"expected a Scene, found {type(scene).__name__}")
+    table = _TextureTable()
+    parts, mats, slots = [], [], []
+    for i, obj in enumerate(scene.objects):
+        if not obj.visible:
+            continue
+        where = f"objects[{i}]"
+        spec = obj.mesh.model_dump(mode="json")
+        try:
+            mesh = load_mesh(spec, scene.base_dir)
+        except CrystalStudioError as e:
+            raise _with_path(e, f"{where}.mesh") from None
+        parts.append(_world(mesh, obj.transform))
+        row, slot = _material_rows(obj, mesh, scene.base_dir, table, where)
+        mats.append(row)
+        slots.append(slot)
+    positions, normals, uvs, triangles, tri_object = _merge(parts)
+    if not mats:  # nothing visible: one unused material keeps the arrays well-formed
+        row, slot = default_material()
+        mats, slots = [row], [slot]
+    background = _background(scene, table)
+    aa = scene.shading.antialiasing
+    return RenderInputs(
+        positions=positions,
+        normals=normals,
+        uvs=uvs,
+        triangles=triangles,
+        tri_object=tri_object,
+        materials=np.array(mats),
+        slots=np.array(slots),
+        lights=_lights(scene),
+        background=background,
+        flags=_flags(scene),
+        camera=_camera(scene),
+        textures=table.pack(),
+        aa_filter=RC.FILTERS[aa.filter],
+        seed=int(aa.seed),
+    )

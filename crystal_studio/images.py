@@ -1,0 +1,155 @@
+"""Image files in and out: decode to linear float32 arrays, encode atomically.
+
+Colour images (textures, backgrounds) are sRGB-decoded to linear on load;
+data images (specular, normal maps) are kept as stored values in [0, 1].
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import warnings
+from collections import OrderedDict
+from pathlib import Path
+
+import numpy as np
+from PIL import Image, UnidentifiedImageError
+
+from renderer.color import srgb8_to_linear, srgb_to_linear, to_srgb8
+
+from .atomic import atomic_path
+from .errors import ImageError
+
+#: Refuse images with more pixels than this (decompression-bomb guard).
+MAX_PIXELS = 64 * 1024 * 1024
+#: How many decoded images the in-process cache keeps.
+CACHE_SIZE = 32
+#: Output formats by suffix.
+WRITE_FORMATS = {".png": "PNG", ".tif": "TIFF", ".tiff": "TIFF", ".jpg": "JPEG", ".jpeg": "JPEG"}
+
+_cache: OrderedDict[tuple, np.ndarray] = OrderedDict()
+_lock = threading.Lock()
+
+
+def _decode(im: Image.Image, colorspace: str) -> np.ndarray:
+    # To float in [0, 1]: 8-bit modes through a LUT, 16-bit and float by scaling.
+    if im.mode == "P":
+        im = im.convert("RGBA" if "transparency" in im.info else "RGB")
+    elif im.mode in ("1", "CMYK", "YCbCr", "LAB", "HSV"):
+        im = im.convert("RGB")
+    elif im.mode == "PA":
+        im = im.convert("RGBA")
+    elif im.mode == "LA":
+        im = im.convert("RGBA")
+    if im.mode in ("I;16", "I;16B", "I;16L", "I"):
+        a = np.asarray(im, dtype=np.float64)
+        a = a / (65535.0 if im.mode.startswith("I;16") or a.max() > 255 else 255.0)
+        a = np.clip(a, 0, 1).astype(np.float32)
+        return srgb_to_linear(a) if colorspace == "srgb" else a
+    if im.mode == "F":
+        return np.asarray(im, dtype=np.float32)
+    a = np.asarray(im)
+    if a.dtype != np.uint8:
+        a = np.clip(a, 0, 255).astype(np.uint8)
+    if colorspace == "srgb":
+        out = srgb8_to_linear(a)
+        if out.ndim == 3 and out.shape[2] == 4:  # alpha is linear already
+            out[..., 3] = a[..., 3] / np.float32(255.0)
+        return out
+    return (a / np.float32(255.0)).astype(np.float32)
+
+
+def load_image(path: str | os.PathLike, colorspace: str = "srgb") -> np.ndarray:
+    """Read an image as float32 H×W×C (C = 1, 3 or 4), row 0 at the top.
+
+    Parameters
+    ----------
+    path : path-like
+        Any format Pillow reads (PNG, TGA, JPEG, TIFF, BMP, …).
+    colorspace : {"srgb", "linear"}
+        ``"srgb"`` decodes colour to linear light; ``"linear"`` keeps values
+        (specular and normal maps).
+
+    Raises
+    ------
+    ImageError
+        When the file is missing, not an image, truncated, or too large.
+    """
+    p = Path(path)
+    try:
+        st = p.stat()
+    except OSError as e:
+        raise ImageError(f"cannot open: {e.strerror or e}", source=p) from None
+    key = (str(p.resolve()), st.st_mtime_ns, st.st_size, colorspace)
+    with _lock:
+        hit = _cache.get(key)
+        if hit is not None:
+            _cache.move_to_end(key)
+            return hit
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            with Image.open(p) as im:
+                w, h = im.size
+                if w * h > MAX_PIXELS:
+                    raise ImageError(
+                        f"image is {w}×{h}; expected at most {MAX_PIXELS} pixels", source=p
+                    )
+                im.load()
+                arr = _decode(im, colorspace)
+    except ImageError:
+        raise
+    except (
+        UnidentifiedImageError,
+        Image.DecompressionBombError,
+        Image.DecompressionBombWarning,
+    ) as e:
+        raise ImageError(f"not a readable image ({e.__class__.__name__})", source=p) from None
+    except (OSError, ValueError, SyntaxError, EOFError) as e:
+        raise ImageError(f"cannot decode image: {e}", source=p) from None
+    if arr.ndim == 2:
+        arr = arr[:, :, None]
+    arr = np.ascontiguousarray(arr, dtype=np.float32)
+    arr.setflags(write=False)
+    with _lock:
+        _cache[key] = arr
+        while len(_cache) > CACHE_SIZE:
+            _cache.popitem(last=False)
+    return arr
+
+
+def save_image(path: str | os.PathLike, rgb: np.ndarray) -> Path:
+    """Write a linear float H×W×3 image as 8-bit sRGB (PNG, TIFF or JPEG), atomically.
+
+    Raises
+    ------
+    ImageError
+        For an unknown suffix or a failed write (the old file is left intact).
+    """
+    p = Path(path)
+    fmt = WRITE_FORMATS.get(p.suffix.lower())
+    if fmt is None:
+        raise ImageError(
+            f"unsupported image format '{p.suffix}'; expected one of "
+            f"{', '.join(sorted(WRITE_FORMATS))}",
+            source=p,
+        )
+    im = Image.fromarray(to_srgb8(rgb), "RGB")
+    try:
+        with atomic_path(p) as tmp:
+            im.save(tmp, format=fmt)
+    except OSError as e:
+        raise ImageError(f"cannot write: {e.strerror or e}", source=p) from None
+    return p
+
+
+def save_array(path: str | os.PathLike, array: np.ndarray) -> Path:
+    """Write a NumPy ``.npy`` file atomically."""
+    p = Path(path)
+    try:
+        with atomic_path(p) as tmp:
+            with open(tmp, "wb") as fh:
+                np.save(fh, array)
+    except OSError as e:
+        raise ImageError(f"cannot write: {e.strerror or e}", source=p) from None
+    return p

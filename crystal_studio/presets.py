@@ -1,0 +1,42 @@
+"""Bundled presets: one scene JSON each in the top-level ``presets/`` folder."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .errors import SceneError
+from .resources import PRESETS_DIR
+
+#: The look the studio and the CLI open on.
+DEFAULT_PRESET = "crystal-sphere"
+
+
+def list_presets() -> list[str]:
+    """Names of the bundled presets, sorted."""
+    return sorted(p.stem for p in PRESETS_DIR.glob("*.json"))
+
+
+def preset_path(name: str) -> Path:
+    """The JSON file of preset ``name``.
+
+    Raises
+    ------
+    SceneError
+        For an unknown name; the message lists the known ones.
+    """
+    p = PRESETS_DIR / f"{name}.json"
+    if not p.is_file():
+        raise SceneError(
+            f"unknown preset; expected one of {', '.join(list_presets())}", source=name
+        )
+    return p
+
+
+def preset_description(name: str) -> str:
+    """The preset's one-line ``description`` (empty if none)."""
+    try:
+        data = json.loads(preset_path(name).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return ""
+    return str(data.get("description", "")) if isinstance(data, dict) else ""

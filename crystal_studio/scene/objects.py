@@ -1,0 +1,148 @@
+"""Scene objects: a mesh (primitive or file), a transform and a material."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from annotated_types import Gt
+from pydantic import BeforeValidator, ConfigDict, Discriminator, Field, Tag
+from pydantic_core import PydanticCustomError
+
+from .base import Flag, Number, PositiveVec3, SceneModel, Vec3, fld
+from .material import Material
+
+__all__ = [
+    "PRIMITIVES",
+    "PrimitiveMesh",
+    "FileMesh",
+    "MeshSpec",
+    "Transform",
+    "SceneObject",
+    "UNION_TAGS",
+]
+
+#: The procedural meshes a scene can name (see DESIGN.md for their sizes).
+PRIMITIVES = ("uv_sphere", "icosphere", "plane", "cube")
+
+#: Internal tags of the callable-discriminated unions below; they appear in
+#: pydantic's error locations and are removed from the JSON paths we report.
+UNION_TAGS = frozenset({"primitive_mesh", "file_mesh", "uniform", "per_axis"})
+
+
+class PrimitiveMesh(SceneModel):
+    """A procedural mesh; its parameters sit beside its name.
+
+    Example: ``{"primitive": "uv_sphere", "segments": 64, "rings": 32}``. The
+    parameters are checked by the mesh builder, not here.
+    """
+
+    model_config = ConfigDict(extra="allow", json_schema_extra={"not": {"required": ["path"]}})
+
+    primitive: Literal["uv_sphere", "icosphere", "plane", "cube"] = fld(
+        ..., "Which procedural mesh (unit-sized, centred at the origin)."
+    )
+
+    @property
+    def params(self) -> dict[str, Any]:
+        """The parameters given beside ``primitive`` (a copy)."""
+        return dict(self.model_extra or {})
+
+
+class FileMesh(SceneModel):
+    """A mesh read from a file (OBJ or mesh JSON)."""
+
+    path: str = fld(
+        ...,
+        "Mesh file; relative paths resolve against the scene's folder.",
+        min_length=1,
+        widget="file",
+    )
+
+
+def _mesh_input(value: Any) -> Any:
+    if isinstance(value, dict):
+        has_primitive, has_path = "primitive" in value, "path" in value
+        if has_primitive and has_path:
+            raise PydanticCustomError(
+                "mesh_both", "expected exactly one of 'primitive' or 'path', not both"
+            )
+        if not (has_primitive or has_path):
+            raise PydanticCustomError(
+                "mesh_neither", "expected exactly one of 'primitive' or 'path'"
+            )
+    elif not isinstance(value, (PrimitiveMesh, FileMesh)):
+        raise PydanticCustomError("mesh_type", "expected an object with a 'primitive' or a 'path'")
+    return value
+
+
+def _mesh_tag(value: Any) -> str | None:
+    if isinstance(value, PrimitiveMesh) or (isinstance(value, dict) and "primitive" in value):
+        return "primitive_mesh"
+    if isinstance(value, FileMesh) or (isinstance(value, dict) and "path" in value):
+        return "file_mesh"
+    return None
+
+
+#: ``{"primitive": name, ...params}`` or ``{"path": file}``, exactly one of the two.
+MeshSpec = Annotated[
+    Annotated[PrimitiveMesh, Tag("primitive_mesh")] | Annotated[FileMesh, Tag("file_mesh")],
+    Discriminator(_mesh_tag),
+    BeforeValidator(_mesh_input),
+]
+
+
+def _scale_tag(value: Any) -> str | None:
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, (int, float)):
+        return "uniform"
+    if isinstance(value, (list, tuple)) or hasattr(value, "tolist"):
+        return "per_axis"
+    return None
+
+
+_PositiveNumber = Annotated[Number, Gt(0)]
+
+#: A uniform scale (number > 0) or a per-axis one (3 numbers > 0).
+Scale = Annotated[
+    Annotated[_PositiveNumber, Tag("uniform")] | Annotated[PositiveVec3, Tag("per_axis")],
+    Discriminator(
+        _scale_tag,
+        custom_error_type="scale_type",
+        custom_error_message="expected a number > 0 or a list of 3 numbers > 0",
+    ),
+]
+
+
+class Transform(SceneModel):
+    """Object placement; the model matrix is T·R·S."""
+
+    translate: Vec3 = fld((0.0, 0.0, 0.0), "World-space translation.", unit="world", step=0.1)
+    rotate_deg: Vec3 = fld(
+        (0.0, 0.0, 0.0), "Rotation in degrees about X, then Y, then Z.", unit="deg", step=1.0
+    )
+    scale: Scale = fld(
+        1.0, "Uniform scale (a number) or per-axis scale (3 numbers).", step=0.1, widget="scale"
+    )
+
+    @property
+    def scale_xyz(self) -> tuple[float, float, float]:
+        """The scale as three per-axis factors."""
+        s = self.scale
+        return (float(s),) * 3 if isinstance(s, (int, float)) else tuple(float(v) for v in s)
+
+
+class SceneObject(SceneModel):
+    """One mesh instance in the scene."""
+
+    name: str = fld("object", "Name shown in the studio.", min_length=1)
+    mesh: MeshSpec = fld(
+        default_factory=lambda: PrimitiveMesh(primitive="uv_sphere"),
+        description="A primitive (with its parameters) or a mesh file.",
+    )
+    transform: Transform = Field(default_factory=Transform, description="Placement in the world.")
+    material: Material = Field(default_factory=Material, description="Surface appearance.")
+    tangents: Literal["seed", "per_fragment", "mikktspace"] = fld(
+        "mikktspace", "How tangent frames are computed for normal mapping."
+    )
+    visible: Flag = fld(True, "Render this object.")

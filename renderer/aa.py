@@ -1,0 +1,173 @@
+"""Supersampling: deterministic jittered sample positions and reconstruction.
+
+Sample 0 of every pixel sits at its centre. Sample s ≥ 1 is the Halton point
+(base 2, base 3) number s, rotated per pixel by a hashed Cranley–Patterson
+shift so neighbouring pixels decorrelate, then snapped to 1/SUBPIXEL pixel.
+Offsets are in [-0.5, 0.5). Same (x, y, s, seed): same offset, always.
+
+Reconstruction gathers, for each pixel, the samples of itself and its eight
+neighbours weighted by the filter at their distance d = (dx, dy):
+box  w = 1 inside the pixel; tent w = (1-|dx|)(1-|dy|);
+gaussian w = max(exp(-|d|²/2σ²) - exp(-r²/2σ²), 0) with σ = 0.5, r = 1.5.
+The image is Σ w c / Σ w, accumulated in sample order (so waves of any size
+give the same bits).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from . import config as C
+from .threads import parallel_for
+
+
+@njit(**C.JIT)
+def _radical_inverse(i, base):
+    f = 1.0
+    r = 0.0
+    while i > 0:
+        f /= base
+        r += f * (i % base)
+        i //= base
+    return r
+
+
+@njit(**C.JIT)
+def _hash(x, y, seed, dim):
+    # 32-bit integer mix (PCG-style) of the pixel, seed and dimension → [0, 1).
+    h = (x * 73856093) ^ (y * 19349663) ^ (seed * 83492791) ^ (dim * 2654435761)
+    h &= 0xFFFFFFFF
+    h ^= h >> 16
+    h = (h * 0x7FEB352D) & 0xFFFFFFFF
+    h ^= h >> 15
+    h = (h * 0x846CA68B) & 0xFFFFFFFF
+    h ^= h >> 16
+    return h / 4294967296.0
+
+
+@njit(**C.JIT)
+def _offsets(start, step, width, height, s, seed, out):
+    hx = _radical_inverse(s, 2)
+    hy = _radical_inverse(s, 3)
+    for y in range(start, height, step):
+        for x in range(width):
+            ox = hx + _hash(x, y, seed, 0)
+            oy = hy + _hash(x, y, seed, 1)
+            ox -= math.floor(ox)
+            oy -= math.floor(oy)
+            out[y, x, 0] = math.floor(ox * C.SUBPIXEL) / C.SUBPIXEL - 0.5
+            out[y, x, 1] = math.floor(oy * C.SUBPIXEL) / C.SUBPIXEL - 0.5
+
+
+def sample_offsets(width: int, height: int, s: int, seed: int = 0) -> np.ndarray | None:
+    """Offsets from the pixel centre of sample ``s``: float32 (H, W, 2), None for s = 0."""
+    if s == 0:
+        return None
+    out = np.empty((height, width, 2), np.float32)
+    parallel_for(_offsets, height, width, height, int(s), int(seed) & 0x7FFFFFFF, out)
+    return out
+
+
+@njit(**C.JIT)
+def filter_weight(kind, dx, dy):
+    """Reconstruction weight of a sample at offset (dx, dy) from a pixel centre."""
+    if kind == C.FILTER_BOX:
+        return 1.0 if (-0.5 <= dx < 0.5 and -0.5 <= dy < 0.5) else 0.0
+    if kind == C.FILTER_TENT:
+        return max(1.0 - abs(dx), 0.0) * max(1.0 - abs(dy), 0.0)
+    r2 = dx * dx + dy * dy
+    if r2 >= C.GAUSSIAN_RADIUS * C.GAUSSIAN_RADIUS:
+        return 0.0
+    k = 0.5 / (C.GAUSSIAN_SIGMA * C.GAUSSIAN_SIGMA)
+    return max(math.exp(-k * r2) - math.exp(-k * C.GAUSSIAN_RADIUS * C.GAUSSIAN_RADIUS), 0.0)
+
+
+@njit(**C.JIT)
+def _accumulate(start, step, color, sid, jitter, use_jitter, kind, acc, acc_a, acc_w, cancel):
+    height, width = sid.shape
+    r = 0 if kind == C.FILTER_BOX else 1
+    for y in range(start, height, step):
+        if cancel[0]:
+            return
+        for x in range(width):
+            sr = 0.0
+            sg = 0.0
+            sb = 0.0
+            sa = 0.0
+            sw = 0.0
+            for j in range(-r, r + 1):
+                yy = y + j
+                if yy < 0 or yy >= height:
+                    continue
+                for i in range(-r, r + 1):
+                    xx = x + i
+                    if xx < 0 or xx >= width:
+                        continue
+                    dx = float(i)
+                    dy = float(j)
+                    if use_jitter:
+                        dx += jitter[yy, xx, 0]
+                        dy += jitter[yy, xx, 1]
+                    w = filter_weight(kind, dx, dy)
+                    if w > 0.0:
+                        sr += w * color[yy, xx, 0]
+                        sg += w * color[yy, xx, 1]
+                        sb += w * color[yy, xx, 2]
+                        if sid[yy, xx] >= 0:
+                            sa += w
+                        sw += w
+            acc[y, x, 0] += sr
+            acc[y, x, 1] += sg
+            acc[y, x, 2] += sb
+            acc_a[y, x] += sa
+            acc_w[y, x] += sw
+
+
+class Accumulator:
+    """Running weighted sums of samples per pixel (float64)."""
+
+    def __init__(self, height: int, width: int, kind: int):
+        self.kind = kind
+        self.rgb = np.zeros((height, width, 3), np.float64)
+        self.alpha = np.zeros((height, width), np.float64)
+        self.weight = np.zeros((height, width), np.float64)
+
+    def add(self, color, sid, jitter=None, cancel=None) -> None:
+        """Add one sample per pixel (``color`` float32 H×W×3, ``sid`` its visibility)."""
+        flag = np.zeros(1, np.uint8) if cancel is None else cancel
+        parallel_for(
+            _accumulate,
+            color.shape[0],
+            color,
+            sid,
+            np.zeros((1, 1, 2), np.float32) if jitter is None else jitter,
+            jitter is not None,
+            self.kind,
+            self.rgb,
+            self.alpha,
+            self.weight,
+            flag,
+        )
+
+    def resolve(self) -> tuple[np.ndarray, np.ndarray]:
+        """The image so far: (rgb float32 H×W×3, alpha float32 H×W)."""
+        h, w = self.weight.shape
+        rgb = np.empty((h, w, 3), np.float32)
+        alpha = np.empty((h, w), np.float32)
+        parallel_for(_resolve, h, self.rgb, self.alpha, self.weight, rgb, alpha)
+        return rgb, alpha
+
+
+@njit(**C.JIT)
+def _resolve(start, step, acc, acc_a, acc_w, rgb, alpha):
+    # Normalise the weighted sums: c = Σ w c / Σ w.
+    for y in range(start, acc.shape[0], step):
+        for x in range(acc.shape[1]):
+            k = 1.0 / acc_w[y, x] if acc_w[y, x] > 0.0 else 0.0
+            rgb[y, x, 0] = acc[y, x, 0] * k
+            rgb[y, x, 1] = acc[y, x, 1] * k
+            rgb[y, x, 2] = acc[y, x, 2] * k
+            alpha[y, x] = acc_a[y, x] * k

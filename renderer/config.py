@@ -1,0 +1,119 @@
+"""One home for the renderer's Numba set-up, flags and tunables.
+
+Importing this module (every renderer module does, first) points Numba's cache
+at a writable folder and selects a thread-safe threading layer *before* the
+first parallel kernel compiles: the default ``workqueue`` layer aborts the
+process when two threads call parallel kernels at once (the studio renders on
+a worker thread while the CLI and tests may run several renders).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+
+def _default_cache_dir() -> str:
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(Path.home(), ".cache")
+    return os.path.join(base, "crystal-studio", "numba")
+
+
+# NUMBA_CACHE_DIR is read when numba is first imported; set it before that import.
+os.environ.setdefault("NUMBA_CACHE_DIR", _default_cache_dir())
+try:
+    os.makedirs(os.environ["NUMBA_CACHE_DIR"], exist_ok=True)
+except OSError:  # read-only home: fall back to a temp folder
+    import tempfile
+
+    os.environ["NUMBA_CACHE_DIR"] = os.path.join(tempfile.gettempdir(), "crystal-studio-numba")
+    os.makedirs(os.environ["NUMBA_CACHE_DIR"], exist_ok=True)
+
+import numba  # noqa: E402
+
+if numba.config.CACHE_DIR != os.environ["NUMBA_CACHE_DIR"]:  # numba was imported earlier
+    numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]
+# "threadsafe" = omp or tbb, never workqueue. omp ships with gcc's libgomp.
+numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
+if os.environ.get("NUMBA_THREADING_LAYER", "default") == "default":
+    numba.config.THREADING_LAYER = "threadsafe"
+
+#: Options every kernel is compiled with.
+JIT = dict(nogil=True, cache=True, error_model="numpy")
+#: Shading kernels may reorder float maths (not nan/inf semantics): same binary, same bits.
+FAST = dict(JIT, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"})
+
+# ---------------------------------------------------------------- raster
+#: Tile edge in pixels for binning and parallel rasterization.
+TILE = 32
+#: Sub-pixel precision: vertex and sample positions snap to 1/SUBPIXEL of a pixel,
+#: so edge functions are exact integers in float64 and the fill rule is exact.
+SUBPIXEL = 256.0
+#: Guard band in pixels: geometry beyond it is clipped in homogeneous space, which
+#: keeps snapped coordinates small enough for exact edge arithmetic.
+GUARD_BAND_PX = 8192.0
+
+# ---------------------------------------------------------------- shading
+#: Specular terms (n·h)^s below this are skipped: 1e-4 linear is a third of an 8-bit sRGB step.
+SPEC_CUTOFF = 1e-4
+
+# ---------------------------------------------------------------- progressive
+#: Preview pass resolution divisor.
+PREVIEW_SCALE = 4
+#: Target duration of one AA wave (seconds).
+WAVE_SECONDS = 0.1
+
+# ---------------------------------------------------------------- flags (int32 array)
+FLAG_TEXTURE = 0
+FLAG_SPECULAR_MAP = 1
+FLAG_NORMAL_MAP = 2
+FLAG_SHADOWS = 3
+FLAG_CULL_BACK = 4
+N_FLAGS = 8
+
+# ---------------------------------------------------------------- materials (float32 rows)
+MAT_BASE_R, MAT_BASE_G, MAT_BASE_B = 0, 1, 2
+MAT_AMBIENT = 3
+MAT_DIFFUSE = 4
+MAT_SPECULAR = 5
+MAT_SHININESS = 6
+MAT_NORMAL_STRENGTH = 7
+MAT_NORMAL_GREEN = 8  # +1 OpenGL, -1 DirectX
+MAT_STRIDE = 12
+
+# Texture slots of a material: each row is [tex_index, a, b, c, d, e, f, wrap] where the
+# UV transform is (u', v') = (a u + b v + c, d u + e v + f).
+SLOT_DIFFUSE = 0
+SLOT_SPECULAR = 1
+SLOT_NORMAL = 2
+N_SLOTS = 3
+SLOT_STRIDE = 8
+WRAP_REPEAT = 0
+WRAP_CLAMP = 1
+
+# ---------------------------------------------------------------- lights (float32 rows)
+LIGHT_AMBIENT = 0
+LIGHT_DIRECTIONAL = 1
+LIGHT_POINT = 2
+# [kind, r, g, b, x, y, z, falloff]: rgb = colour * intensity; xyz = direction the
+# light travels (directional, unit) or position (point); falloff 1 = inverse square.
+LIGHT_STRIDE = 8
+
+# ---------------------------------------------------------------- background (float32 row)
+BG_COLOR = 0
+BG_GRADIENT = 1
+BG_IMAGE = 2
+FIT_STRETCH = 0
+FIT_FIT = 1
+FIT_FILL = 2
+FIT_TILE = 3
+# [mode, r, g, b, top r, g, b, bottom r, g, b, tex_index, fit]
+BG_STRIDE = 12
+
+# ---------------------------------------------------------------- AA filters
+FILTER_BOX = 0
+FILTER_TENT = 1
+FILTER_GAUSSIAN = 2
+FILTERS = {"box": FILTER_BOX, "tent": FILTER_TENT, "gaussian": FILTER_GAUSSIAN}
+#: Gaussian reconstruction: standard deviation and support radius in pixels.
+GAUSSIAN_SIGMA = 0.5
+GAUSSIAN_RADIUS = 1.5

@@ -1,0 +1,205 @@
+"""RenderInputs: the plain arrays and flags the core runs on.
+
+The domain layer compiles a scene description into this; the renderer never
+sees the description. Everything is C-contiguous float32 / int32 except the
+camera, which is a handful of float64 numbers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import config as C
+
+
+@dataclass(frozen=True)
+class Camera:
+    """A camera in world space; the projection is built per render from the aspect.
+
+    Parameters
+    ----------
+    position, target, up : array_like, shape (3,)
+    fov_y_deg : float
+        Vertical field of view (perspective).
+    near, far : float
+        Clip distances along the forward axis.
+    orthographic : bool
+        Orthographic instead of perspective.
+    ortho_height : float
+        World-units height of the orthographic view.
+    """
+
+    position: tuple = (0.0, 0.0, 4.0)
+    target: tuple = (0.0, 0.0, 0.0)
+    up: tuple = (0.0, 1.0, 0.0)
+    fov_y_deg: float = 40.0
+    near: float = 0.1
+    far: float = 100.0
+    orthographic: bool = False
+    ortho_height: float = 2.0
+
+    def view(self) -> np.ndarray:
+        """World-to-view matrix."""
+        from .transforms import look_at
+
+        return look_at(self.position, self.target, self.up)
+
+    def projection(self, aspect: float) -> np.ndarray:
+        """View-to-clip matrix for an image of the given width / height."""
+        from .transforms import orthographic, perspective
+
+        if self.orthographic:
+            return orthographic(self.ortho_height, aspect, self.near, self.far)
+        return perspective(self.fov_y_deg, aspect, self.near, self.far)
+
+
+def _f32(a, shape_tail, name):
+    a = np.ascontiguousarray(a, dtype=np.float32)
+    if a.ndim != len(shape_tail) + 1 or a.shape[1:] != shape_tail:
+        raise ValueError(
+            f"{name} must have shape (n, {', '.join(map(str, shape_tail))}), got {a.shape}"
+        )
+    return a
+
+
+@dataclass(frozen=True)
+class Textures:
+    """All textures packed in one flat float32 array.
+
+    ``meta[i] = [offset, width, height, channels]`` (int64); texel (x, y, c) of
+    texture i is ``data[offset + (y * width + x) * channels + c]``, row 0 = top.
+    """
+
+    data: np.ndarray = field(default_factory=lambda: np.zeros(1, np.float32))
+    meta: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), np.int64))
+
+    @staticmethod
+    def pack(images: list[np.ndarray]) -> Textures:
+        """Pack H×W×C float32 images (C in 1..4) into one Textures."""
+        meta = np.zeros((len(images), 4), np.int64)
+        parts, off = [], 0
+        for i, im in enumerate(images):
+            im = np.asarray(im, dtype=np.float32)
+            if im.ndim == 2:
+                im = im[:, :, None]
+            h, w, c = im.shape
+            meta[i] = (off, w, h, c)
+            parts.append(im.reshape(-1))
+            off += im.size
+        data = np.concatenate(parts) if parts else np.zeros(1, np.float32)
+        return Textures(np.ascontiguousarray(data, np.float32), meta)
+
+
+@dataclass(frozen=True)
+class RenderInputs:
+    """Everything one render needs, as arrays.
+
+    Geometry is in world space and merged over objects: ``triangles`` index the
+    global vertex arrays and ``tri_object`` gives each triangle's object (and
+    material) index. Rows of ``materials``, ``slots``, ``lights`` and
+    ``background`` follow the layouts in :mod:`renderer.config`.
+    """
+
+    positions: np.ndarray  # (V, 3) float32 world
+    normals: np.ndarray  # (V, 3) float32 world, unit
+    uvs: np.ndarray  # (V, 2) float32 (zeros where a mesh has none)
+    triangles: np.ndarray  # (T, 3) int32
+    tri_object: np.ndarray  # (T,) int32
+    materials: np.ndarray  # (n_obj, MAT_STRIDE) float32
+    slots: np.ndarray  # (n_obj, N_SLOTS, SLOT_STRIDE) float32
+    lights: np.ndarray  # (L, LIGHT_STRIDE) float32
+    background: np.ndarray  # (BG_STRIDE,) float32
+    flags: np.ndarray  # (N_FLAGS,) int32
+    camera: Camera = field(default_factory=Camera)
+    textures: Textures = field(default_factory=Textures)
+    aa_filter: int = C.FILTER_TENT
+    seed: int = 0
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        set_(self, "positions", _f32(self.positions, (3,), "positions"))
+        set_(self, "normals", _f32(self.normals, (3,), "normals"))
+        set_(self, "uvs", _f32(self.uvs, (2,), "uvs"))
+        tris = np.ascontiguousarray(self.triangles, dtype=np.int32).reshape(-1, 3)
+        set_(self, "triangles", tris)
+        set_(self, "tri_object", np.ascontiguousarray(self.tri_object, dtype=np.int32).reshape(-1))
+        set_(self, "materials", _f32(self.materials, (C.MAT_STRIDE,), "materials"))
+        set_(
+            self,
+            "slots",
+            np.ascontiguousarray(self.slots, dtype=np.float32).reshape(
+                -1, C.N_SLOTS, C.SLOT_STRIDE
+            ),
+        )
+        set_(self, "lights", _f32(self.lights, (C.LIGHT_STRIDE,), "lights"))
+        set_(
+            self,
+            "background",
+            np.ascontiguousarray(self.background, np.float32).reshape(C.BG_STRIDE),
+        )
+        set_(self, "flags", np.ascontiguousarray(self.flags, np.int32).reshape(C.N_FLAGS))
+        n_v, n_t = len(self.positions), len(tris)
+        if len(self.normals) != n_v or len(self.uvs) != n_v:
+            raise ValueError("positions, normals and uvs must have the same length")
+        if len(self.tri_object) != n_t:
+            raise ValueError("tri_object must have one entry per triangle")
+        if n_t and (tris.min() < 0 or tris.max() >= n_v):
+            raise ValueError("triangle indices out of range")
+        if n_t and (self.tri_object.min() < 0 or self.tri_object.max() >= len(self.materials)):
+            raise ValueError("tri_object indices out of range of materials")
+        if len(self.slots) != len(self.materials):
+            raise ValueError("slots must have one row per material")
+
+
+def default_material(
+    base_color=(0.8, 0.8, 0.8), ambient=1.0, diffuse=0.8, specular=0.5, shininess=32.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """One material row and its (empty) texture slots, for tests and tools."""
+    m = np.zeros(C.MAT_STRIDE, np.float32)
+    m[C.MAT_BASE_R : C.MAT_BASE_B + 1] = base_color
+    m[C.MAT_AMBIENT], m[C.MAT_DIFFUSE] = ambient, diffuse
+    m[C.MAT_SPECULAR], m[C.MAT_SHININESS] = specular, shininess
+    m[C.MAT_NORMAL_STRENGTH], m[C.MAT_NORMAL_GREEN] = 1.0, 1.0
+    s = np.zeros((C.N_SLOTS, C.SLOT_STRIDE), np.float32)
+    s[:, 0] = -1.0  # no texture
+    s[:, 1], s[:, 5] = 1.0, 1.0  # identity UV transform
+    return m, s
+
+
+def light_row(
+    kind: int, color=(1, 1, 1), intensity=1.0, vector=(0, 0, 0), falloff=1.0
+) -> np.ndarray:
+    """One light row; ``vector`` is the travel direction or the position."""
+    row = np.zeros(C.LIGHT_STRIDE, np.float32)
+    row[0] = kind
+    row[1:4] = np.asarray(color, np.float32) * np.float32(intensity)
+    v = np.asarray(vector, np.float64)
+    if kind == C.LIGHT_DIRECTIONAL:
+        v = v / np.linalg.norm(v)
+    row[4:7] = v
+    row[7] = falloff
+    return row
+
+
+def background_row(
+    mode=C.BG_COLOR, color=(0, 0, 0), top=(0, 0, 0), bottom=(0, 0, 0), tex_index=-1, fit=C.FIT_FILL
+) -> np.ndarray:
+    """The background row."""
+    row = np.zeros(C.BG_STRIDE, np.float32)
+    row[0] = mode
+    row[1:4], row[4:7], row[7:10] = color, top, bottom
+    row[10], row[11] = tex_index, fit
+    return row
+
+
+def default_flags(**on) -> np.ndarray:
+    """Flag array with texture and specular mapping on unless overridden."""
+    f = np.zeros(C.N_FLAGS, np.int32)
+    f[C.FLAG_TEXTURE] = on.get("texture", 1)
+    f[C.FLAG_SPECULAR_MAP] = on.get("specular_map", 1)
+    f[C.FLAG_NORMAL_MAP] = on.get("normal_map", 1)
+    f[C.FLAG_SHADOWS] = on.get("shadows", 1)
+    f[C.FLAG_CULL_BACK] = on.get("cull_back", 0)
+    return f

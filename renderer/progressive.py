@@ -1,0 +1,184 @@
+"""Progressive rendering: a generator of Frames, coarse to fine.
+
+1. ``preview``: one sample per pixel at 1/PREVIEW_SCALE resolution, upsampled.
+2. ``full``: one sample at every pixel centre; the AOVs come from this pass.
+3. ``aa``: jittered samples 1 … N-1 in waves of about WAVE_SECONDS each.
+
+A cancel token is checked between samples and polled inside the kernels;
+a cancelled render stops without yielding more frames.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+
+import numpy as np
+
+from . import config as C
+from .aa import Accumulator, sample_offsets
+from .clip import setup_triangles
+from .frame import CancelToken, Frame
+from .inputs import RenderInputs
+from .raster import VisibilityBuffer, bin_triangles, rasterize
+from .shade import shade
+from .vertex import to_clip
+
+
+class _Pass:
+    """Set-up geometry of one resolution: clipped, projected, binned triangles."""
+
+    def __init__(self, inputs: RenderInputs, width: int, height: int, aspect: float):
+        cam = inputs.camera
+        clip, depth = to_clip(inputs.positions, cam.view(), cam.projection(aspect))
+        cull = bool(inputs.flags[C.FLAG_CULL_BACK])
+        self.tris = setup_triangles(
+            clip, depth, inputs.triangles, width, height, cam.near, cam.far, cull
+        )
+        self.bins = bin_triangles(self.tris)
+        self.vbuf = VisibilityBuffer(height, width)
+        self.color = np.empty((height, width, 3), np.float32)
+        self.inputs = inputs
+        self.width, self.height = width, height
+
+    def sample(self, s: int, seed: int, flag, aovs=None, bg_scale=(1.0, 1.0), full_size=None):
+        jitter = sample_offsets(self.width, self.height, s, seed)
+        rasterize(self.tris, self.bins, self.vbuf, self.inputs.camera.far, jitter, flag)
+        shade(
+            self.vbuf,
+            self.tris,
+            self.inputs,
+            self.color,
+            jitter=jitter,
+            bg_scale=bg_scale,
+            full_size=full_size,
+            aovs=aovs,
+            cancel=flag,
+        )
+        return jitter
+
+
+def _check(inputs, width, height, samples):
+    if not isinstance(inputs, RenderInputs):
+        raise TypeError(f"expected RenderInputs, got {type(inputs).__name__}")
+    if int(width) < 1 or int(height) < 1:
+        raise ValueError(f"image size must be at least 1×1, got {width}×{height}")
+    if int(samples) < 1:
+        raise ValueError(f"samples must be ≥ 1, got {samples}")
+
+
+def _aovs_from(p: _Pass, aovs: dict) -> dict:
+    covered = p.vbuf.sid >= 0
+    aovs["depth"] = p.vbuf.depth.copy()  # inf where nothing was hit
+    # Until shadow maps exist every covered sample is lit.
+    aovs["shadow"] = np.where(covered, np.float32(1.0), np.float32(np.nan)).astype(np.float32)
+    return aovs
+
+
+def render_progressive(
+    inputs: RenderInputs,
+    width: int,
+    height: int,
+    samples: int = 1,
+    *,
+    cancel: CancelToken | None = None,
+    preview: bool = True,
+    wave_seconds: float = C.WAVE_SECONDS,
+) -> Iterator[Frame]:
+    """Render ``inputs`` progressively, yielding :class:`Frame` objects.
+
+    Parameters
+    ----------
+    inputs : RenderInputs
+    width, height : int
+        Image size in pixels.
+    samples : int
+        Samples per pixel of the final image (1 = no anti-aliasing).
+    cancel : CancelToken, optional
+        Stops the render early; no frame follows a cancel.
+    preview : bool
+        Yield the coarse preview first.
+    wave_seconds : float
+        Target duration of one anti-aliasing wave.
+
+    Yields
+    ------
+    Frame
+        The last one has ``final=True`` (unless cancelled).
+    """
+    _check(inputs, width, height, samples)
+    width, height, samples = int(width), int(height), int(samples)
+    token = cancel if cancel is not None else CancelToken()
+    flag = token.flag
+    aspect = width / height
+    seed = int(inputs.seed)
+
+    if preview and width >= 2 * C.PREVIEW_SCALE and height >= 2 * C.PREVIEW_SCALE:
+        t0 = time.perf_counter()
+        pw, ph = width // C.PREVIEW_SCALE, height // C.PREVIEW_SCALE
+        pp = _Pass(inputs, pw, ph, aspect)
+        pp.sample(0, seed, flag, bg_scale=(width / pw, height / ph), full_size=(width, height))
+        if token.cancelled:
+            return
+        # Nearest-neighbour upsampling to the full size.
+        iy = np.arange(height) * ph // height
+        ix = np.arange(width) * pw // width
+        rgb = pp.color[iy][:, ix]
+        alpha = (pp.vbuf.sid[iy][:, ix] >= 0).astype(np.float32)
+        yield Frame(rgb, alpha, {}, "preview", 0, samples, (time.perf_counter() - t0) * 1e3)
+
+    t0 = time.perf_counter()
+    p = _Pass(inputs, width, height, aspect)
+    aovs: dict = {}
+    p.sample(0, seed, flag, aovs=aovs)
+    if token.cancelled:
+        return
+    _aovs_from(p, aovs)
+    if samples == 1:  # no reconstruction filter: the image is the centre sample
+        rgb, alpha = p.color.copy(), (p.vbuf.sid >= 0).astype(np.float32)
+    else:
+        acc = Accumulator(height, width, int(inputs.aa_filter))
+        acc.add(p.color, p.vbuf.sid, None, flag)
+        rgb, alpha = acc.resolve()
+    t_first = time.perf_counter() - t0
+    yield Frame(rgb, alpha, aovs, "full", 1, samples, t_first * 1e3, final=samples == 1)
+
+    s = 1
+    per_sample = max(t_first, 1e-4)
+    while s < samples:
+        t0 = time.perf_counter()
+        n = (
+            samples - s
+            if wave_seconds / per_sample >= samples
+            else max(1, int(wave_seconds / per_sample))
+        )
+        n = min(n, samples - s)
+        for _ in range(n):
+            if token.cancelled:
+                return
+            jitter = p.sample(s, seed, flag)
+            acc.add(p.color, p.vbuf.sid, jitter, flag)
+            s += 1
+        if token.cancelled:
+            return
+        dt = time.perf_counter() - t0
+        per_sample = max(dt / n, 1e-4)
+        rgb, alpha = acc.resolve()
+        yield Frame(rgb, alpha, aovs, "aa", s, samples, dt * 1e3, final=s == samples)
+
+
+def render(
+    inputs: RenderInputs,
+    width: int,
+    height: int,
+    samples: int = 1,
+    *,
+    cancel: CancelToken | None = None,
+) -> Frame | None:
+    """Render to completion and return the final :class:`Frame` (None if cancelled)."""
+    last = None
+    for frame in render_progressive(
+        inputs, width, height, samples, cancel=cancel, preview=False, wave_seconds=float("inf")
+    ):
+        last = frame
+    return last if last is not None and last.final else None

@@ -1,0 +1,202 @@
+"""Visibility-buffer rasterizer: per sample, the nearest screen triangle.
+
+For each pixel's sample at (x + 0.5 + jx, y + 0.5 + jy) it writes the eye depth,
+the screen-triangle id and the perspective-correct barycentrics (λ1, λ2) of
+that screen triangle (λ0 = 1 - λ1 - λ2). Triangles are binned into tiles and
+tiles rasterize in parallel; within a tile triangles go in order with a strict
+depth test, so the image does not depend on thread timing.
+
+Fill rule (top-left), for a triangle with positive area
+E = (x1-x0)(y2-y0) - (y1-y0)(x2-x0) in y-down pixels: a sample exactly on an
+edge a→b belongs to it when the edge is a left edge (dy < 0) or a top edge
+(dy = 0, dx > 0).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from . import config as C
+from .threads import parallel_for
+
+
+@njit(**C.JIT)
+def _bin(box, tiles_x, tiles_y, tile):
+    n_tiles = tiles_x * tiles_y
+    counts = np.zeros(n_tiles + 1, np.int64)
+    for s in range(box.shape[0]):
+        for ty in range(box[s, 1] // tile, box[s, 3] // tile + 1):
+            for tx in range(box[s, 0] // tile, box[s, 2] // tile + 1):
+                counts[ty * tiles_x + tx + 1] += 1
+    offsets = np.cumsum(counts)
+    items = np.empty(offsets[n_tiles], np.int32)
+    fill = offsets[:n_tiles].copy()
+    for s in range(box.shape[0]):
+        for ty in range(box[s, 1] // tile, box[s, 3] // tile + 1):
+            for tx in range(box[s, 0] // tile, box[s, 2] // tile + 1):
+                k = ty * tiles_x + tx
+                items[fill[k]] = s
+                fill[k] += 1
+    return offsets, items
+
+
+class Bins:
+    """Screen triangles binned into TILE × TILE tiles."""
+
+    __slots__ = ("offsets", "items", "tiles_x", "tiles_y")
+
+    def __init__(self, offsets, items, tiles_x, tiles_y):
+        self.offsets, self.items, self.tiles_x, self.tiles_y = offsets, items, tiles_x, tiles_y
+
+
+def bin_triangles(tris) -> Bins:
+    """Bin :class:`renderer.clip.ScreenTriangles` by the tiles their boxes touch."""
+    tx = (tris.width + C.TILE - 1) // C.TILE
+    ty = (tris.height + C.TILE - 1) // C.TILE
+    offsets, items = _bin(tris.box, tx, ty, C.TILE)
+    return Bins(offsets, items, tx, ty)
+
+
+@njit(**C.JIT)
+def _owns(dx, dy):
+    # Top-left rule for an edge of a positive-area triangle (y down).
+    return dy < 0.0 or (dy == 0.0 and dx > 0.0)
+
+
+@njit(**C.JIT)
+def _raster(
+    start,
+    step,
+    xy,
+    inv_w,
+    dep,
+    box,
+    offsets,
+    items,
+    tiles_x,
+    tiles_y,
+    tile,
+    width,
+    height,
+    jitter,
+    use_jitter,
+    far,
+    zbuf,
+    sbuf,
+    l1buf,
+    l2buf,
+    cancel,
+):
+    for k in range(start, tiles_x * tiles_y, step):
+        if cancel[0]:
+            continue
+        tx = k % tiles_x
+        ty = k // tiles_x
+        px0 = tx * tile
+        py0 = ty * tile
+        px1 = min(px0 + tile, width) - 1
+        py1 = min(py0 + tile, height) - 1
+        for y in range(py0, py1 + 1):
+            for x in range(px0, px1 + 1):
+                zbuf[y, x] = np.inf
+                sbuf[y, x] = -1
+        for it in range(offsets[k], offsets[k + 1]):
+            s = items[it]
+            ax, ay, bx, by, cx, cy = xy[s, 0], xy[s, 1], xy[s, 2], xy[s, 3], xy[s, 4], xy[s, 5]
+            own0 = _owns(cx - bx, cy - by)
+            own1 = _owns(ax - cx, ay - cy)
+            own2 = _owns(bx - ax, by - ay)
+            w0, w1, w2 = inv_w[s, 0], inv_w[s, 1], inv_w[s, 2]
+            d0, d1, d2 = dep[s, 0], dep[s, 1], dep[s, 2]
+            xa = max(box[s, 0], px0)
+            xb = min(box[s, 2], px1)
+            ya = max(box[s, 1], py0)
+            yb = min(box[s, 3], py1)
+            for y in range(ya, yb + 1):
+                for x in range(xa, xb + 1):
+                    sx = x + 0.5
+                    sy = y + 0.5
+                    if use_jitter:
+                        sx += jitter[y, x, 0]
+                        sy += jitter[y, x, 1]
+                    # Edge functions: e0 ∝ λ0 (edge 1→2), e1 ∝ λ1 (2→0), e2 ∝ λ2 (0→1).
+                    e0 = (cx - bx) * (sy - by) - (cy - by) * (sx - bx)
+                    if e0 < 0.0 or (e0 == 0.0 and not own0):
+                        continue
+                    e1 = (ax - cx) * (sy - cy) - (ay - cy) * (sx - cx)
+                    if e1 < 0.0 or (e1 == 0.0 and not own1):
+                        continue
+                    e2 = (bx - ax) * (sy - ay) - (by - ay) * (sx - ax)
+                    if e2 < 0.0 or (e2 == 0.0 and not own2):
+                        continue
+                    # Perspective-correct: weight screen barycentrics by 1/w.
+                    q0 = e0 * w0
+                    q1 = e1 * w1
+                    q2 = e2 * w2
+                    qs = q0 + q1 + q2
+                    l1 = q1 / qs
+                    l2 = q2 / qs
+                    z = (q0 * d0 + q1 * d1 + q2 * d2) / qs
+                    if z < zbuf[y, x] and z <= far:
+                        zbuf[y, x] = z
+                        sbuf[y, x] = s
+                        l1buf[y, x] = l1
+                        l2buf[y, x] = l2
+
+
+class VisibilityBuffer:
+    """Per-sample depth, screen-triangle id (-1 = none) and barycentrics (λ1, λ2)."""
+
+    __slots__ = ("depth", "sid", "l1", "l2")
+
+    def __init__(self, height: int, width: int):
+        self.depth = np.empty((height, width), np.float32)
+        self.sid = np.empty((height, width), np.int32)
+        self.l1 = np.empty((height, width), np.float32)
+        self.l2 = np.empty((height, width), np.float32)
+
+
+_NO_JITTER = np.zeros((1, 1, 2), np.float32)
+
+
+def rasterize(tris, bins: Bins, vbuf: VisibilityBuffer, far: float, jitter=None, cancel=None):
+    """Fill ``vbuf`` with the nearest screen triangle at each pixel's sample.
+
+    Parameters
+    ----------
+    tris : renderer.clip.ScreenTriangles
+    bins : Bins
+    vbuf : VisibilityBuffer
+        Output, shape (height, width) of ``tris``.
+    far : float
+        Samples beyond this eye depth are dropped.
+    jitter : float32 (H, W, 2), optional
+        Sample offsets from the pixel centre in [-0.5, 0.5); None = centres.
+    cancel : uint8 (1,), optional
+        Stops the kernel between tiles when ``cancel[0]`` becomes non-zero.
+    """
+    flag = np.zeros(1, np.uint8) if cancel is None else cancel
+    parallel_for(
+        _raster,
+        bins.tiles_x * bins.tiles_y,
+        tris.xy,
+        tris.inv_w,
+        tris.depth,
+        tris.box,
+        bins.offsets,
+        bins.items,
+        bins.tiles_x,
+        bins.tiles_y,
+        C.TILE,
+        tris.width,
+        tris.height,
+        _NO_JITTER if jitter is None else jitter,
+        jitter is not None,
+        float(far),
+        vbuf.depth,
+        vbuf.sid,
+        vbuf.l1,
+        vbuf.l2,
+        flag,
+    )

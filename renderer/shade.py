@@ -1,0 +1,284 @@
+"""Shading pass: each visible sample shaded exactly once (Blinn-Phong).
+
+For a sample with screen triangle s and barycentrics (λ0, λ1, λ2) the original
+triangle's barycentrics are b = Σ_k λ_k B_k, where B_k are the original
+barycentrics of the screen triangle's vertices (identity unless clipped).
+
+Radiance, with albedo a (base colour × texture), light radiance L, unit
+normal n, unit light direction l (toward the light), view v and h = (l+v)/|l+v|:
+
+    c = Σ_ambient k_a L a + Σ_lights L [k_d a max(n·l, 0) + k_s (n·h)^shininess [n·l > 0]]
+
+Point lights fall off as 1/d² unless their falloff is off. The shading normal
+lies in the hemisphere of the geometric normal turned toward the viewer,
+so a surface seen from behind is lit as its back side.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from . import config as C
+from .background import background_at
+from .texture import sample_slot
+from .threads import parallel_for
+
+
+@njit(**C.JIT)
+def _norm3(x, y, z):
+    n = math.sqrt(x * x + y * y + z * z)
+    if n == 0.0:
+        return 0.0, 0.0, 0.0
+    return x / n, y / n, z / n
+
+
+@njit(**C.FAST)
+def _shade(
+    start,
+    step,
+    sid,
+    l1buf,
+    l2buf,
+    jitter,
+    use_jitter,
+    bg_scale_x,
+    bg_scale_y,
+    st_tri,
+    st_bary,
+    tris,
+    pos,
+    nrm,
+    uv,
+    tri_obj,
+    mats,
+    slots,
+    tex_data,
+    tex_meta,
+    lights,
+    flags,
+    bg,
+    eye,
+    fwd,
+    ortho,
+    full_w,
+    full_h,
+    spec_cut,
+    out,
+    want_aov,
+    aov_normal,
+    aov_obj,
+    cancel,
+):
+    height, width = sid.shape
+    use_tex = flags[C.FLAG_TEXTURE] != 0
+    use_spec = flags[C.FLAG_SPECULAR_MAP] != 0
+    bg_mode = int(bg[0])
+    for y in range(start, height, step):
+        if cancel[0]:
+            return
+        for x in range(width):
+            s = sid[y, x]
+            if s < 0:
+                if bg_mode == C.BG_COLOR:
+                    out[y, x, 0], out[y, x, 1], out[y, x, 2] = bg[1], bg[2], bg[3]
+                else:
+                    sx = x + 0.5
+                    sy = y + 0.5
+                    if use_jitter:
+                        sx += jitter[y, x, 0]
+                        sy += jitter[y, x, 1]
+                    r, g, b = background_at(
+                        bg, tex_data, tex_meta, sx * bg_scale_x, sy * bg_scale_y, full_w, full_h
+                    )
+                    out[y, x, 0], out[y, x, 1], out[y, x, 2] = r, g, b
+                if want_aov:
+                    aov_normal[y, x, 0] = 0.0
+                    aov_normal[y, x, 1] = 0.0
+                    aov_normal[y, x, 2] = 0.0
+                    aov_obj[y, x] = -1
+                continue
+            # Original barycentrics from the screen triangle's.
+            m1 = l1buf[y, x]
+            m2 = l2buf[y, x]
+            m0 = 1.0 - m1 - m2
+            b0 = m0 * st_bary[s, 0] + m1 * st_bary[s, 3] + m2 * st_bary[s, 6]
+            b1 = m0 * st_bary[s, 1] + m1 * st_bary[s, 4] + m2 * st_bary[s, 7]
+            b2 = m0 * st_bary[s, 2] + m1 * st_bary[s, 5] + m2 * st_bary[s, 8]
+            t = st_tri[s]
+            i0, i1, i2 = tris[t, 0], tris[t, 1], tris[t, 2]
+            px = b0 * pos[i0, 0] + b1 * pos[i1, 0] + b2 * pos[i2, 0]
+            py = b0 * pos[i0, 1] + b1 * pos[i1, 1] + b2 * pos[i2, 1]
+            pz = b0 * pos[i0, 2] + b1 * pos[i1, 2] + b2 * pos[i2, 2]
+            nx, ny, nz = _norm3(
+                b0 * nrm[i0, 0] + b1 * nrm[i1, 0] + b2 * nrm[i2, 0],
+                b0 * nrm[i0, 1] + b1 * nrm[i1, 1] + b2 * nrm[i2, 1],
+                b0 * nrm[i0, 2] + b1 * nrm[i1, 2] + b2 * nrm[i2, 2],
+            )
+            u = b0 * uv[i0, 0] + b1 * uv[i1, 0] + b2 * uv[i2, 0]
+            v = b0 * uv[i0, 1] + b1 * uv[i1, 1] + b2 * uv[i2, 1]
+            # Geometric normal g = (p1 - p0) × (p2 - p0).
+            e1x, e1y, e1z = (
+                pos[i1, 0] - pos[i0, 0],
+                pos[i1, 1] - pos[i0, 1],
+                pos[i1, 2] - pos[i0, 2],
+            )
+            e2x, e2y, e2z = (
+                pos[i2, 0] - pos[i0, 0],
+                pos[i2, 1] - pos[i0, 1],
+                pos[i2, 2] - pos[i0, 2],
+            )
+            gx, gy, gz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+            if ortho:
+                vx, vy, vz = -fwd[0], -fwd[1], -fwd[2]
+            else:
+                vx, vy, vz = _norm3(eye[0] - px, eye[1] - py, eye[2] - pz)
+            # Two-sided: turn g toward the viewer, then n into g's hemisphere.
+            if gx * vx + gy * vy + gz * vz < 0.0:
+                gx, gy, gz = -gx, -gy, -gz
+            if nx * gx + ny * gy + nz * gz < 0.0:
+                nx, ny, nz = -nx, -ny, -nz
+            if nx == 0.0 and ny == 0.0 and nz == 0.0:
+                nx, ny, nz = _norm3(gx, gy, gz)
+            o = tri_obj[t]
+            ar, ag, ab = mats[o, C.MAT_BASE_R], mats[o, C.MAT_BASE_G], mats[o, C.MAT_BASE_B]
+            if use_tex and slots[o, C.SLOT_DIFFUSE, 0] >= 0.0:
+                tr, tg, tb, _ = sample_slot(tex_data, tex_meta, slots[o, C.SLOT_DIFFUSE], u, v)
+                ar, ag, ab = ar * tr, ag * tg, ab * tb
+            ks = mats[o, C.MAT_SPECULAR]
+            if use_spec and slots[o, C.SLOT_SPECULAR, 0] >= 0.0:
+                sr, _, _, _ = sample_slot(tex_data, tex_meta, slots[o, C.SLOT_SPECULAR], u, v)
+                ks *= sr
+            ka = mats[o, C.MAT_AMBIENT]
+            kd = mats[o, C.MAT_DIFFUSE]
+            shin = mats[o, C.MAT_SHININESS]
+            cr = 0.0
+            cg = 0.0
+            cb = 0.0
+            for li in range(lights.shape[0]):
+                kind = int(lights[li, 0])
+                lr, lg, lb = lights[li, 1], lights[li, 2], lights[li, 3]
+                if kind == C.LIGHT_AMBIENT:
+                    cr += ka * lr * ar
+                    cg += ka * lg * ag
+                    cb += ka * lb * ab
+                    continue
+                if kind == C.LIGHT_DIRECTIONAL:
+                    lx, ly, lz = -lights[li, 4], -lights[li, 5], -lights[li, 6]
+                    att = 1.0
+                else:
+                    dx, dy, dz = lights[li, 4] - px, lights[li, 5] - py, lights[li, 6] - pz
+                    d2 = dx * dx + dy * dy + dz * dz
+                    if d2 == 0.0:
+                        continue
+                    lx, ly, lz = _norm3(dx, dy, dz)
+                    att = 1.0 / d2 if lights[li, 7] != 0.0 else 1.0
+                ndl = nx * lx + ny * ly + nz * lz
+                if ndl <= 0.0:
+                    continue
+                hx, hy, hz = _norm3(lx + vx, ly + vy, lz + vz)
+                ndh = nx * hx + ny * hy + nz * hz
+                # (n·h)^shininess, skipped where it is below SPEC_CUTOFF (invisible).
+                spec = ks * ndh**shin if (ks > 0.0 and ndh > spec_cut[o]) else 0.0
+                dif = kd * ndl
+                cr += att * lr * (dif * ar + spec)
+                cg += att * lg * (dif * ag + spec)
+                cb += att * lb * (dif * ab + spec)
+            out[y, x, 0], out[y, x, 1], out[y, x, 2] = cr, cg, cb
+            if want_aov:
+                aov_normal[y, x, 0], aov_normal[y, x, 1], aov_normal[y, x, 2] = nx, ny, nz
+                aov_obj[y, x] = o
+
+
+def _spec_cutoffs(materials: np.ndarray) -> np.ndarray:
+    # n·h below c gives (n·h)^s < SPEC_CUTOFF: c = SPEC_CUTOFF^(1/s).
+    shin = np.maximum(materials[:, C.MAT_SHININESS].astype(np.float64), 1e-6)
+    return np.ascontiguousarray(C.SPEC_CUTOFF ** (1.0 / shin))
+
+
+_DUMMY3 = np.zeros((1, 1, 3), np.float32)
+_DUMMYI = np.zeros((1, 1), np.int32)
+_NO_JITTER = np.zeros((1, 1, 2), np.float32)
+
+
+def shade(
+    vbuf,
+    tris,
+    inputs,
+    out: np.ndarray,
+    *,
+    jitter=None,
+    bg_scale=(1.0, 1.0),
+    full_size=None,
+    aovs=None,
+    cancel=None,
+) -> None:
+    """Shade every sample of a visibility buffer into ``out`` (float32 H×W×3).
+
+    Parameters
+    ----------
+    vbuf : renderer.raster.VisibilityBuffer
+    tris : renderer.clip.ScreenTriangles
+    inputs : renderer.inputs.RenderInputs
+    out : float32 (H, W, 3)
+        Radiance per sample, background included.
+    jitter : float32 (H, W, 2), optional
+        The sample offsets the buffer was rasterized with (for the background).
+    bg_scale : (float, float)
+        Pixel scale to full resolution (preview passes).
+    full_size : (int, int), optional
+        Full-resolution (width, height) for the background; defaults to ``out``'s.
+    aovs : dict, optional
+        If given, receives ``normal`` (H×W×3) and ``object_id`` (H×W) arrays.
+    cancel : uint8 (1,), optional
+        Cancel flag polled per row.
+    """
+    h, w = vbuf.sid.shape
+    fw, fh = full_size if full_size is not None else (w, h)
+    cam = inputs.camera
+    eye = np.asarray(cam.position, np.float64)
+    fwd = np.asarray(cam.target, np.float64) - eye
+    fwd /= np.linalg.norm(fwd)
+    want = aovs is not None
+    if want:
+        aovs["normal"] = np.empty((h, w, 3), np.float32)
+        aovs["object_id"] = np.empty((h, w), np.int32)
+    flag = np.zeros(1, np.uint8) if cancel is None else cancel
+    parallel_for(
+        _shade,
+        h,
+        vbuf.sid,
+        vbuf.l1,
+        vbuf.l2,
+        _NO_JITTER if jitter is None else jitter,
+        jitter is not None,
+        float(bg_scale[0]),
+        float(bg_scale[1]),
+        tris.tri,
+        tris.bary,
+        inputs.triangles,
+        inputs.positions,
+        inputs.normals,
+        inputs.uvs,
+        inputs.tri_object,
+        inputs.materials,
+        inputs.slots,
+        inputs.textures.data,
+        inputs.textures.meta,
+        inputs.lights,
+        inputs.flags,
+        inputs.background,
+        eye,
+        fwd,
+        bool(cam.orthographic),
+        float(fw),
+        float(fh),
+        _spec_cutoffs(inputs.materials),
+        out,
+        want,
+        aovs["normal"] if want else _DUMMY3,
+        aovs["object_id"] if want else _DUMMYI,
+        flag,
+    )

@@ -1,0 +1,88 @@
+"""Texture sampling inside kernels: bilinear, repeat or clamp.
+
+UV convention (OBJ / OpenGL): v = 0 at the *bottom* of the image, while row 0
+of the stored image is its top. Texel centres sit at half-integers, so
+x = u·w - 0.5 and y = (1 - v)·h - 0.5 in texel units.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from . import config as C
+
+
+@njit(**C.JIT)
+def _wrap(i, n, mode):
+    if mode == C.WRAP_CLAMP:
+        return min(max(i, 0), n - 1)
+    i = i % n
+    return i + n if i < 0 else i
+
+
+@njit(**C.JIT)
+def _bilerp(data, off, w, c, x0, x1, y0, y1, fx, fy, k):
+    # Lerp along x on rows y0 and y1, then along y.
+    r0 = off + y0 * w * c + k
+    r1 = off + y1 * w * c + k
+    top = data[r0 + x0 * c] * (1.0 - fx) + data[r0 + x1 * c] * fx
+    bot = data[r1 + x0 * c] * (1.0 - fx) + data[r1 + x1 * c] * fx
+    return top * (1.0 - fy) + bot * fy
+
+
+@njit(**C.JIT)
+def sample_bilinear(data, meta, ti, u, v, mode):
+    """Bilinear sample of texture ``ti`` at (u, v); returns (r, g, b, a).
+
+    A one-channel texture returns its value in r, g and b with a = 1; a
+    three-channel one returns a = 1.
+    """
+    off, w, h, c = meta[ti, 0], meta[ti, 1], meta[ti, 2], meta[ti, 3]
+    if mode == C.WRAP_REPEAT:
+        u = u - np.floor(u)
+        v = v - np.floor(v)
+    else:
+        u = min(max(u, 0.0), 1.0)
+        v = min(max(v, 0.0), 1.0)
+    x = u * w - 0.5
+    y = (1.0 - v) * h - 0.5
+    fx0 = np.floor(x)
+    fy0 = np.floor(y)
+    fx = x - fx0
+    fy = y - fy0
+    x0 = _wrap(int(fx0), w, mode)
+    x1 = _wrap(int(fx0) + 1, w, mode)
+    y0 = _wrap(int(fy0), h, mode)
+    y1 = _wrap(int(fy0) + 1, h, mode)
+    r = _bilerp(data, off, w, c, x0, x1, y0, y1, fx, fy, 0)
+    if c < 3:
+        return r, r, r, 1.0
+    g = _bilerp(data, off, w, c, x0, x1, y0, y1, fx, fy, 1)
+    b = _bilerp(data, off, w, c, x0, x1, y0, y1, fx, fy, 2)
+    a = _bilerp(data, off, w, c, x0, x1, y0, y1, fx, fy, 3) if c == 4 else 1.0
+    return r, g, b, a
+
+
+@njit(**C.JIT)
+def sample_slot(data, meta, slot, u, v):
+    """Sample a material slot [tex, a, b, c, d, e, f, wrap] at the transformed UV."""
+    uu = slot[1] * u + slot[2] * v + slot[3]
+    vv = slot[4] * u + slot[5] * v + slot[6]
+    return sample_bilinear(data, meta, int(slot[0]), uu, vv, int(slot[7]))
+
+
+def sample_many(textures, ti: int, u, v, wrap: int = C.WRAP_REPEAT) -> np.ndarray:
+    """Sample texture ``ti`` at many (u, v): returns float32 (N, 4). For tests and tools."""
+    u = np.ascontiguousarray(u, np.float64).ravel()
+    v = np.ascontiguousarray(v, np.float64).ravel()
+    return _sample_many(textures.data, textures.meta, int(ti), u, v, int(wrap))
+
+
+@njit(**C.JIT)
+def _sample_many(data, meta, ti, u, v, mode):
+    out = np.empty((u.size, 4), np.float32)
+    for i in range(u.size):
+        r, g, b, a = sample_bilinear(data, meta, ti, u[i], v[i], mode)
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = r, g, b, a
+    return out

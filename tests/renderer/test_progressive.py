@@ -1,0 +1,178 @@
+"""Progressive rendering: pass order, AA, background under AA, determinism, cancel."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import pytest
+from conftest import make_inputs, uv_sphere
+
+import renderer
+from renderer import config as C
+from renderer.aa import filter_weight, sample_offsets
+from renderer.background import background_image
+from renderer.inputs import Camera, Textures, background_row, light_row
+
+
+@pytest.fixture(scope="module")
+def scene():
+    p, n, uv, t = uv_sphere(64, 32)
+    return make_inputs(
+        p,
+        n,
+        uv,
+        t,
+        background=background_row(C.BG_GRADIENT, top=(0.0, 0.2, 0.8), bottom=(0.8, 0.2, 0.0)),
+        lights=[
+            light_row(C.LIGHT_DIRECTIONAL, vector=(-1, -1, -1)),
+            light_row(C.LIGHT_AMBIENT, intensity=0.1),
+        ],
+    )
+
+
+def test_pass_order_preview_full_then_aa(scene):
+    frames = list(renderer.render_progressive(scene, 96, 64, 6, wave_seconds=0.0))
+    names = [f.pass_name for f in frames]
+    assert names[0] == "preview" and names[1] == "full" and set(names[2:]) == {"aa"}
+    assert [f.samples for f in frames[1:]] == list(range(1, 7))
+    assert frames[-1].final and not any(f.final for f in frames[:-1])
+    for f in frames:
+        assert f.rgb.shape == (64, 96, 3) and f.rgb.dtype == np.float32
+    assert set(frames[-1].aovs) == {"depth", "normal", "shadow", "object_id"}
+    assert frames[-1].aovs["object_id"].dtype == np.int32
+
+
+def test_bit_identical_for_same_seed_whatever_the_waves(scene):
+    a = renderer.render(scene, 80, 60, 9)
+    frames = list(renderer.render_progressive(scene, 80, 60, 9, wave_seconds=0.0))
+    b = frames[-1]
+    assert a.rgb.tobytes() == b.rgb.tobytes() and a.alpha.tobytes() == b.alpha.tobytes()
+    c = renderer.render(scene, 80, 60, 9)
+    assert a.rgb.tobytes() == c.rgb.tobytes()
+
+
+def test_seed_changes_the_pattern(scene):
+    from dataclasses import replace
+
+    a = renderer.render(scene, 80, 60, 4)
+    b = renderer.render(replace(scene, seed=7), 80, 60, 4)
+    assert a.rgb.tobytes() != b.rgb.tobytes()
+    assert not np.array_equal(sample_offsets(8, 8, 1, 0), sample_offsets(8, 8, 1, 7))
+
+
+def test_sample_offsets_are_in_the_pixel_and_stratified():
+    offs = np.stack([sample_offsets(16, 16, s) for s in range(1, 65)])
+    assert offs.min() >= -0.5 and offs.max() < 0.5
+    # Snapped to 1/256 pixel.
+    assert np.all(np.round(offs * 256) == offs * 256)
+    # Per pixel, 64 Halton samples land in every cell of a 4×4 grid.
+    cells = np.floor((offs[:, 3, 5] + 0.5) * 4).astype(int)
+    assert len({(a, b) for a, b in cells}) == 16
+
+
+def test_filters_weights():
+    assert (
+        filter_weight(C.FILTER_BOX, 0.49, -0.5) == 1.0 and filter_weight(C.FILTER_BOX, 0.5, 0) == 0
+    )
+    assert filter_weight(C.FILTER_TENT, 0.5, 0.0) == pytest.approx(0.5)
+    assert filter_weight(C.FILTER_TENT, 1.0, 0.0) == 0.0
+    g0, g1 = filter_weight(C.FILTER_GAUSSIAN, 0, 0), filter_weight(C.FILTER_GAUSSIAN, 1.0, 0)
+    assert g0 > g1 > 0 and filter_weight(C.FILTER_GAUSSIAN, 1.5, 0) == 0.0
+
+
+@pytest.mark.parametrize("filt", [C.FILTER_BOX, C.FILTER_TENT, C.FILTER_GAUSSIAN])
+def test_aa_edge_coverage_is_fractional(filt):
+    # A half-plane whose edge runs down the middle of pixel column 8 (ortho, exact).
+    cam = Camera(
+        position=(0, 0, 5), target=(0, 0, 0), up=(0, 1, 0), orthographic=True, ortho_height=2.0
+    )
+    x_edge = (8.5 / 16) * 2 - 1
+    pos = np.array([[x_edge, -3, 0], [3, -3, 0], [3, 3, 0], [x_edge, 3, 0]], np.float32)
+    inputs = make_inputs(
+        pos,
+        np.tile([[0, 0, 1]], (4, 1)),
+        np.zeros((4, 2)),
+        np.array([[0, 1, 2], [0, 2, 3]]),
+        camera=cam,
+        aa_filter=filt,
+    )
+    frame = renderer.render(inputs, 16, 16, 64)
+    col = frame.alpha[4:12, 8]
+    assert np.all(np.abs(col - 0.5) < 0.08)
+    assert np.all(frame.alpha[:, 10:] == 1.0) and np.all(frame.alpha[:, :6] == 0.0)
+
+
+def test_background_gradient_is_composited_under_aa(scene):
+    frame = renderer.render(scene, 64, 64, 16)
+    bg = background_image(scene.background, scene.textures, 64, 64)
+    empty = frame.alpha == 0
+    assert empty.sum() > 1000
+    # Fully background pixels equal the gradient (up to the jittered positions).
+    np.testing.assert_allclose(frame.rgb[empty], bg[empty], atol=0.8 / 64 + 1e-4)
+    # Edge pixels blend: never darker than both the object and the background.
+    edge = (frame.alpha > 0.2) & (frame.alpha < 0.8)
+    assert edge.sum() > 20
+    assert np.all(frame.rgb[edge].sum(-1) > 0.05)
+
+
+def test_background_image_fit_modes():
+    img = np.zeros((2, 4, 3), np.float32)
+    img[:, :2] = (1, 0, 0)
+    img[:, 2:] = (0, 0, 1)
+    tex = Textures.pack([img])
+    for fit, left in [(C.FIT_STRETCH, (1, 0, 0)), (C.FIT_FILL, (1, 0, 0)), (C.FIT_FIT, (1, 0, 0))]:
+        bg = background_row(C.BG_IMAGE, color=(0, 1, 0), tex_index=0, fit=fit)
+        out = background_image(bg, tex, 40, 40)
+        np.testing.assert_allclose(out[20, 2], left if fit != C.FIT_FIT else left, atol=1e-6)
+        if fit == C.FIT_FIT:  # letterboxed: the 2:1 image fills rows 10 … 29
+            np.testing.assert_allclose(out[2, 20], (0, 1, 0))
+            np.testing.assert_allclose(out[20, 38], (0, 0, 1), atol=1e-6)
+        if fit == C.FIT_FILL:  # cropped: the middle column is the red/blue border
+            np.testing.assert_allclose(out[2, 2], (1, 0, 0), atol=1e-6)
+    bg = background_row(C.BG_IMAGE, tex_index=0, fit=C.FIT_TILE)
+    out = background_image(bg, tex, 16, 4)
+    np.testing.assert_allclose(out[1, 0], (1, 0, 0))
+    np.testing.assert_allclose(out[1, 4], (1, 0, 0))
+    np.testing.assert_allclose(out[1, 7], (0, 0, 1))
+
+
+def test_cancel_before_start_yields_nothing(scene):
+    tok = renderer.CancelToken()
+    tok.cancel()
+    assert list(renderer.render_progressive(scene, 64, 64, 4, cancel=tok)) == []
+    assert renderer.render(scene, 64, 64, 4, cancel=tok) is None
+
+
+def test_cancel_from_another_thread_stops_quickly(scene):
+    tok = renderer.CancelToken()
+    seen = []
+
+    def consume():
+        for f in renderer.render_progressive(scene, 400, 400, 256, cancel=tok):
+            seen.append(f.pass_name)
+
+    th = threading.Thread(target=consume)
+    th.start()
+    time.sleep(0.3)
+    t0 = time.perf_counter()
+    tok.cancel()
+    th.join(5)
+    assert not th.is_alive()
+    assert time.perf_counter() - t0 < 0.5
+    assert "full" in seen and len(seen) < 256
+
+
+def test_two_renders_in_parallel_threads_agree(scene):
+    out = {}
+
+    def run(k):
+        out[k] = renderer.render(scene, 120, 90, 4).rgb
+
+    ths = [threading.Thread(target=run, args=(k,)) for k in range(3)]
+    for th in ths:
+        th.start()
+    for th in ths:
+        th.join()
+    assert out[0].tobytes() == out[1].tobytes() == out[2].tobytes()

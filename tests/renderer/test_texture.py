@@ -1,0 +1,64 @@
+"""Texture sampling against a NumPy oracle; sRGB encode/decode."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from oracles import bilinear
+
+from renderer import config as C
+from renderer.color import linear_to_srgb, srgb8_to_linear, srgb_to_linear, to_srgb8
+from renderer.inputs import Textures
+from renderer.texture import sample_many
+from renderer.transforms import uv_affine
+
+
+@pytest.mark.parametrize("channels", [1, 3, 4])
+@pytest.mark.parametrize("wrap", ["repeat", "clamp"])
+def test_bilinear_matches_numpy_oracle(channels, wrap):
+    rng = np.random.default_rng(channels)
+    img = rng.random((7, 11, channels), dtype=np.float32)
+    other = rng.random((3, 5, 3), dtype=np.float32)
+    tex = Textures.pack([other, img])  # index 1: exercises the offsets
+    u = rng.uniform(-2.5, 3.5, 5000)
+    v = rng.uniform(-2.5, 3.5, 5000)
+    mode = C.WRAP_REPEAT if wrap == "repeat" else C.WRAP_CLAMP
+    ours = sample_many(tex, 1, u, v, mode)
+    ref = bilinear(img, u, v, wrap)
+    if channels == 1:
+        ref = np.repeat(ref, 3, axis=1)
+    np.testing.assert_allclose(ours[:, :3], ref[:, :3], atol=1e-5)
+    if channels == 4:
+        np.testing.assert_allclose(ours[:, 3], ref[:, 3], atol=1e-5)
+    else:
+        assert np.all(ours[:, 3] == 1.0)
+
+
+def test_texel_centres_reproduce_texels_and_v_is_up():
+    img = np.arange(12, dtype=np.float32).reshape(3, 4, 1)
+    tex = Textures.pack([img])
+    # Texel (x=1, y=0) is the top row: v = 1 - 0.5/3.
+    out = sample_many(tex, 0, [1.5 / 4], [1 - 0.5 / 3], C.WRAP_CLAMP)
+    assert out[0, 0] == pytest.approx(img[0, 1, 0])
+    out = sample_many(tex, 0, [3.5 / 4], [0.5 / 3], C.WRAP_CLAMP)
+    assert out[0, 0] == pytest.approx(img[2, 3, 0])
+
+
+def test_uv_affine_scale_offset_rotation():
+    a = uv_affine((2.0, 3.0), (0.25, -0.5), 90.0)
+    u, v = 0.1, 0.2
+    uu = a[0] * u + a[1] * v + a[2]
+    vv = a[3] * u + a[4] * v + a[5]
+    # Scale → (0.2, 0.6), offset → (0.45, 0.1), rotate 90° about (0.5, 0.5) → (0.9, 0.45).
+    assert (uu, vv) == pytest.approx((0.9, 0.45), abs=1e-6)
+    assert uv_affine().tolist() == [1, 0, 0, 0, 1, 0]
+
+
+def test_srgb_round_trip_and_known_values():
+    x = np.linspace(0, 1, 1001, dtype=np.float32)
+    np.testing.assert_allclose(srgb_to_linear(linear_to_srgb(x)), x, atol=2e-6)
+    assert linear_to_srgb(np.float32(0.5)) == pytest.approx(0.735357, abs=1e-5)
+    assert srgb8_to_linear(np.array([0, 128, 255], np.uint8)).tolist() == pytest.approx(
+        [0.0, 0.215861, 1.0], abs=1e-5
+    )
+    assert to_srgb8(np.array([0.0, 0.5, 1.0, 2.0])).tolist() == [0, 188, 255, 255]
