@@ -145,7 +145,7 @@ def cmd_mesh_inspect(args) -> int:
     if args.json:
         print(json.dumps(stats, indent=2))
         return 0
-    lo, hi = stats["bounds"]
+    lo, hi = stats["bounds"]["min"], stats["bounds"]["max"]
     rows = [
         ("file", stats.get("source") or path),
         ("vertices", stats["vertex_count"]),

@@ -115,7 +115,9 @@ def _merge(parts: list[tuple[tuple, _WorldGeometry]]):
             np.concatenate([g.positions for g in geo]),
             np.concatenate([g.normals for g in geo]),
             np.concatenate([g.uvs for g in geo]),
-            np.concatenate([g.triangles + o for g, o in zip(geo, offsets, strict=True)]).astype(np.int32),
+            np.concatenate([g.triangles + o for g, o in zip(geo, offsets, strict=True)]).astype(
+                np.int32
+            ),
             np.concatenate([np.full(len(g.triangles), i, np.int32) for i, g in enumerate(geo)]),
         )
 
@@ -146,14 +148,13 @@ class _TextureTable:
         return _atlas.get(tuple(self.keys), build)
 
 
-def _with_path(err: CrystalStudioError, json_path: str) -> CrystalStudioError:
-    """Prefix a load error with the JSON path of the entry that referenced the file."""
-    err.message = f"{json_path}: {err.message}"
-    err.args = (err._format(),)
-    return err
+def _at(err: CrystalStudioError, scene: Scene, json_path: str) -> CrystalStudioError:
+    """Re-raise a file error as coming from the scene entry that referenced the file."""
+    detail = f"{err.source}: {err.message}" if err.source else err.message
+    return type(err)(detail, source=scene.source, location=json_path)
 
 
-def _material_rows(obj, mesh: Mesh, base_dir, table: _TextureTable, where: str):
+def _material_rows(obj, mesh: Mesh, scene: Scene, table: _TextureTable, where: str):
     mat = obj.material
     row, slots = default_material(
         mat.base_color, mat.ambient, mat.diffuse, mat.specular, mat.shininess
@@ -173,10 +174,10 @@ def _material_rows(obj, mesh: Mesh, base_dir, table: _TextureTable, where: str):
         else:
             continue
         try:
-            resolved = resolve_path(path, base_dir, what="texture", extra_dirs=extra)
+            resolved = resolve_path(path, scene.base_dir, what="texture", extra_dirs=extra)
             index = table.add(resolved, space)
         except CrystalStudioError as e:
-            raise _with_path(e, f"{where}.material.{field}") from None
+            raise _at(e, scene, f"{where}.material.{field}") from None
         slots[slot, 0] = index
         slots[slot, 1:7] = affine
         slots[slot, 7] = wrap
@@ -212,7 +213,7 @@ def _background(scene: Scene, table: _TextureTable) -> np.ndarray:
             path = resolve_path(bg.image.path, scene.base_dir, what="background image")
             index = table.add(path, "srgb")
         except CrystalStudioError as e:
-            raise _with_path(e, "image.background.image.path") from None
+            raise _at(e, scene, "image.background.image.path") from None
         return background_row(RC.BG_IMAGE, bg.color, tex_index=index, fit=_FIT[bg.image.fit])
     mode = RC.BG_GRADIENT if bg.mode == "gradient" else RC.BG_COLOR
     return background_row(mode, bg.color, bg.gradient.top, bg.gradient.bottom)
@@ -264,9 +265,9 @@ def compile_scene(scene: Scene) -> RenderInputs:
         try:
             mesh = load_mesh(spec, scene.base_dir)
         except CrystalStudioError as e:
-            raise _with_path(e, f"{where}.mesh") from None
+            raise _at(e, scene, f"{where}.mesh") from None
         parts.append(_world(mesh, obj.transform))
-        row, slot = _material_rows(obj, mesh, scene.base_dir, table, where)
+        row, slot = _material_rows(obj, mesh, scene, table, where)
         mats.append(row)
         slots.append(slot)
     positions, normals, uvs, triangles, tri_object = _merge(parts)

@@ -39,6 +39,9 @@ if os.environ.get("NUMBA_THREADING_LAYER", "default") == "default":
 
 #: Options every kernel is compiled with.
 JIT = dict(nogil=True, cache=True, error_model="numpy")
+#: Small helpers called per sample: inlined into the kernel at the Numba IR level
+#: (a call with array arguments costs reference-count updates per sample).
+INLINE = dict(JIT, inline="always")
 #: Shading kernels may reorder float maths (not nan/inf semantics): same binary, same bits.
 FAST = dict(JIT, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"})
 

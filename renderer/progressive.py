@@ -67,14 +67,6 @@ def _check(inputs, width, height, samples):
         raise ValueError(f"samples must be ≥ 1, got {samples}")
 
 
-def _aovs_from(p: _Pass, aovs: dict) -> dict:
-    covered = p.vbuf.sid >= 0
-    aovs["depth"] = p.vbuf.depth.copy()  # inf where nothing was hit
-    # Until shadow maps exist every covered sample is lit.
-    aovs["shadow"] = np.where(covered, np.float32(1.0), np.float32(np.nan)).astype(np.float32)
-    return aovs
-
-
 def render_progressive(
     inputs: RenderInputs,
     width: int,
@@ -133,13 +125,16 @@ def render_progressive(
     p.sample(0, seed, flag, aovs=aovs)
     if token.cancelled:
         return
-    _aovs_from(p, aovs)
+    aovs["depth"] = p.vbuf.depth  # eye depth at pixel centres, inf where nothing was hit
+    centre_alpha = aovs.pop("alpha")
     if samples == 1:  # no reconstruction filter: the image is the centre sample
-        rgb, alpha = p.color.copy(), (p.vbuf.sid >= 0).astype(np.float32)
+        rgb, alpha = p.color, centre_alpha
     else:
         acc = Accumulator(height, width, int(inputs.aa_filter))
         acc.add(p.color, p.vbuf.sid, None, flag)
         rgb, alpha = acc.resolve()
+        p.vbuf = VisibilityBuffer(height, width)  # the first one now belongs to the AOVs
+        p.color = np.empty_like(p.color)
     t_first = time.perf_counter() - t0
     yield Frame(rgb, alpha, aovs, "full", 1, samples, t_first * 1e3, final=samples == 1)
 

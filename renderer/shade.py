@@ -27,12 +27,13 @@ from .texture import sample_slot
 from .threads import parallel_for
 
 
-@njit(**C.JIT)
+@njit(**C.INLINE)
 def _norm3(x, y, z):
-    n = math.sqrt(x * x + y * y + z * z)
-    if n == 0.0:
+    n2 = x * x + y * y + z * z
+    if n2 == 0.0:
         return 0.0, 0.0, 0.0
-    return x / n, y / n, z / n
+    k = 1.0 / math.sqrt(n2)
+    return x * k, y * k, z * k
 
 
 @njit(**C.FAST)
@@ -70,6 +71,8 @@ def _shade(
     want_aov,
     aov_normal,
     aov_obj,
+    aov_shadow,
+    aov_alpha,
     cancel,
 ):
     height, width = sid.shape
@@ -99,6 +102,8 @@ def _shade(
                     aov_normal[y, x, 1] = 0.0
                     aov_normal[y, x, 2] = 0.0
                     aov_obj[y, x] = -1
+                    aov_shadow[y, x] = np.nan
+                    aov_alpha[y, x] = 0.0
                 continue
             # Original barycentrics from the screen triangle's.
             m1 = l1buf[y, x]
@@ -145,11 +150,11 @@ def _shade(
             o = tri_obj[t]
             ar, ag, ab = mats[o, C.MAT_BASE_R], mats[o, C.MAT_BASE_G], mats[o, C.MAT_BASE_B]
             if use_tex and slots[o, C.SLOT_DIFFUSE, 0] >= 0.0:
-                tr, tg, tb, _ = sample_slot(tex_data, tex_meta, slots[o, C.SLOT_DIFFUSE], u, v)
+                tr, tg, tb, _ = sample_slot(tex_data, tex_meta, slots, o, C.SLOT_DIFFUSE, u, v)
                 ar, ag, ab = ar * tr, ag * tg, ab * tb
             ks = mats[o, C.MAT_SPECULAR]
             if use_spec and slots[o, C.SLOT_SPECULAR, 0] >= 0.0:
-                sr, _, _, _ = sample_slot(tex_data, tex_meta, slots[o, C.SLOT_SPECULAR], u, v)
+                sr, _, _, _ = sample_slot(tex_data, tex_meta, slots, o, C.SLOT_SPECULAR, u, v)
                 ks *= sr
             ka = mats[o, C.MAT_AMBIENT]
             kd = mats[o, C.MAT_DIFFUSE]
@@ -190,6 +195,8 @@ def _shade(
             if want_aov:
                 aov_normal[y, x, 0], aov_normal[y, x, 1], aov_normal[y, x, 2] = nx, ny, nz
                 aov_obj[y, x] = o
+                aov_shadow[y, x] = 1.0  # until shadow maps: every covered sample is lit
+                aov_alpha[y, x] = 1.0
 
 
 def _spec_cutoffs(materials: np.ndarray) -> np.ndarray:
@@ -200,6 +207,7 @@ def _spec_cutoffs(materials: np.ndarray) -> np.ndarray:
 
 _DUMMY3 = np.zeros((1, 1, 3), np.float32)
 _DUMMYI = np.zeros((1, 1), np.int32)
+_DUMMYF = np.zeros((1, 1), np.float32)
 _NO_JITTER = np.zeros((1, 1, 2), np.float32)
 
 
@@ -231,7 +239,8 @@ def shade(
     full_size : (int, int), optional
         Full-resolution (width, height) for the background; defaults to ``out``'s.
     aovs : dict, optional
-        If given, receives ``normal`` (H×W×3) and ``object_id`` (H×W) arrays.
+        If given, receives ``normal`` (H×W×3), ``object_id``, ``shadow`` and
+        ``alpha`` (coverage of this sample, H×W) arrays.
     cancel : uint8 (1,), optional
         Cancel flag polled per row.
     """
@@ -245,6 +254,8 @@ def shade(
     if want:
         aovs["normal"] = np.empty((h, w, 3), np.float32)
         aovs["object_id"] = np.empty((h, w), np.int32)
+        aovs["shadow"] = np.empty((h, w), np.float32)
+        aovs["alpha"] = np.empty((h, w), np.float32)
     flag = np.zeros(1, np.uint8) if cancel is None else cancel
     parallel_for(
         _shade,
@@ -280,5 +291,7 @@ def shade(
         want,
         aovs["normal"] if want else _DUMMY3,
         aovs["object_id"] if want else _DUMMYI,
+        aovs["shadow"] if want else _DUMMYF,
+        aovs["alpha"] if want else _DUMMYF,
         flag,
     )

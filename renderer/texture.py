@@ -13,15 +13,19 @@ from numba import njit
 from . import config as C
 
 
-@njit(**C.JIT)
+@njit(**C.INLINE)
 def _wrap(i, n, mode):
+    # i is within one texel of [0, n): a compare replaces the (slow) integer modulo.
     if mode == C.WRAP_CLAMP:
         return min(max(i, 0), n - 1)
-    i = i % n
-    return i + n if i < 0 else i
+    if i < 0:
+        return i + n
+    if i >= n:
+        return i - n
+    return i
 
 
-@njit(**C.JIT)
+@njit(**C.INLINE)
 def _bilerp(data, off, w, c, x0, x1, y0, y1, fx, fy, k):
     # Lerp along x on rows y0 and y1, then along y.
     r0 = off + y0 * w * c + k
@@ -31,7 +35,7 @@ def _bilerp(data, off, w, c, x0, x1, y0, y1, fx, fy, k):
     return top * (1.0 - fy) + bot * fy
 
 
-@njit(**C.JIT)
+@njit(**C.INLINE)
 def sample_bilinear(data, meta, ti, u, v, mode):
     """Bilinear sample of texture ``ti`` at (u, v); returns (r, g, b, a).
 
@@ -64,12 +68,16 @@ def sample_bilinear(data, meta, ti, u, v, mode):
     return r, g, b, a
 
 
-@njit(**C.JIT)
-def sample_slot(data, meta, slot, u, v):
-    """Sample a material slot [tex, a, b, c, d, e, f, wrap] at the transformed UV."""
-    uu = slot[1] * u + slot[2] * v + slot[3]
-    vv = slot[4] * u + slot[5] * v + slot[6]
-    return sample_bilinear(data, meta, int(slot[0]), uu, vv, int(slot[7]))
+@njit(**C.INLINE)
+def sample_slot(data, meta, slots, o, k, u, v):
+    """Sample texture slot k of material o, [tex, a, b, c, d, e, f, wrap], at (u, v).
+
+    The slot is read by index (no array view: a view per sample costs
+    reference counting in the hot loop).
+    """
+    uu = slots[o, k, 1] * u + slots[o, k, 2] * v + slots[o, k, 3]
+    vv = slots[o, k, 4] * u + slots[o, k, 5] * v + slots[o, k, 6]
+    return sample_bilinear(data, meta, int(slots[o, k, 0]), uu, vv, int(slots[o, k, 7]))
 
 
 def sample_many(textures, ti: int, u, v, wrap: int = C.WRAP_REPEAT) -> np.ndarray:
@@ -79,7 +87,7 @@ def sample_many(textures, ti: int, u, v, wrap: int = C.WRAP_REPEAT) -> np.ndarra
     return _sample_many(textures.data, textures.meta, int(ti), u, v, int(wrap))
 
 
-@njit(**C.JIT)
+@njit(**C.INLINE)
 def _sample_many(data, meta, ti, u, v, mode):
     out = np.empty((u.size, 4), np.float32)
     for i in range(u.size):

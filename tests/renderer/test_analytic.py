@@ -6,12 +6,13 @@ import math
 
 import numpy as np
 import pytest
-from conftest import make_inputs, uv_sphere
-from oracles import camera_rays, ray_sphere
 
 import renderer
 from renderer import config as C
 from renderer.inputs import Camera, default_material, light_row
+
+from .conftest import make_inputs, uv_sphere
+from .oracles import camera_rays, ray_sphere
 
 W = H = 400
 

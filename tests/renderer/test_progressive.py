@@ -7,13 +7,14 @@ import time
 
 import numpy as np
 import pytest
-from conftest import make_inputs, uv_sphere
 
 import renderer
 from renderer import config as C
 from renderer.aa import filter_weight, sample_offsets
 from renderer.background import background_image
 from renderer.inputs import Camera, Textures, background_row, light_row
+
+from .conftest import make_inputs, uv_sphere
 
 
 @pytest.fixture(scope="module")

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import make_inputs
-from oracles import camera_rays
 
 import renderer
 from renderer.clip import setup_triangles
 from renderer.inputs import Camera, default_flags
 from renderer.raster import VisibilityBuffer, bin_triangles, rasterize
 from renderer.vertex import to_clip
+
+from .conftest import make_inputs
+from .oracles import camera_rays
 
 # Orthographic camera mapping world x, y ∈ [-1, 1] onto an N×N image exactly.
 N = 16

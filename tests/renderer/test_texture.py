@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from oracles import bilinear
 
 from renderer import config as C
 from renderer.color import linear_to_srgb, srgb8_to_linear, srgb_to_linear, to_srgb8
 from renderer.inputs import Textures
 from renderer.texture import sample_many
 from renderer.transforms import uv_affine
+
+from .oracles import bilinear
 
 
 @pytest.mark.parametrize("channels", [1, 3, 4])

@@ -1,0 +1,147 @@
+"""Frame time of the textured African head at 800×800, 1 sample, warm — ours vs VTK.
+
+Ours: ``renderer.render`` on the compiled scene (diffuse + specular map, one
+directional light, Blinn-Phong). Peer, measured in the same run: pyvista
+offscreen (VTK on Mesa llvmpipe through EGL) rendering the same mesh and
+diffuse texture with the same camera, *including* reading the image back.
+Goals (issue 2): ours ≤ 25 ms and ≤ 0.5× VTK.
+
+Usage: ``.venv/bin/python bench/bench_render.py [--size 800] [--repeat 30]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+import numpy as np
+from _common import HEAD_DIR, timeit
+
+import crystal_studio as cs
+import renderer
+from crystal_studio.compile import compile_scene
+from renderer.threads import N_THREADS
+
+
+def head_scene(size: int) -> cs.Scene:
+    return cs.load_scene(
+        {
+            "image": {"width": size, "height": size, "background": {"color": [0.1, 0.1, 0.12]}},
+            "camera": {
+                "position": [0.6, 0.3, 3.2],
+                "target": [0, 0, 0],
+                "up": [0, 1, 0],
+                "fov_y_deg": 40,
+                "near": 0.1,
+                "far": 100,
+            },
+            "lights": [
+                {"kind": "directional", "direction": [-0.4, -0.3, -1], "intensity": 1.0},
+                {"kind": "ambient", "intensity": 0.15},
+            ],
+            "objects": [
+                {
+                    "name": "head",
+                    "mesh": {"path": str(HEAD_DIR / "african_head.obj")},
+                    "material": {
+                        "base_color": [1, 1, 1],
+                        "diffuse": 0.9,
+                        "specular": 0.4,
+                        "shininess": 24,
+                        "texture": str(HEAD_DIR / "african_head_diffuse.tga"),
+                        "specular_map": str(HEAD_DIR / "african_head_spec.tga"),
+                    },
+                }
+            ],
+            "shading": {"antialiasing": {"samples": 1}},
+        }
+    )
+
+
+def vtk_frame_time(scene: cs.Scene, size: int, repeat: int):
+    import pyvista as pv
+
+    mesh = cs.load_mesh(scene.objects[0].mesh.path)
+    faces = np.column_stack([np.full(len(mesh.triangles), 3), mesh.triangles]).ravel()
+    poly = pv.PolyData(mesh.positions.astype(np.float64), faces)
+    poly.active_texture_coordinates = mesh.uvs
+    poly.point_data["Normals"] = mesh.normals
+    poly.point_data.active_normals_name = "Normals"
+    from PIL import Image
+
+    with Image.open(HEAD_DIR / "african_head_diffuse.tga") as im:
+        # VTK's texture origin is the bottom-left corner.
+        tex = pv.Texture(np.ascontiguousarray(np.asarray(im.convert("RGB"))[::-1]))
+    pl = pv.Plotter(off_screen=True, window_size=(size, size), lighting="none")
+    pl.add_mesh(poly, texture=tex, smooth_shading=True, specular=0.4, specular_power=24)
+    d = np.array(scene.lights[0].direction, float)
+    light = pv.Light(light_type="scene light")
+    light.positional = False
+    light.position = tuple(-d)
+    light.focal_point = (0, 0, 0)
+    pl.add_light(light)
+    c = scene.camera
+    pl.camera.position, pl.camera.focal_point, pl.camera.up = c.position, c.target, c.up
+    pl.camera.view_angle = c.fov_y_deg
+    pl.camera.clipping_range = (c.near, c.far)
+    pl.show(auto_close=False)
+    info = pl.ren_win.ReportCapabilities().splitlines()[:3]
+
+    def frame():
+        pl.render()
+        return pl.screenshot(return_img=True)
+
+    img = frame()
+    med, best = timeit(frame, repeat)
+    pl.close()
+    return med, best, img, info
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", type=int, default=800)
+    ap.add_argument("--repeat", type=int, default=30)
+    ap.add_argument("--save", help="write our image here (PNG)")
+    args = ap.parse_args(argv)
+    if not (HEAD_DIR / "african_head.obj").exists():
+        print(f"needs the test model in {HEAD_DIR}", file=sys.stderr)
+        return 1
+    renderer.warm_up()
+    scene = head_scene(args.size)
+    inputs = compile_scene(scene)
+    n = args.size
+
+    ours_med, ours_best = timeit(lambda: renderer.render(inputs, n, n, 1), args.repeat)
+    api_med, _ = timeit(lambda: cs.render(scene, samples=1), args.repeat)
+    frame = renderer.render(inputs, n, n, 1)
+    cov = (frame.aovs["object_id"] >= 0).mean()
+    print(f"machine: {os.cpu_count()} cores, renderer threads {N_THREADS}")
+    print(
+        f"scene: African head, {len(inputs.triangles)} triangles, {n}x{n}, 1 sample, "
+        f"coverage {cov:.1%}, diffuse + specular map"
+    )
+    print(f"ours  renderer.render       median {ours_med:7.2f} ms   best {ours_best:7.2f} ms")
+    print(f"ours  cs.render (+compile)  median {api_med:7.2f} ms")
+    if args.save:
+        from crystal_studio.images import save_image
+
+        save_image(args.save, frame.rgb)
+    try:
+        vtk_med, vtk_best, _, info = vtk_frame_time(scene, n, args.repeat)
+    except Exception as e:  # no VTK / no EGL: still report ours
+        print(f"VTK peer unavailable: {e.__class__.__name__}: {e}")
+        return 0
+    print(
+        f"VTK   render + read-back    median {vtk_med:7.2f} ms   best {vtk_best:7.2f} ms "
+        f"({'; '.join(s.strip() for s in info if s.strip())})"
+    )
+    print(
+        f"ratio ours / VTK (median)   {ours_med / vtk_med:6.2f}x   goal ≤ 0.5x; "
+        f"ours goal ≤ 25 ms: {'met' if ours_med <= 25 else 'NOT met'}"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

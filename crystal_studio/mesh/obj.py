@@ -1,0 +1,932 @@
+"""Wavefront OBJ reader.
+
+Two parsers produce the same intermediate data (:class:`_ObjData`):
+
+* a fast, vectorised one: lines are classified by their first bytes in NumPy, the
+  ``v`` / ``vt`` / ``vn`` blocks go to ``np.loadtxt`` in one call each, and face
+  lines that share a layout (corner count and ``v/vt/vn`` form) are parsed as one
+  rectangular integer block;
+* a slow per-line one, used when the fast one meets anything unusual. It is exact
+  about errors: it raises on the first bad line, naming it.
+
+The intermediate data is then triangulated (fan for convex polygons, ear clipping
+for concave ones), welded by (v, vt, vn) triple and given normals.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+import re
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import MeshError, SceneWarning
+from .model import Mesh, MtlMaterial
+from .mtl import read_mtl
+from .normals import vertex_normals
+
+# Statements that carry nothing a triangle mesh needs (free-form geometry, groups, ...).
+_IGNORED = frozenset(
+    "o g s l p vp mg cstype deg bmat step curv curv2 surf parm trim hole scrv sp end con "
+    "bevel c_interp d_interp lod usemap maplib shadow_obj trace_obj ctech stech call csh".split()
+)
+
+_K_SKIP, _K_V, _K_VT, _K_VN, _K_F, _K_SPECIAL = range(6)
+_WS = np.zeros(256, dtype=bool)
+_WS[[9, 10, 32]] = True
+_FACE_TO_SPACES = bytes.maketrans(b"/f", b"  ")
+
+
+class _Fallback(Exception):
+    """The fast parser met something it does not handle; re-read line by line."""
+
+
+@dataclass
+class _FaceGroup:
+    """Faces with the same corner count ``c``."""
+
+    face_ids: np.ndarray  # (n,) int64: index of each face in file order
+    corners: np.ndarray  # (n, c, 3) int64: zero-based v, vt, vn; -1 = absent
+
+
+@dataclass
+class _ObjData:
+    """What an OBJ file says, before triangulation and welding."""
+
+    positions: np.ndarray  # (Nv, 3) float64
+    texcoords: np.ndarray  # (Nt, 2) float64
+    normals: np.ndarray  # (Nn, 3) float64
+    groups: list[_FaceGroup]
+    face_count: int
+    face_material: np.ndarray  # (F,) int32 index into material_names, -1 = none
+    material_names: list[str] = field(default_factory=list)
+    mtllibs: list[list[str]] = field(default_factory=list)
+    unknown: dict[str, int] = field(default_factory=dict)  # keyword -> first line
+
+
+class _Statements:
+    """State shared by both parsers for the statements that are not geometry."""
+
+    def __init__(self, src: str):
+        self.src = src
+        self.material_names: list[str] = []
+        self._material_index: dict[str, int] = {}
+        self.current_material = -1
+        self.mtllibs: list[list[str]] = []
+        self.unknown: dict[str, int] = {}
+
+    def other(self, tokens: list[str], lineno: int) -> None:
+        """Handle a statement that is not v / vt / vn / f."""
+        kw = tokens[0]
+        if kw == "usemtl":
+            if len(tokens) < 2:
+                raise MeshError("usemtl: expected a material name", source=self.src,
+                                location=lineno)
+            name = " ".join(tokens[1:])
+            if name not in self._material_index:
+                self._material_index[name] = len(self.material_names)
+                self.material_names.append(name)
+            self.current_material = self._material_index[name]
+        elif kw == "mtllib":
+            if len(tokens) < 2:
+                raise MeshError("mtllib: expected a file name", source=self.src, location=lineno)
+            self.mtllibs.append(tokens[1:])
+        elif kw in _IGNORED:
+            pass
+        elif kw.isascii() and kw.replace("_", "").isalpha():
+            self.unknown.setdefault(kw, lineno)
+        else:
+            shown = kw if len(kw) <= 20 else kw[:20] + "..."
+            raise MeshError(
+                f"expected a statement keyword such as v, vt, vn or f, found '{shown}'",
+                source=self.src,
+                location=lineno,
+            )
+
+
+# --------------------------------------------------------------------------- slow path
+
+
+def _coords(tokens: list[str], need: int, take: int, src: str, lineno: int) -> list[float]:
+    """The first ``take`` numbers after the keyword (at least ``need``), all finite."""
+    values = tokens[1 : 1 + take]
+    if len(tokens) - 1 < need:
+        raise MeshError(
+            f"'{tokens[0]}' needs {need} numbers, found {len(tokens) - 1}",
+            source=src,
+            location=lineno,
+        )
+    out = []
+    for tok in values:
+        try:
+            x = float(tok)
+        except ValueError:
+            raise MeshError(f"'{tokens[0]}': expected a number, found '{tok}'", source=src,
+                            location=lineno) from None
+        if not math.isfinite(x):
+            raise MeshError(f"'{tokens[0]}': non-finite coordinate '{tok}'; expected a finite "
+                            "number", source=src, location=lineno)
+        out.append(x)
+    return out
+
+
+def _index(tok: str, count: int, what: str, corner: str, src: str, lineno: int) -> int:
+    """A 1-based (or negative, relative) OBJ index to a zero-based one."""
+    try:
+        i = int(tok)
+    except ValueError:
+        raise MeshError(f"bad face corner '{corner}': expected integer indices", source=src,
+                        location=lineno) from None
+    if 0 < i <= count:
+        return i - 1
+    if -count <= i < 0:
+        return count + i
+    expected = f"1..{count} or -{count}..-1" if count else f"no {what} defined yet"
+    raise MeshError(f"{what} index {i} out of range; expected {expected}", source=src,
+                    location=lineno)
+
+
+def _face(tokens: list[str], nv: int, nt: int, nn: int, src: str, lineno: int) -> list:
+    """Corners (v, vt, vn) of one ``f`` statement, zero-based, -1 where absent."""
+    if len(tokens) < 4:
+        raise MeshError(f"a face needs at least 3 corners, found {len(tokens) - 1}",
+                        source=src, location=lineno)
+    corners = []
+    for tok in tokens[1:]:
+        parts = tok.split("/")
+        if len(parts) > 3 or parts[0] == "" or (len(parts) > 1 and parts[-1] == ""):
+            raise MeshError(f"bad face corner '{tok}': expected v, v/vt, v//vn or v/vt/vn",
+                            source=src, location=lineno)
+        v = _index(parts[0], nv, "vertex", tok, src, lineno)
+        t = _index(parts[1], nt, "texture coordinate", tok, src, lineno) if (
+            len(parts) > 1 and parts[1]) else -1
+        n = _index(parts[2], nn, "normal", tok, src, lineno) if len(parts) > 2 else -1
+        corners.append((v, t, n))
+    return corners
+
+
+def _groups_from_lists(faces: list[list], face_ids: list[int]) -> list[_FaceGroup]:
+    """Group Python face lists by corner count."""
+    by_size: dict[int, tuple[list, list]] = {}
+    for fid, corners in zip(face_ids, faces, strict=True):
+        ids, cs = by_size.setdefault(len(corners), ([], []))
+        ids.append(fid)
+        cs.append(corners)
+    return [
+        _FaceGroup(np.asarray(ids, dtype=np.int64),
+                   np.asarray(cs, dtype=np.int64).reshape(len(ids), size, 3))
+        for size, (ids, cs) in sorted(by_size.items())
+    ]
+
+
+def _parse_slow(text: str, src: str) -> _ObjData:
+    """Parse line by line; raise MeshError on the first bad line."""
+    st = _Statements(src)
+    pos: list[list[float]] = []
+    tex: list[list[float]] = []
+    nrm: list[list[float]] = []
+    faces: list[list] = []
+    face_mat: list[int] = []
+    lines = text.split("\n")
+    i = 0
+    while i < len(lines):
+        lineno, line = i + 1, lines[i]
+        i += 1
+        # A trailing backslash continues the statement on the next line.
+        while line.rstrip().endswith("\\") and i < len(lines):
+            line = line.rstrip()[:-1] + " " + lines[i]
+            i += 1
+        tokens = line.split("#", 1)[0].split()
+        if not tokens:
+            continue
+        kw = tokens[0]
+        if kw == "v":
+            pos.append(_coords(tokens, 3, 3, src, lineno))
+        elif kw == "vt":
+            uv = _coords(tokens, 1, 2, src, lineno)
+            tex.append(uv if len(uv) == 2 else [uv[0], 0.0])
+        elif kw == "vn":
+            nrm.append(_coords(tokens, 3, 3, src, lineno))
+        elif kw == "f":
+            faces.append(_face(tokens, len(pos), len(tex), len(nrm), src, lineno))
+            face_mat.append(st.current_material)
+        else:
+            st.other(tokens, lineno)
+    return _ObjData(
+        positions=np.asarray(pos, dtype=np.float64).reshape(-1, 3),
+        texcoords=np.asarray(tex, dtype=np.float64).reshape(-1, 2),
+        normals=np.asarray(nrm, dtype=np.float64).reshape(-1, 3),
+        groups=_groups_from_lists(faces, list(range(len(faces)))),
+        face_count=len(faces),
+        face_material=np.asarray(face_mat, dtype=np.int32),
+        material_names=st.material_names,
+        mtllibs=st.mtllibs,
+        unknown=st.unknown,
+    )
+
+
+# --------------------------------------------------------------------------- fast path
+
+
+def _prefix_table() -> np.ndarray:
+    """Line kind by its first two bytes (c0 << 8 | c1); 6+ = "look at the third byte"."""
+    table = np.full(1 << 16, _K_SPECIAL, dtype=np.int8)
+    ws = (9, 10, 32)
+    table[ord("#") << 8 : (ord("#") + 1) << 8] = _K_SKIP
+    table[10 << 8 : 11 << 8] = _K_SKIP  # empty line
+    for w in ws:
+        table[ord("v") << 8 | w] = _K_V
+        table[ord("f") << 8 | w] = _K_F
+        for c in "ogslp":
+            table[ord(c) << 8 | w] = _K_SKIP
+    table[ord("v") << 8 | ord("t")] = 6 + _K_VT
+    table[ord("v") << 8 | ord("n")] = 6 + _K_VN
+    table[ord("v") << 8 | ord("p")] = 6 + _K_SKIP
+    return table
+
+
+_PREFIX = _prefix_table()
+
+
+def _classify(buf: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """The kind of every line, from its first (two or three) bytes."""
+    last = len(buf) - 1
+    code = buf[starts].astype(np.uint16) << 8
+    code |= buf[np.minimum(starts + 1, last)]
+    kind = _PREFIX[code]
+    # "vt", "vn", "vp" must be followed by white space to be those statements.
+    maybe = np.flatnonzero(kind >= 6)
+    ok = _WS[buf[np.minimum(starts[maybe] + 2, last)]]
+    kind[maybe] = np.where(ok, kind[maybe] - 6, _K_SPECIAL)
+    return kind
+
+
+def _gather(data: bytes, starts: np.ndarray, ends: np.ndarray, rows: np.ndarray) -> bytes:
+    """The text of lines ``rows`` (sorted line indices), newlines included."""
+    if len(rows) == 0:
+        return b""
+    # Consecutive lines form runs; copy each run with one slice.
+    brk = np.flatnonzero(np.diff(rows) != 1)
+    first = rows[np.concatenate(([0], brk + 1))]
+    last = rows[np.concatenate((brk, [len(rows) - 1]))]
+    a, b = starts[first].tolist(), (ends[last] + 1).tolist()
+    if len(a) == 1:
+        return data[a[0] : b[0]]
+    return b"".join([data[s:e] for s, e in zip(a, b, strict=True)])
+
+
+def _floats(text: bytes, nrows: int, ncols: int) -> np.ndarray:
+    """Columns 1..ncols of ``nrows`` lines such as ``v x y z``: finite float64."""
+    if nrows == 0:
+        return np.zeros((0, ncols))
+    try:
+        arr = np.loadtxt(io.BytesIO(text), dtype=np.float64, usecols=range(1, ncols + 1),
+                         ndmin=2, comments="#")
+    except ValueError:
+        raise _Fallback from None
+    if arr.shape != (nrows, ncols) or not np.isfinite(arr).all():
+        raise _Fallback
+    return arr
+
+
+def _layout(skeleton: bytes) -> list[int] | None:
+    """Slash count per corner of a face line's skeleton (``b"f / / /"``), or None."""
+    parts = skeleton.split(b" ")
+    if parts[0] != b"f" or len(parts) < 4:
+        return None
+    if any(p not in (b"", b"/", b"//") for p in parts[1:]):
+        return None
+    return [len(p) for p in parts[1:]]
+
+
+def _rows_of(before: np.ndarray, sel) -> np.ndarray:
+    """``before`` for the face lines ``sel`` (it may be one row for all)."""
+    return before if len(before) == 1 else before[sel]
+
+
+def _face_block(text: bytes, layout: list[int], before: np.ndarray, markers: bool):
+    """Parse face lines that share ``layout`` in one go.
+
+    ``before`` (n or 1, 3) holds the v / vt / vn counts defined before each line.
+    With ``markers``, a vt of 0 on a v/vt/vn corner is the empty vt of "v//vn".
+    Returns the (n, c, 3) zero-based corners (-1 = absent) and the markers met.
+    """
+    c = len(layout)
+    ncols = sum(s + 1 for s in layout)
+    try:
+        arr = np.loadtxt(io.BytesIO(text.translate(_FACE_TO_SPACES)), dtype=np.int64, ndmin=2,
+                         comments=None)
+    except ValueError:
+        raise _Fallback from None
+    nrows = len(arr)
+    if arr.shape[1:] != (ncols,) or (len(before) != 1 and len(before) != nrows):
+        raise _Fallback
+    lim = before[:, None, :]  # (n or 1, 1, 3)
+    if all(s == 2 for s in layout):
+        raw = arr.reshape(nrows, c, 3)
+        present = None
+    else:
+        # Absent fields hold a placeholder 1 (valid wherever that kind was defined).
+        raw = np.ones((nrows, c, 3), dtype=np.int64)
+        present = np.zeros((c, 3), dtype=bool)
+        col = 0
+        for k, s in enumerate(layout):
+            raw[:, k, : s + 1] = arr[:, col : col + s + 1]
+            present[k, : s + 1] = True
+            col += s + 1
+    marker = None
+    if markers and 2 in layout:
+        marker = (raw[:, :, 1] == 0) & (np.asarray(layout) == 2)
+        raw[:, :, 1][marker] = 1
+    if before.min() >= 1 and raw.min() > 0 and (raw <= lim).all():
+        out = raw - 1  # the common case: positive indices, all in range
+    else:
+        valid = np.ones(raw.shape, dtype=bool) if present is None else np.broadcast_to(
+            present, raw.shape).copy()
+        if marker is not None:
+            valid[:, :, 1] &= ~marker
+        # 1-based -> i - 1; negative (relative) -> count so far + i.
+        out = np.where(raw > 0, raw - 1, raw + lim)
+        if (((raw == 0) | (out < 0) | (out >= lim)) & valid).any():
+            raise _Fallback
+    if present is not None:
+        out[:, ~present] = -1
+    if marker is None:
+        return out, 0
+    out[:, :, 1][marker] = -1
+    return out, int(marker.sum())
+
+
+_DIGITS = b"0123456789-"
+
+
+def _uniform_faces(text: bytes, nf: int, before: np.ndarray) -> np.ndarray | None:
+    """All face lines in one block when they share one layout; None otherwise."""
+    first = text[: text.find(b"\n") + 1]
+    n_dd = 0
+    if b"//" in first:
+        n_dd = text.count(b"//")
+        text = text.replace(b"//", b"/0/")
+        first = text[: text.find(b"\n") + 1]
+    # The skeleton of a line is what is left without digits and signs: "f / / /".
+    first_skeleton = first.translate(None, _DIGITS)
+    layout = _layout(first_skeleton[:-1])
+    if layout is None:
+        return None
+    # Cheap test first: equal skeletons mean equal byte counts of '/' and ' '.
+    if text.count(b" ") != first.count(b" ") * nf:
+        return None
+    skeleton = text.translate(None, _DIGITS)
+    if len(skeleton) != len(first_skeleton) * nf or skeleton != first_skeleton * nf:
+        return None
+    try:
+        corners, markers = _face_block(text, layout, before, n_dd > 0)
+    except _Fallback:
+        return None  # e.g. a later "v//vn" line: the general path sorts it out
+    return corners if markers == n_dd else None
+
+
+def _skeleton_groups(skeleton: bytes, nf: int, limit: int = 32):
+    """Group face lines by skeleton: ``{skeleton: line numbers}`` plus irregular lines.
+
+    Lines are first bucketed by skeleton length, then compared byte for byte with a
+    representative, all in NumPy. More than ``limit`` distinct skeletons: the rest
+    are returned as irregular.
+    """
+    buf = np.frombuffer(skeleton, dtype=np.uint8)
+    ends = np.flatnonzero(buf == 10)[:nf]
+    starts = np.concatenate(([0], ends[:-1] + 1))
+    length = ends - starts
+    groups: dict[bytes, np.ndarray] = {}
+    rest = np.arange(nf)
+    while len(rest) and len(groups) < limit:
+        r0 = rest[0]
+        rep = skeleton[starts[r0] : ends[r0]]
+        cand = rest[length[rest] == len(rep)]
+        if len(rep):
+            rows = buf[starts[cand][:, None] + np.arange(len(rep))]
+            cand = cand[(rows == np.frombuffer(rep, dtype=np.uint8)).all(axis=1)]
+        groups[rep] = cand
+        keep = np.ones(len(rest), dtype=bool)
+        keep[np.searchsorted(rest, cand)] = False
+        rest = rest[keep]
+    return groups, rest
+
+
+def _lines_text(text: bytes, sel: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> bytes:
+    """Lines ``sel`` of ``text`` (offsets ``starts`` / ``ends``), newlines included."""
+    if len(sel) == len(starts):
+        return text
+    return _gather(text, starts, ends, sel)
+
+
+def _mixed_faces(data, starts, ends, rows, before, src, text=None) -> list[_FaceGroup]:
+    """Face lines grouped by layout, each group vectorised; irregular lines one by one."""
+    nf = len(rows)
+    text = _gather(data, starts, ends, rows) if text is None else text
+    n_dd = text.count(b"//")
+    if n_dd:
+        text = text.replace(b"//", b"/0/")
+    skeleton = text.translate(None, _DIGITS)
+    if b"\t" in skeleton or b"  " in skeleton or b" \n" in skeleton:
+        # Odd spacing: one space between tokens, none at the end of a line.
+        text = re.sub(rb"[ \t]+", b" ", text).replace(b" \n", b"\n")
+        skeleton = text.translate(None, _DIGITS)
+    by_skeleton, odd = _skeleton_groups(skeleton, nf)
+    tbuf = np.frombuffer(text, dtype=np.uint8)
+    t_ends = np.flatnonzero(tbuf == 10)[:nf]
+    t_starts = np.concatenate(([0], t_ends[:-1] + 1))
+    groups: list[_FaceGroup] = []
+    markers = 0
+    odd_list = odd.tolist()
+    for sk, sel in by_skeleton.items():
+        layout = _layout(sk)
+        if layout is None:
+            odd_list.extend(sel.tolist())
+            continue
+        block = _lines_text(text, sel, t_starts, t_ends)
+        corners, m = _face_block(block, layout, _rows_of(before, sel), n_dd > 0)
+        markers += m
+        groups.append(_FaceGroup(sel, corners))
+    faces = []
+    odd_list.sort()
+    for i in odd_list:
+        # Irregular lines (comments, signs, ...) go through the per-line parser.
+        r = int(rows[i])
+        line = data[starts[r] : ends[r]]
+        n_dd -= line.count(b"//")
+        tokens = line.decode("utf-8").split("#", 1)[0].split()
+        nv, nt, nn = (int(x) for x in _rows_of(before, [i])[0])
+        try:
+            faces.append(_face(tokens, nv, nt, nn, src, r + 1))
+        except MeshError:
+            raise _Fallback from None
+    if markers != n_dd:
+        raise _Fallback  # a real 0 index somewhere: let the slow path report it
+    groups.extend(_groups_from_lists(faces, odd_list))
+    return groups
+
+
+def _parse_faces(data, starts, ends, rows, before, src) -> list[_FaceGroup]:
+    """All face lines ``rows`` (line indices); ``before`` as in :func:`_face_block`."""
+    text = _gather(data, starts, ends, rows)
+    corners = _uniform_faces(text, len(rows), before)
+    if corners is not None:
+        return [_FaceGroup(np.arange(len(rows)), corners)]
+    return _mixed_faces(data, starts, ends, rows, before, src, text)
+
+
+def _lines(data: bytes):
+    """The bytes as uint8 and the start / newline offsets of every line."""
+    buf = np.frombuffer(data, dtype=np.uint8)
+    ends = np.flatnonzero(buf == 10)
+    starts = np.empty_like(ends)
+    starts[0] = 0
+    starts[1:] = ends[:-1] + 1
+    return buf, starts, ends
+
+
+def _parse_fast(data: bytes, src: str) -> _ObjData:
+    """Vectorised parse; raises _Fallback on anything it does not handle."""
+    if b"\\\n" in data:
+        raise _Fallback  # line continuations
+    buf, starts, ends = _lines(data)
+    first_bytes = buf[starts]
+    if ((first_bytes == 32) | (first_bytes == 9)).any():
+        # Indented lines (rare): strip the indent, which keeps the line numbers.
+        data = re.sub(rb"(?m)^[ \t]+", b"", data)
+        buf, starts, ends = _lines(data)
+    kind = _classify(buf, starts)
+
+    st = _Statements(src)
+    mat_rows, mat_ids = [], []
+    for r in np.flatnonzero(kind == _K_SPECIAL).tolist():
+        tokens = data[starts[r] : ends[r]].decode("utf-8").split("#", 1)[0].split()
+        if not tokens:
+            continue
+        if tokens[0] in ("v", "vt", "vn", "f"):
+            raise _Fallback
+        try:
+            st.other(tokens, r + 1)
+        except MeshError:
+            raise _Fallback from None
+        if tokens[0] == "usemtl":
+            mat_rows.append(r)
+            mat_ids.append(st.current_material)
+
+    masks = [kind == k for k in (_K_V, _K_VT, _K_VN)]
+    rows = [np.flatnonzero(m) for m in masks]
+    positions = _floats(_gather(data, starts, ends, rows[0]), len(rows[0]), 3)
+    texcoords = _floats(_gather(data, starts, ends, rows[1]), len(rows[1]), 2)
+    normals = _floats(_gather(data, starts, ends, rows[2]), len(rows[2]), 3)
+
+    frows = np.flatnonzero(kind == _K_F)
+    groups: list[_FaceGroup] = []
+    face_mat = np.full(len(frows), -1, dtype=np.int32)
+    if len(frows):
+        # How many v / vt / vn were defined before each face line (for relative indices);
+        # one row for all when every vertex statement comes before the first face.
+        if all(len(r) == 0 or r[-1] < frows[0] for r in rows):
+            before = np.array([[len(r) for r in rows]], dtype=np.int64)
+        else:
+            before = np.stack([np.cumsum(m, dtype=np.int64)[frows] for m in masks], axis=1)
+        groups = _parse_faces(data, starts, ends, frows, before, src)
+        if mat_rows:
+            k = np.searchsorted(np.asarray(mat_rows), frows) - 1
+            face_mat = np.where(k >= 0, np.asarray(mat_ids, dtype=np.int32)[k], -1)
+    return _ObjData(
+        positions=positions,
+        texcoords=texcoords,
+        normals=normals,
+        groups=groups,
+        face_count=len(frows),
+        face_material=face_mat.astype(np.int32),
+        material_names=st.material_names,
+        mtllibs=st.mtllibs,
+        unknown=st.unknown,
+    )
+
+
+# --------------------------------------------------------------------------- triangulation
+
+
+def _newell(pts: np.ndarray) -> np.ndarray:
+    """Newell normal of polygons (..., c, 3): sum of (p_i - o) × (p_{i+1} - o) = 2·area·n."""
+    q = pts - pts.mean(axis=-2, keepdims=True)
+    return np.cross(q, np.roll(q, -1, axis=-2)).sum(axis=-2)
+
+
+def _turn(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """z of (b - a) × (p - a) for 2D points: > 0 when p is left of a → b."""
+    return (b[..., 0] - a[..., 0]) * (p[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (
+        p[..., 0] - a[..., 0])
+
+
+def _plane_coords(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Polygons (m, c, 3) in 2D coordinates of their best-fit (Newell) planes.
+
+    Returns (q (m, c, 2), eps (m,), flat (m,) bool: no plane, i.e. zero area). The
+    basis (u, w) has u × w = n, so counter-clockwise about n stays so in 2D.
+    """
+    normal = _newell(pts)
+    length = np.linalg.norm(normal, axis=-1)
+    flat = length == 0
+    nn = normal / np.where(flat, 1.0, length)[:, None]
+    axis = np.eye(3)[np.argmin(np.abs(nn), axis=-1)]
+    u = np.cross(axis, nn)
+    u /= np.maximum(np.linalg.norm(u, axis=-1), 1e-300)[:, None]
+    w = np.cross(nn, u)
+    q = np.stack([np.einsum("mck,mk->mc", pts, u), np.einsum("mck,mk->mc", pts, w)], axis=-1)
+    span = np.ptp(q, axis=1).max(axis=-1)
+    return q, 1e-12 * span * span, flat
+
+
+def _neighbours(alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Previous and next alive corner of every corner (cyclic), (m, c) each."""
+    m, c = alive.shape
+    i = np.arange(c)
+    prv = np.full((m, c), -1, dtype=np.int64)
+    nxt = np.full((m, c), -1, dtype=np.int64)
+    for d in range(1, c):
+        for out, j in ((nxt, (i + d) % c), (prv, (i - d) % c)):
+            hit = (out < 0) & alive[:, j]
+            out[hit] = np.broadcast_to(j, (m, c))[hit]
+    return prv, nxt
+
+
+def _ear_clip_many(pts: np.ndarray) -> np.ndarray:
+    """Ear clipping of m simple polygons (m, c, 3) at once, in their best-fit planes.
+
+    Each step clips, in every polygon, the most convex corner whose triangle holds
+    no other corner (on its edges counts, coincident corners don't); when none
+    qualifies (degenerate input) the most convex corner anyway. Triangles keep
+    the polygon's winding. Returns (m, c - 2, 3) corner numbers.
+    """
+    m, c, _ = pts.shape
+    q, eps, flat = _plane_coords(pts)
+    rows = np.arange(m)
+    alive = np.ones((m, c), dtype=bool)
+    out = np.empty((m, c - 2, 3), dtype=np.int64)
+    j = np.arange(c)
+    e = eps[:, None, None]
+    for step in range(c - 3):
+        prv, nxt = _neighbours(alive)
+        a, b, d = q[rows[:, None], prv], q, q[rows[:, None], nxt]  # (m, c, 2)
+        convex = _turn(a, b, d)
+        # Point j against the ear at corner i: tensors (m, i, j).
+        p, a4, b4, d4 = q[:, None], a[:, :, None], b[:, :, None], d[:, :, None]
+        inside = (_turn(a4, b4, p) >= -e) & (_turn(b4, d4, p) >= -e) & (_turn(d4, a4, p) >= -e)
+        other = alive[:, None, :] & (j != prv[:, :, None]) & (j != nxt[:, :, None])
+        other &= j[None, None, :] != j[None, :, None]
+        same = (p == a4).all(-1) | (p == b4).all(-1) | (p == d4).all(-1)
+        ear = alive & (convex > eps[:, None]) & ~(inside & other & ~same).any(axis=2)
+        k = np.where(ear.any(axis=1), np.argmax(np.where(ear, convex, -np.inf), axis=1),
+                     np.argmax(np.where(alive, convex, -np.inf), axis=1))
+        out[:, step] = np.stack([prv[rows, k], k, nxt[rows, k]], axis=1)
+        alive[rows, k] = False
+    out[:, c - 3] = np.nonzero(alive)[1].reshape(m, 3)
+    if flat.any():  # no plane to work in: keep the fan
+        out[flat] = np.stack([np.zeros(c - 2, np.int64), np.arange(1, c - 1),
+                              np.arange(2, c)], axis=1)
+    return out
+
+
+def _ear_clip(pts: np.ndarray) -> list[tuple[int, int, int]]:
+    """Ear clipping of one (large) polygon (c, 3); the same rules as _ear_clip_many."""
+    c = len(pts)
+    q, eps, flat = _plane_coords(pts[None])
+    q, eps = q[0], eps[0]
+    if flat[0]:
+        return [(0, i, i + 1) for i in range(1, c - 1)]
+    idx = list(range(c))
+    tris = []
+    while len(idx) > 3:
+        ring = np.asarray(idx)
+        prev, nxt = np.roll(ring, 1), np.roll(ring, -1)
+        convex = _turn(q[prev], q[ring], q[nxt])
+        k = int(np.argmax(convex))  # numerically stuck: the most convex corner anyway
+        for cand in np.argsort(-convex, kind="stable"):
+            if convex[cand] <= eps:
+                break
+            a, b, d = prev[cand], ring[cand], nxt[cand]
+            p = q[ring[(ring != a) & (ring != b) & (ring != d)]]
+            same = (p == q[a]).all(1) | (p == q[b]).all(1) | (p == q[d]).all(1)
+            inside = (_turn(q[a], q[b], p) >= -eps) & (_turn(q[b], q[d], p) >= -eps) & (
+                _turn(q[d], q[a], p) >= -eps) & ~same
+            if not inside.any():
+                k = int(cand)
+                break
+        tris.append((int(prev[k]), int(ring[k]), int(nxt[k])))
+        idx.pop(k)
+    tris.append((idx[0], idx[1], idx[2]))
+    return tris
+
+
+#: Polygons with more corners than this are ear-clipped one at a time.
+_MANY_LIMIT = 32
+
+
+def _triangulate(positions: np.ndarray, vidx: np.ndarray) -> np.ndarray:
+    """Triangles of n polygons with c corners each (c - 2 per polygon).
+
+    Parameters
+    ----------
+    positions : (Nv, 3) float64
+    vidx : (n, c) int64 position index of every corner.
+
+    Returns
+    -------
+    (n, c - 2, 3) int64
+        Corner numbers 0..c-1 of each triangle, winding kept: a fan from corner 0
+        for convex polygons, ear clipping for concave ones.
+    """
+    n, c = vidx.shape
+    fan = np.stack([np.zeros(c - 2, np.int64), np.arange(1, c - 1), np.arange(2, c)], axis=1)
+    if c == 3:
+        return np.broadcast_to(fan, (n, 1, 3))
+    p = positions[vidx]  # (n, c, 3)
+    x, y, z = p[..., 0], p[..., 1], p[..., 2]
+    xn, yn, zn = (np.roll(a, -1, axis=1) for a in (x, y, z))
+    # Newell normal: N = Σ ((y_i - y_j)(z_i + z_j), (z_i - z_j)(x_i + x_j), (x_i - x_j)(y_i + y_j)).
+    nx = ((y - yn) * (z + zn)).sum(1, keepdims=True)
+    ny = ((z - zn) * (x + xn)).sum(1, keepdims=True)
+    nz = ((x - xn) * (y + yn)).sum(1, keepdims=True)
+    ex, ey, ez = xn - x, yn - y, zn - z  # edge i: corner i -> i + 1
+    px, py, pz = (np.roll(a, 1, axis=1) for a in (ex, ey, ez))  # edge i - 1
+    # Convex when every corner turns the way the polygon winds: (e_{i-1} × e_i)·N >= 0
+    # (both sides scale like area², hence the tolerance relative to |N|²).
+    turn = (py * ez - pz * ey) * nx + (pz * ex - px * ez) * ny + (px * ey - py * ex) * nz
+    concave = np.flatnonzero((turn < -1e-9 * (nx * nx + ny * ny + nz * nz)).any(axis=1))
+    local = np.broadcast_to(fan, (n, c - 2, 3))
+    if len(concave):
+        local = local.copy()
+        if c <= _MANY_LIMIT:
+            chunk = max(1, 1_000_000 // (c * c))  # bounds the (m, c, c) temporaries
+            for s in range(0, len(concave), chunk):
+                f = concave[s : s + chunk]
+                local[f] = _ear_clip_many(p[f])
+        else:
+            for f in concave.tolist():
+                local[f] = _ear_clip(p[f])
+    return local
+
+
+# --------------------------------------------------------------------------- welding
+
+
+def _weld(corners: np.ndarray, nv: int, nt: int, nn: int):
+    """Unique (v, vt, vn) triples.
+
+    Returns the triple of each output vertex (three arrays) and, for every corner,
+    its output vertex. Output vertices are ordered by (v, vt, vn).
+    """
+    v, t, n = corners[:, 0], corners[:, 1], corners[:, 2]
+    # Common case: each v index always comes with the same vt and vn (tried on a
+    # sample first, which is enough to rule it out for most meshes with UV seams).
+    tv = np.full(nv, -2, dtype=np.int64)
+    nv_ = np.full(nv, -2, dtype=np.int64)
+    k = min(len(v), 1 << 16)
+    tv[v[:k]], nv_[v[:k]] = t[:k], n[:k]
+    same = (tv[v[:k]] == t[:k]).all() and (nv_[v[:k]] == n[:k]).all()
+    if same:
+        tv[v], nv_[v] = t, n
+    if same and (tv[v] == t).all() and (nv_[v] == n).all():
+        used = tv > -2
+        sel = np.flatnonzero(used)
+        remap = np.cumsum(used) - 1
+        return sel, tv[sel], nv_[sel], remap[v]
+    if nv * (nt + 1) * (nn + 1) < 2**62:
+        key = (v * (nt + 1) + (t + 1)) * (nn + 1) + (n + 1)
+        uniq, inv = np.unique(key, return_inverse=True)
+        rest, un = np.divmod(uniq, nn + 1)
+        uv_, ut = np.divmod(rest, nt + 1)
+        return uv_, ut - 1, un - 1, inv.reshape(-1)
+    uniq, inv = np.unique(corners, axis=0, return_inverse=True)
+    return uniq[:, 0], uniq[:, 1], uniq[:, 2], inv.reshape(-1)
+
+
+# --------------------------------------------------------------------------- materials
+
+
+def _materials(d: _ObjData, src: str) -> tuple[MtlMaterial, ...]:
+    """usemtl names in order of first use, then the libraries' other materials."""
+    base = Path(src).resolve().parent
+    library: dict[str, MtlMaterial] = {}
+    order: list[str] = []
+    loaded_any = False
+    for args in d.mtllibs:
+        names = [" ".join(args)] + (args if len(args) > 1 else [])
+        path = next((base / nm for nm in names if (base / nm).is_file()), None)
+        if path is None:
+            warnings.warn(f"{src}: material library '{' '.join(args)}' not found in {base}; "
+                          "its materials are ignored", SceneWarning, stacklevel=4)
+            continue
+        loaded_any = True
+        for m in read_mtl(path):
+            if m.name not in library:
+                library[m.name] = m
+                order.append(m.name)
+    missing = [nm for nm in d.material_names if nm not in library]
+    if missing and loaded_any:
+        warnings.warn(f"{src}: material(s) {', '.join(missing)} not found in the material "
+                      "libraries", SceneWarning, stacklevel=4)
+    names = list(d.material_names) + [nm for nm in order if nm not in d.material_names]
+    return tuple(library.get(nm) or MtlMaterial(name=nm) for nm in names)
+
+
+# --------------------------------------------------------------------------- assembly
+
+
+def _build(d: _ObjData, src: str) -> Mesh:
+    """Triangulate, weld and shade the parsed data into a Mesh."""
+    if d.face_count == 0:
+        raise MeshError("contains no faces", source=src)
+    if d.unknown:
+        listed = ", ".join(f"'{k}' (line {n})" for k, n in list(d.unknown.items())[:5])
+        warnings.warn(f"{src}: ignored unknown statement(s) {listed}", SceneWarning,
+                      stacklevel=3)
+    # Triangles go in file order: face f's c_f - 2 triangles start at tri_start[f].
+    sizes = np.zeros(d.face_count, dtype=np.int64)
+    for g in d.groups:
+        sizes[g.face_ids] = g.corners.shape[1]
+    per_face = sizes - 2
+    tri_start = np.cumsum(per_face) - per_face
+    single = len(d.groups) == 1 and d.groups[0].corners.shape[1] == 3
+    tri = None if single else np.empty((int(per_face.sum()), 3), dtype=np.int64)
+    chunks = []
+    offset = 0  # of the group's first corner in `corners`
+    for g in d.groups:
+        n, c, _ = g.corners.shape
+        chunks.append(g.corners.reshape(-1, 3))
+        if single:
+            break
+        local = _triangulate(d.positions, g.corners[:, :, 0])  # (n, c - 2, 3)
+        dest = tri_start[g.face_ids][:, None] + np.arange(c - 2)
+        tri[dest] = offset + (np.arange(n) * c)[:, None, None] + local
+        offset += n * c
+    corners = chunks[0] if len(chunks) == 1 else np.concatenate(chunks)
+    if single:
+        tri = np.arange(len(corners)).reshape(-1, 3)
+
+    nv, nt, nn = len(d.positions), len(d.texcoords), len(d.normals)
+    sel_v, sel_t, sel_n, vertex_of_corner = _weld(corners, nv, nt, nn)
+    triangles = vertex_of_corner[tri]
+    count = len(sel_v)
+
+    uvs = None
+    if (sel_t >= 0).any():
+        uvs = np.where((sel_t >= 0)[:, None], d.texcoords[np.maximum(sel_t, 0)], 0.0)
+
+    normals = np.zeros((count, 3))
+    have = sel_n >= 0
+    if have.any():
+        fn = d.normals[sel_n[have]]
+        length = np.linalg.norm(fn, axis=1)
+        ok = length > 0
+        rows = np.flatnonzero(have)[ok]
+        normals[rows] = fn[ok] / length[ok, None]
+        have[np.flatnonzero(have)[~ok]] = False
+    if not have.all():
+        # Smooth normals per OBJ position index, so UV seams do not crease the shading.
+        per_position = vertex_normals(d.positions, corners[tri, 0])
+        normals[~have] = per_position[sel_v[~have]]
+
+    materials = _materials(d, src)
+    # usemtl names come first in `materials`, in order of first use; none -> 0.
+    if (d.face_material > 0).any():
+        tri_mat = np.repeat(np.maximum(d.face_material, 0), per_face)
+    else:
+        tri_mat = np.zeros(len(tri), dtype=np.int32)
+
+    return Mesh(
+        positions=d.positions[sel_v],
+        normals=normals,
+        uvs=uvs,
+        triangles=triangles,
+        triangle_material=tri_mat,
+        materials=materials,
+        name=Path(src).stem,
+        source=src,
+        normals_from_file=bool(have.all()),
+    )
+
+
+# --------------------------------------------------------------------------- entry point
+
+
+def _line_of(data: bytes, offset: int) -> int:
+    return data.count(b"\n", 0, offset) + 1
+
+
+def _check_text(data: bytes, src: str) -> None:
+    """Reject binary data and invalid UTF-8, naming the line."""
+    nul = data.find(b"\x00")
+    if nul >= 0:
+        raise MeshError("binary data (NUL byte); expected a text OBJ file", source=src,
+                        location=_line_of(data, nul))
+    if not data.isascii():
+        try:
+            data.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise MeshError(f"invalid UTF-8 byte 0x{data[exc.start]:02x}; expected a text OBJ "
+                            "file", source=src, location=_line_of(data, exc.start)) from None
+
+
+def _normalize_text(data: bytes) -> bytes:
+    """Unix newlines and a final newline."""
+    if b"\r" in data:
+        data = data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
+    if not data.endswith(b"\n"):
+        data += b"\n"
+    return data
+
+
+def _parse_bytes(data: bytes, src: str = "<obj>", *, fast: bool = True) -> _ObjData:
+    """Parse OBJ bytes into the intermediate data (no triangulation).
+
+    ``fast=False`` forces the per-line parser (the tests compare the two).
+    """
+    _check_text(data, src)
+    data = _normalize_text(data)
+    if fast:
+        try:
+            return _parse_fast(data, src)
+        except _Fallback:
+            pass
+    return _parse_slow(data.decode("utf-8"), src)
+
+
+def read_obj(path: str | os.PathLike, *, fast: bool = True) -> Mesh:
+    """Read a Wavefront OBJ file into a welded triangle mesh.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.obj`` file. ``mtllib`` files resolve against its folder.
+    fast : bool
+        Use the vectorised parser (default). False forces the per-line parser.
+
+    Returns
+    -------
+    Mesh
+        Corners welded by (v, vt, vn) triple, polygons triangulated with their
+        winding kept, normals from the file (normalised) or computed (smooth,
+        area weighted, shared across UV seams).
+
+    Raises
+    ------
+    MeshError
+        When the file cannot be opened, is not text, has a malformed line (the
+        message names the line) or contains no faces.
+    """
+    src = os.fspath(path)
+    try:
+        data = Path(src).read_bytes()
+    except OSError as exc:
+        raise MeshError(f"cannot open: {exc.strerror or exc}", source=src) from None
+    return _build(_parse_bytes(data, src, fast=fast), src)
