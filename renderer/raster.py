@@ -14,6 +14,8 @@ edge a→b belongs to it when the edge is a left edge (dy < 0) or a top edge
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -62,6 +64,19 @@ def bin_triangles(tris) -> Bins:
 def _owns(dx, dy):
     # Top-left rule for an edge of a positive-area triangle (y down).
     return dy < 0.0 or (dy == 0.0 and dx > 0.0)
+
+
+@njit(**C.INLINE)
+def _span(a, r, lo, hi):
+    # Narrow [lo, hi] to the pixels x whose centre x + 0.5 can satisfy a (x + 0.5) + r >= 0,
+    # widened by one pixel against rounding (the exact test follows).
+    if a > 0.0:
+        lo = max(lo, math.floor(-r / a - 0.5) - 1.0)
+    elif a < 0.0:
+        hi = min(hi, math.ceil(r / -a - 0.5) + 1.0)
+    elif r < 0.0:
+        return 1.0, 0.0
+    return lo, hi
 
 
 @njit(**C.JIT)
@@ -113,8 +128,29 @@ def _raster(
             xb = min(box[s, 2], px1)
             ya = max(box[s, 1], py0)
             yb = min(box[s, 3], py1)
+            # Per row, only the x span where every edge can be ≥ 0 is tested: edge
+            # i is e = A_i sx + B_i sy + C_i, linear in sx; jitter moves a sample by
+            # at most half a pixel each way, hence the margin m.
+            j = 0.5 if use_jitter else 0.0
+            a0, b0 = by - cy, cx - bx
+            a1, b1 = cy - ay, ax - cx
+            a2, b2 = ay - by, bx - ax
+            m0 = (abs(a0) + abs(b0)) * j
+            m1 = (abs(a1) + abs(b1)) * j
+            m2 = (abs(a2) + abs(b2)) * j
             for y in range(ya, yb + 1):
-                for x in range(xa, xb + 1):
+                syc = y + 0.5
+                lo = float(xa)
+                hi = float(xb)
+                r0 = b0 * (syc - by) - a0 * bx + m0
+                r1 = b1 * (syc - cy) - a1 * cx + m1
+                r2 = b2 * (syc - ay) - a2 * ax + m2
+                lo, hi = _span(a0, r0, lo, hi)
+                lo, hi = _span(a1, r1, lo, hi)
+                lo, hi = _span(a2, r2, lo, hi)
+                if lo > hi:
+                    continue
+                for x in range(int(lo), int(hi) + 1):
                     sx = x + 0.5
                     sy = y + 0.5
                     if use_jitter:
@@ -134,15 +170,13 @@ def _raster(
                     q0 = e0 * w0
                     q1 = e1 * w1
                     q2 = e2 * w2
-                    qs = q0 + q1 + q2
-                    l1 = q1 / qs
-                    l2 = q2 / qs
-                    z = (q0 * d0 + q1 * d1 + q2 * d2) / qs
+                    inv = 1.0 / (q0 + q1 + q2)
+                    z = (q0 * d0 + q1 * d1 + q2 * d2) * inv
                     if z < zbuf[y, x] and z <= far:
                         zbuf[y, x] = z
                         sbuf[y, x] = s
-                        l1buf[y, x] = l1
-                        l2buf[y, x] = l2
+                        l1buf[y, x] = q1 * inv
+                        l2buf[y, x] = q2 * inv
 
 
 class VisibilityBuffer:
