@@ -14,6 +14,7 @@ import pytest
 from crystal_studio.errors import CrystalStudioError, MeshError
 from crystal_studio.mesh import Mesh, load_mesh, mesh_stats, read_obj
 from crystal_studio.mesh import obj as obj_module
+from crystal_studio.mesh import triangulate as triangulate_module
 from crystal_studio.mesh.mtl import read_mtl
 
 HEAD = Path("/work/shared/assets/african_head/african_head.obj")
@@ -712,8 +713,8 @@ def test_vectorised_and_single_ear_clipping_agree():
         ang = np.sort(rng.random((100, c)) * 2 * np.pi, axis=1)
         r = 0.3 + rng.random((100, c))
         pts = np.stack([r * np.cos(ang), r * np.sin(ang), 0.01 * rng.random((100, c))], -1)
-        many = obj_module._ear_clip_many(pts)
-        one = np.array([obj_module._ear_clip(p) for p in pts])
+        many = triangulate_module._ear_clip_many(pts)
+        one = np.array([triangulate_module._ear_clip(p) for p in pts])
         np.testing.assert_array_equal(many, one)
 
 
