@@ -106,6 +106,18 @@ def aov_path(output: str | os.PathLike, name: str) -> Path:
     return out.with_name(f"{out.stem}.{name}.npy")
 
 
+def _warm_up(quiet: bool) -> None:
+    """Load (or, on a fresh machine, compile) the renderer's kernels, saying so."""
+    import renderer
+
+    if not quiet:
+        sys.stderr.write("loading renderer kernels (the first run compiles them) …")
+        sys.stderr.flush()
+    seconds = renderer.warm_up()
+    if not quiet:
+        sys.stderr.write(f" {seconds:.1f} s\n")
+
+
 def cmd_render(args) -> int:
     from .api import load_scene, render_progressive
     from .images import WRITE_FORMATS, save_array, save_image
@@ -121,6 +133,7 @@ def cmd_render(args) -> int:
         raise CrystalStudioError("output folder does not exist", source=out.parent)
     scene = load_scene(args.scene)
     w, h = args.size if args.size else (None, None)
+    _warm_up(args.quiet)
     progress = _Progress(args.quiet)
     final = None
     for frame in render_progressive(scene, w, h, args.aa, preview=False):
@@ -195,6 +208,7 @@ def cmd_open(args) -> int:
     out_dir.mkdir(parents=True, exist_ok=True)
     name = Path(str(source)).stem if args.path else DEFAULT_PRESET
     out = out_dir / f"{name}.png"
+    _warm_up(False)
     t0 = time.perf_counter()
     frame = render(scene)
     save_image(out, frame.rgb)

@@ -3,9 +3,42 @@
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
+
+
+class AOVs(Mapping):
+    """The arbitrary output variables of a frame, computed on first access.
+
+    ``depth`` comes straight from the visibility buffer; ``normal``, ``shadow``
+    and ``object_id`` are computed together by ``compute`` the first time one
+    of them is read, so renders nobody inspects do not pay for them.
+    """
+
+    KEYS = ("depth", "normal", "shadow", "object_id")
+
+    def __init__(self, depth, compute: Callable[[], dict]):
+        self._values = {"depth": depth}
+        self._compute = compute
+        self._lock = threading.Lock()
+
+    def __getitem__(self, key):
+        if key not in self.KEYS:
+            raise KeyError(key)
+        if key not in self._values:
+            with self._lock:
+                if self._compute is not None:
+                    self._values.update(self._compute())
+                    self._compute = None
+        return self._values[key]
+
+    def __iter__(self):
+        return iter(self.KEYS)
+
+    def __len__(self) -> int:
+        return len(self.KEYS)
 
 
 @dataclass
@@ -18,11 +51,12 @@ class Frame:
         float32 H×W×3, linear radiance, background composited.
     alpha : numpy.ndarray
         float32 H×W coverage of geometry in [0, 1].
-    aovs : dict of str to numpy.ndarray
-        ``depth`` (float32 H×W eye-space distance along the forward axis, inf on
-        background), ``normal`` (float32 H×W×3 world shading normal, 0 on
-        background), ``shadow`` (float32 H×W, 1 = lit, NaN on background) and
-        ``object_id`` (int32 H×W, -1 on background). Taken at pixel centres.
+    aovs : mapping of str to numpy.ndarray
+        Empty for previews, else an :class:`AOVs`: ``depth`` (float32 H×W
+        eye-space distance along the forward axis, inf on background),
+        ``normal`` (float32 H×W×3 world shading normal, 0 on background),
+        ``shadow`` (float32 H×W, 1 = lit, NaN on background) and ``object_id``
+        (int32 H×W, -1 on background). Taken at pixel centres.
     pass_name : str
         ``"preview"`` (coarse, upsampled), ``"full"`` (one sample at pixel
         centres) or ``"aa"`` (accumulated anti-aliasing samples).
@@ -36,7 +70,7 @@ class Frame:
 
     rgb: np.ndarray
     alpha: np.ndarray
-    aovs: dict = field(default_factory=dict)
+    aovs: Mapping = field(default_factory=dict)
     pass_name: str = "full"
     samples: int = 1
     total_samples: int = 1

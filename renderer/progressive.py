@@ -18,10 +18,10 @@ import numpy as np
 from . import config as C
 from .aa import Accumulator, sample_offsets
 from .clip import setup_triangles
-from .frame import CancelToken, Frame
+from .frame import AOVs, CancelToken, Frame
 from .inputs import RenderInputs
 from .raster import VisibilityBuffer, bin_triangles, rasterize
-from .shade import shade
+from .shade import shade, surface_aovs
 from .vertex import to_clip
 
 
@@ -41,7 +41,7 @@ class _Pass:
         self.inputs = inputs
         self.width, self.height = width, height
 
-    def sample(self, s: int, seed: int, flag, aovs=None, bg_scale=(1.0, 1.0), full_size=None):
+    def sample(self, s: int, seed: int, flag, alpha=None, bg_scale=(1.0, 1.0), full_size=None):
         jitter = sample_offsets(self.width, self.height, s, seed)
         rasterize(self.tris, self.bins, self.vbuf, self.inputs.camera.far, jitter, flag)
         shade(
@@ -52,7 +52,7 @@ class _Pass:
             jitter=jitter,
             bg_scale=bg_scale,
             full_size=full_size,
-            aovs=aovs,
+            alpha=alpha,
             cancel=flag,
         )
         return jitter
@@ -121,12 +121,13 @@ def render_progressive(
 
     t0 = time.perf_counter()
     p = _Pass(inputs, width, height, aspect)
-    aovs: dict = {}
-    p.sample(0, seed, flag, aovs=aovs)
+    centre_alpha = np.empty((height, width), np.float32)
+    p.sample(0, seed, flag, alpha=centre_alpha)
     if token.cancelled:
         return
-    aovs["depth"] = p.vbuf.depth  # eye depth at pixel centres, inf where nothing was hit
-    centre_alpha = aovs.pop("alpha")
+    # Depth at pixel centres (inf where nothing was hit) now; the rest when first read.
+    vbuf, tris = p.vbuf, p.tris
+    aovs = AOVs(vbuf.depth, lambda: surface_aovs(vbuf, tris, inputs))
     if samples == 1:  # no reconstruction filter: the image is the centre sample
         rgb, alpha = p.color, centre_alpha
     else:

@@ -36,6 +36,63 @@ def _norm3(x, y, z):
     return x * k, y * k, z * k
 
 
+@njit(**C.INLINE)
+def _original_barycentrics(s, m1, m2, st_tri, st_bary):
+    # b = Σ_k λ_k B_k: the screen triangle's barycentrics mapped to the original's.
+    m0 = 1.0 - m1 - m2
+    b0 = m0 * st_bary[s, 0] + m1 * st_bary[s, 3] + m2 * st_bary[s, 6]
+    b1 = m0 * st_bary[s, 1] + m1 * st_bary[s, 4] + m2 * st_bary[s, 7]
+    b2 = m0 * st_bary[s, 2] + m1 * st_bary[s, 5] + m2 * st_bary[s, 8]
+    return st_tri[s], b0, b1, b2
+
+
+@njit(**C.INLINE)
+def surface(b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho):
+    """Position p, unit shading normal n and unit view vector v at a surface point.
+
+    n is turned to face the viewer (two-sided lighting): the geometric normal
+    g = (p1 - p0) × (p2 - p0) is flipped toward v, then n into g's hemisphere.
+    """
+    px = b0 * pos[i0, 0] + b1 * pos[i1, 0] + b2 * pos[i2, 0]
+    py = b0 * pos[i0, 1] + b1 * pos[i1, 1] + b2 * pos[i2, 1]
+    pz = b0 * pos[i0, 2] + b1 * pos[i1, 2] + b2 * pos[i2, 2]
+    nx, ny, nz = _norm3(
+        b0 * nrm[i0, 0] + b1 * nrm[i1, 0] + b2 * nrm[i2, 0],
+        b0 * nrm[i0, 1] + b1 * nrm[i1, 1] + b2 * nrm[i2, 1],
+        b0 * nrm[i0, 2] + b1 * nrm[i1, 2] + b2 * nrm[i2, 2],
+    )
+    e1x, e1y, e1z = pos[i1, 0] - pos[i0, 0], pos[i1, 1] - pos[i0, 1], pos[i1, 2] - pos[i0, 2]
+    e2x, e2y, e2z = pos[i2, 0] - pos[i0, 0], pos[i2, 1] - pos[i0, 1], pos[i2, 2] - pos[i0, 2]
+    gx, gy, gz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+    if ortho:
+        vx, vy, vz = -fwd[0], -fwd[1], -fwd[2]
+    else:
+        vx, vy, vz = _norm3(eye[0] - px, eye[1] - py, eye[2] - pz)
+    if gx * vx + gy * vy + gz * vz < 0.0:
+        gx, gy, gz = -gx, -gy, -gz
+    if nx * gx + ny * gy + nz * gz < 0.0:
+        nx, ny, nz = -nx, -ny, -nz
+    if nx == 0.0 and ny == 0.0 and nz == 0.0:
+        nx, ny, nz = _norm3(gx, gy, gz)
+    return px, py, pz, nx, ny, nz, vx, vy, vz
+
+
+@njit(**C.INLINE)
+def _spec_pow(x, s):
+    # x^s: whole exponents up to 1024 by binary exponentiation (several times faster
+    # than pow), others through pow.
+    if s == math.floor(s) and 0.0 <= s <= 1024.0:
+        n = int(s)
+        r = 1.0
+        while n > 0:
+            if n & 1:
+                r *= x
+            x *= x
+            n >>= 1
+        return r
+    return x**s
+
+
 @njit(**C.FAST)
 def _shade(
     start,
@@ -68,11 +125,8 @@ def _shade(
     full_h,
     spec_cut,
     out,
-    want_aov,
-    aov_normal,
-    aov_obj,
-    aov_shadow,
-    aov_alpha,
+    want_alpha,
+    alpha,
     cancel,
 ):
     height, width = sid.shape
@@ -97,56 +151,16 @@ def _shade(
                         bg, tex_data, tex_meta, sx * bg_scale_x, sy * bg_scale_y, full_w, full_h
                     )
                     out[y, x, 0], out[y, x, 1], out[y, x, 2] = r, g, b
-                if want_aov:
-                    aov_normal[y, x, 0] = 0.0
-                    aov_normal[y, x, 1] = 0.0
-                    aov_normal[y, x, 2] = 0.0
-                    aov_obj[y, x] = -1
-                    aov_shadow[y, x] = np.nan
-                    aov_alpha[y, x] = 0.0
+                if want_alpha:
+                    alpha[y, x] = 0.0
                 continue
-            # Original barycentrics from the screen triangle's.
-            m1 = l1buf[y, x]
-            m2 = l2buf[y, x]
-            m0 = 1.0 - m1 - m2
-            b0 = m0 * st_bary[s, 0] + m1 * st_bary[s, 3] + m2 * st_bary[s, 6]
-            b1 = m0 * st_bary[s, 1] + m1 * st_bary[s, 4] + m2 * st_bary[s, 7]
-            b2 = m0 * st_bary[s, 2] + m1 * st_bary[s, 5] + m2 * st_bary[s, 8]
-            t = st_tri[s]
+            t, b0, b1, b2 = _original_barycentrics(s, l1buf[y, x], l2buf[y, x], st_tri, st_bary)
             i0, i1, i2 = tris[t, 0], tris[t, 1], tris[t, 2]
-            px = b0 * pos[i0, 0] + b1 * pos[i1, 0] + b2 * pos[i2, 0]
-            py = b0 * pos[i0, 1] + b1 * pos[i1, 1] + b2 * pos[i2, 1]
-            pz = b0 * pos[i0, 2] + b1 * pos[i1, 2] + b2 * pos[i2, 2]
-            nx, ny, nz = _norm3(
-                b0 * nrm[i0, 0] + b1 * nrm[i1, 0] + b2 * nrm[i2, 0],
-                b0 * nrm[i0, 1] + b1 * nrm[i1, 1] + b2 * nrm[i2, 1],
-                b0 * nrm[i0, 2] + b1 * nrm[i1, 2] + b2 * nrm[i2, 2],
+            px, py, pz, nx, ny, nz, vx, vy, vz = surface(
+                b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho
             )
             u = b0 * uv[i0, 0] + b1 * uv[i1, 0] + b2 * uv[i2, 0]
             v = b0 * uv[i0, 1] + b1 * uv[i1, 1] + b2 * uv[i2, 1]
-            # Geometric normal g = (p1 - p0) × (p2 - p0).
-            e1x, e1y, e1z = (
-                pos[i1, 0] - pos[i0, 0],
-                pos[i1, 1] - pos[i0, 1],
-                pos[i1, 2] - pos[i0, 2],
-            )
-            e2x, e2y, e2z = (
-                pos[i2, 0] - pos[i0, 0],
-                pos[i2, 1] - pos[i0, 1],
-                pos[i2, 2] - pos[i0, 2],
-            )
-            gx, gy, gz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
-            if ortho:
-                vx, vy, vz = -fwd[0], -fwd[1], -fwd[2]
-            else:
-                vx, vy, vz = _norm3(eye[0] - px, eye[1] - py, eye[2] - pz)
-            # Two-sided: turn g toward the viewer, then n into g's hemisphere.
-            if gx * vx + gy * vy + gz * vz < 0.0:
-                gx, gy, gz = -gx, -gy, -gz
-            if nx * gx + ny * gy + nz * gz < 0.0:
-                nx, ny, nz = -nx, -ny, -nz
-            if nx == 0.0 and ny == 0.0 and nz == 0.0:
-                nx, ny, nz = _norm3(gx, gy, gz)
             o = tri_obj[t]
             ar, ag, ab = mats[o, C.MAT_BASE_R], mats[o, C.MAT_BASE_G], mats[o, C.MAT_BASE_B]
             if use_tex and slots[o, C.SLOT_DIFFUSE, 0] >= 0.0:
@@ -186,17 +200,14 @@ def _shade(
                 hx, hy, hz = _norm3(lx + vx, ly + vy, lz + vz)
                 ndh = nx * hx + ny * hy + nz * hz
                 # (n·h)^shininess, skipped where it is below SPEC_CUTOFF (invisible).
-                spec = ks * ndh**shin if (ks > 0.0 and ndh > spec_cut[o]) else 0.0
+                spec = ks * _spec_pow(ndh, shin) if (ks > 0.0 and ndh > spec_cut[o]) else 0.0
                 dif = kd * ndl
                 cr += att * lr * (dif * ar + spec)
                 cg += att * lg * (dif * ag + spec)
                 cb += att * lb * (dif * ab + spec)
             out[y, x, 0], out[y, x, 1], out[y, x, 2] = cr, cg, cb
-            if want_aov:
-                aov_normal[y, x, 0], aov_normal[y, x, 1], aov_normal[y, x, 2] = nx, ny, nz
-                aov_obj[y, x] = o
-                aov_shadow[y, x] = 1.0  # until shadow maps: every covered sample is lit
-                aov_alpha[y, x] = 1.0
+            if want_alpha:
+                alpha[y, x] = 1.0
 
 
 def _spec_cutoffs(materials: np.ndarray) -> np.ndarray:
@@ -205,10 +216,14 @@ def _spec_cutoffs(materials: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(C.SPEC_CUTOFF ** (1.0 / shin))
 
 
-_DUMMY3 = np.zeros((1, 1, 3), np.float32)
-_DUMMYI = np.zeros((1, 1), np.int32)
 _DUMMYF = np.zeros((1, 1), np.float32)
 _NO_JITTER = np.zeros((1, 1, 2), np.float32)
+
+
+def _view(camera):
+    eye = np.asarray(camera.position, np.float64)
+    fwd = np.asarray(camera.target, np.float64) - eye
+    return eye, fwd / np.linalg.norm(fwd)
 
 
 def shade(
@@ -220,7 +235,7 @@ def shade(
     jitter=None,
     bg_scale=(1.0, 1.0),
     full_size=None,
-    aovs=None,
+    alpha=None,
     cancel=None,
 ) -> None:
     """Shade every sample of a visibility buffer into ``out`` (float32 H×W×3).
@@ -238,24 +253,14 @@ def shade(
         Pixel scale to full resolution (preview passes).
     full_size : (int, int), optional
         Full-resolution (width, height) for the background; defaults to ``out``'s.
-    aovs : dict, optional
-        If given, receives ``normal`` (H×W×3), ``object_id``, ``shadow`` and
-        ``alpha`` (coverage of this sample, H×W) arrays.
+    alpha : float32 (H, W), optional
+        Receives the coverage of each sample (1 geometry, 0 background).
     cancel : uint8 (1,), optional
         Cancel flag polled per row.
     """
     h, w = vbuf.sid.shape
     fw, fh = full_size if full_size is not None else (w, h)
-    cam = inputs.camera
-    eye = np.asarray(cam.position, np.float64)
-    fwd = np.asarray(cam.target, np.float64) - eye
-    fwd /= np.linalg.norm(fwd)
-    want = aovs is not None
-    if want:
-        aovs["normal"] = np.empty((h, w, 3), np.float32)
-        aovs["object_id"] = np.empty((h, w), np.int32)
-        aovs["shadow"] = np.empty((h, w), np.float32)
-        aovs["alpha"] = np.empty((h, w), np.float32)
+    eye, fwd = _view(inputs.camera)
     flag = np.zeros(1, np.uint8) if cancel is None else cancel
     parallel_for(
         _shade,
@@ -283,15 +288,87 @@ def shade(
         inputs.background,
         eye,
         fwd,
-        bool(cam.orthographic),
+        bool(inputs.camera.orthographic),
         float(fw),
         float(fh),
         _spec_cutoffs(inputs.materials),
         out,
-        want,
-        aovs["normal"] if want else _DUMMY3,
-        aovs["object_id"] if want else _DUMMYI,
-        aovs["shadow"] if want else _DUMMYF,
-        aovs["alpha"] if want else _DUMMYF,
+        alpha is not None,
+        _DUMMYF if alpha is None else alpha,
         flag,
     )
+
+
+@njit(**C.JIT)
+def _surface_aovs(
+    start,
+    step,
+    sid,
+    l1buf,
+    l2buf,
+    st_tri,
+    st_bary,
+    tris,
+    pos,
+    nrm,
+    tri_obj,
+    eye,
+    fwd,
+    ortho,
+    normal,
+    obj,
+    shadow,
+):
+    for y in range(start, sid.shape[0], step):
+        for x in range(sid.shape[1]):
+            s = sid[y, x]
+            if s < 0:
+                normal[y, x, 0] = 0.0
+                normal[y, x, 1] = 0.0
+                normal[y, x, 2] = 0.0
+                obj[y, x] = -1
+                shadow[y, x] = np.nan
+                continue
+            t, b0, b1, b2 = _original_barycentrics(s, l1buf[y, x], l2buf[y, x], st_tri, st_bary)
+            _, _, _, nx, ny, nz, _, _, _ = surface(
+                b0, b1, b2, tris[t, 0], tris[t, 1], tris[t, 2], pos, nrm, eye, fwd, ortho
+            )
+            normal[y, x, 0], normal[y, x, 1], normal[y, x, 2] = nx, ny, nz
+            obj[y, x] = tri_obj[t]
+            shadow[y, x] = 1.0  # until shadow maps: every covered sample is lit
+
+
+def surface_aovs(vbuf, tris, inputs) -> dict:
+    """The per-pixel AOVs of a visibility buffer: ``normal``, ``object_id``, ``shadow``.
+
+    ``normal`` is the world-space shading normal the shading pass used (0 on
+    background), ``object_id`` the object index (-1 on background) and
+    ``shadow`` the light visibility (1 = lit, NaN on background).
+    """
+    h, w = vbuf.sid.shape
+    eye, fwd = _view(inputs.camera)
+    out = {
+        "normal": np.empty((h, w, 3), np.float32),
+        "object_id": np.empty((h, w), np.int32),
+        "shadow": np.empty((h, w), np.float32),
+    }
+    parallel_for(
+        _surface_aovs,
+        h,
+        vbuf.sid,
+        vbuf.l1,
+        vbuf.l2,
+        tris.tri,
+        tris.bary,
+        inputs.triangles,
+        inputs.positions,
+        inputs.normals,
+        inputs.tri_object,
+        eye,
+        fwd,
+        bool(inputs.camera.orthographic),
+        out["normal"],
+        out["object_id"],
+        out["shadow"],
+    )
+    return out
