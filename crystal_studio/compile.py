@@ -12,6 +12,7 @@ does not reload meshes, re-transform geometry or re-decode textures:
 
 from __future__ import annotations
 
+import os
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass
@@ -32,10 +33,11 @@ from .scene import Scene
 
 _FIT = {"stretch": RC.FIT_STRETCH, "fit": RC.FIT_FIT, "fill": RC.FIT_FILL, "tile": RC.FIT_TILE}
 _WRAP = {"repeat": RC.WRAP_REPEAT, "clamp": RC.WRAP_CLAMP}
+#: Material field, renderer slot, colour space, channels kept, MTL field.
 _SLOT_FIELDS = (
-    ("texture", RC.SLOT_DIFFUSE, "srgb", "diffuse_map"),
-    ("specular_map", RC.SLOT_SPECULAR, "linear", "specular_map"),
-    ("normal_map", RC.SLOT_NORMAL, "linear", "normal_map"),
+    ("texture", RC.SLOT_DIFFUSE, "srgb", None, "diffuse_map"),
+    ("specular_map", RC.SLOT_SPECULAR, "linear", 1, "specular_map"),  # red channel
+    ("normal_map", RC.SLOT_NORMAL, "linear", 3, "normal_map"),
 )
 
 
@@ -131,9 +133,13 @@ class _TextureTable:
         self.keys: list[tuple] = []
         self.arrays: list[np.ndarray] = []
 
-    def add(self, path, colorspace: str) -> int:
+    def add(self, path, colorspace: str, channels: int | None = None) -> int:
+        """Index of ``path`` in the atlas; ``channels=1`` keeps only the first channel."""
         arr = load_image(path, colorspace)
-        key = (str(path), colorspace, id(arr))
+        if channels is not None and arr.shape[2] > channels:
+            arr = np.ascontiguousarray(arr[:, :, :channels])
+        st = os.stat(path)
+        key = (str(path), st.st_mtime_ns, st.st_size, colorspace, arr.shape)
         if key in self.keys:
             return self.keys.index(key)
         self.keys.append(key)
@@ -162,7 +168,7 @@ def _material_rows(obj, mesh: Mesh, scene: Scene, table: _TextureTable, where: s
     row[RC.MAT_NORMAL_STRENGTH] = mat.normal_strength
     row[RC.MAT_NORMAL_GREEN] = 1.0 if mat.normal_map_convention == "opengl" else -1.0
     mtl = mesh.materials[0] if mesh.materials else None
-    for field, slot, space, mtl_field in _SLOT_FIELDS:
+    for field, slot, space, channels, mtl_field in _SLOT_FIELDS:
         ref = getattr(mat, field)
         if ref is not None:
             path, extra = ref.path, ()
@@ -175,7 +181,7 @@ def _material_rows(obj, mesh: Mesh, scene: Scene, table: _TextureTable, where: s
             continue
         try:
             resolved = resolve_path(path, scene.base_dir, what="texture", extra_dirs=extra)
-            index = table.add(resolved, space)
+            index = table.add(resolved, space, channels)
         except CrystalStudioError as e:
             raise _at(e, scene, f"{where}.material.{field}") from None
         slots[slot, 0] = index
