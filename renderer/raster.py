@@ -150,20 +150,32 @@ def _raster(
                 lo, hi = _span(a2, r2, lo, hi)
                 if lo > hi:
                     continue
-                for x in range(int(lo), int(hi) + 1):
-                    sx = x + 0.5
-                    sy = y + 0.5
+                # Edge functions at the first pixel centre of the span, stepped by a_i
+                # per pixel: e0 ∝ λ0 (edge 1→2), e1 ∝ λ1 (2→0), e2 ∝ λ2 (0→1). Every
+                # term is a multiple of 2^-16 far below 2^53, so the sums are exact and
+                # equal the direct formula (the fill rule's ties stay exact).
+                xs = int(lo)
+                sxc = xs + 0.5
+                f0 = b0 * (syc - by) + a0 * (sxc - bx)
+                f1 = b1 * (syc - cy) + a1 * (sxc - cx)
+                f2 = b2 * (syc - ay) + a2 * (sxc - ax)
+                for x in range(xs, int(hi) + 1):
+                    e0 = f0
+                    e1 = f1
+                    e2 = f2
+                    f0 += a0
+                    f1 += a1
+                    f2 += a2
                     if use_jitter:
-                        sx += jitter[y, x, 0]
-                        sy += jitter[y, x, 1]
-                    # Edge functions: e0 ∝ λ0 (edge 1→2), e1 ∝ λ1 (2→0), e2 ∝ λ2 (0→1).
-                    e0 = (cx - bx) * (sy - by) - (cy - by) * (sx - bx)
+                        jx = jitter[y, x, 0]
+                        jy = jitter[y, x, 1]
+                        e0 += a0 * jx + b0 * jy
+                        e1 += a1 * jx + b1 * jy
+                        e2 += a2 * jx + b2 * jy
                     if e0 < 0.0 or (e0 == 0.0 and not own0):
                         continue
-                    e1 = (ax - cx) * (sy - cy) - (ay - cy) * (sx - cx)
                     if e1 < 0.0 or (e1 == 0.0 and not own1):
                         continue
-                    e2 = (bx - ax) * (sy - ay) - (by - ay) * (sx - ax)
                     if e2 < 0.0 or (e2 == 0.0 and not own2):
                         continue
                     # Perspective-correct: weight screen barycentrics by 1/w.
