@@ -28,7 +28,7 @@ def load_scene(source) -> Scene:
     """
     if (
         isinstance(source, str)
-        and not os.path.exists(source)
+        and not os.path.isfile(source)
         and not source.endswith(".json")
         and os.sep not in source
     ):

@@ -103,24 +103,24 @@ def _world(mesh: Mesh, transform) -> tuple[tuple, _WorldGeometry]:
     return key, _geometry.get(key, build)
 
 
-def _merge(parts: list[tuple[tuple, _WorldGeometry]]):
-    key = tuple(k for k, _ in parts)
+def _merge(parts: list[tuple[int, tuple, _WorldGeometry]]):
+    """Concatenate (object index, key, geometry) parts; triangles keep their object index."""
+    key = tuple((i, k) for i, k, _ in parts)
 
     def build():
         stats["merged"] += 1
-        geo = [g for _, g in parts]
-        offsets = np.cumsum([0] + [len(g.positions) for g in geo[:-1]]) if geo else []
-        if not geo:
+        if not parts:
             z3, z2 = np.zeros((0, 3), np.float32), np.zeros((0, 2), np.float32)
             return z3, z3, z2, np.zeros((0, 3), np.int32), np.zeros(0, np.int32)
+        geo = [g for _, _, g in parts]
+        offsets = np.cumsum([0] + [len(g.positions) for g in geo[:-1]])
+        tris = [g.triangles + o for g, o in zip(geo, offsets, strict=True)]
         return (
             np.concatenate([g.positions for g in geo]),
             np.concatenate([g.normals for g in geo]),
             np.concatenate([g.uvs for g in geo]),
-            np.concatenate([g.triangles + o for g, o in zip(geo, offsets, strict=True)]).astype(
-                np.int32
-            ),
-            np.concatenate([np.full(len(g.triangles), i, np.int32) for i, g in enumerate(geo)]),
+            np.concatenate(tris).astype(np.int32),
+            np.concatenate([np.full(len(g.triangles), i, np.int32) for i, _, g in parts]),
         )
 
     return _merged.get(key, build)
@@ -264,7 +264,10 @@ def compile_scene(scene: Scene) -> RenderInputs:
     table = _TextureTable()
     parts, mats, slots = [], [], []
     for i, obj in enumerate(scene.objects):
-        if not obj.visible:
+        if not obj.visible:  # keeps its material row, so object ids stay indices into objects
+            row, slot = default_material()
+            mats.append(row)
+            slots.append(slot)
             continue
         where = f"objects[{i}]"
         spec = obj.mesh.model_dump(mode="json")
@@ -272,12 +275,17 @@ def compile_scene(scene: Scene) -> RenderInputs:
             mesh = load_mesh(spec, scene.base_dir)
         except CrystalStudioError as e:
             raise _at(e, scene, f"{where}.mesh") from None
-        parts.append(_world(mesh, obj.transform))
+        key, geometry = _world(mesh, obj.transform)
+        if not np.isfinite(geometry.positions).all():
+            raise SceneError("the transform puts vertices beyond float32 range; expected "
+                             "coordinates below about 1e38", source=scene.source,
+                             location=f"{where}.transform")
+        parts.append((i, key, geometry))
         row, slot = _material_rows(obj, mesh, scene, table, where)
         mats.append(row)
         slots.append(slot)
     positions, normals, uvs, triangles, tri_object = _merge(parts)
-    if not mats:  # nothing visible: one unused material keeps the arrays well-formed
+    if not mats:  # no objects: one unused material keeps the arrays well-formed
         row, slot = default_material()
         mats, slots = [row], [slot]
     background = _background(scene, table)

@@ -109,6 +109,8 @@ def load_image(path: str | os.PathLike, colorspace: str = "srgb") -> np.ndarray:
         raise ImageError(f"cannot decode image: {e}", source=p) from None
     if arr.ndim == 2:
         arr = arr[:, :, None]
+    if not np.isfinite(arr).all():
+        raise ImageError("image contains NaN or infinite values; expected finite pixels", source=p)
     arr = np.ascontiguousarray(arr, dtype=np.float32)
     arr.setflags(write=False)
     with _lock:

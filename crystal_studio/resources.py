@@ -66,7 +66,10 @@ def resolve_path(
             candidates.insert(0, Path.cwd() / p)
     for c in candidates:
         tried.append(c)
-        if c.is_file():
-            return c.resolve()
+        try:
+            if c.is_file():
+                return c.resolve()
+        except OSError as e:  # an unreadable folder on the way
+            raise ResourceError(f"{what} cannot be read: {e.strerror or e}", source=c) from None
     looked = ", ".join(str(t) for t in tried)
     raise ResourceError(f"{what} not found; looked in: {looked}", source=os.fspath(path))

@@ -173,6 +173,8 @@ def _setup_one(
                 b = a + 1 if a + 1 < n else 0
                 da = _plane(p, poly[a, 0], poly[a, 1], poly[a, 3], poly[a, 4], near, gx, gy)
                 db = _plane(p, poly[b, 0], poly[b, 1], poly[b, 3], poly[b, 4], near, gx, gy)
+                if m >= _MAXV - 1:  # cannot happen for a convex polygon; never overrun
+                    break
                 if da >= 0.0:
                     for c in range(8):
                         buf[m, c] = poly[a, c]

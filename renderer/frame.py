@@ -99,9 +99,10 @@ class CancelToken:
 
     def cancel(self) -> None:
         """Ask the render to stop."""
-        self.flag[0] = 1
+        # Event first: whoever sees the kernels' flag set also sees ``cancelled``.
         self._event.set()
+        self.flag[0] = 1
 
     @property
     def cancelled(self) -> bool:
-        return self._event.is_set()
+        return self._event.is_set() or bool(self.flag[0])

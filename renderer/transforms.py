@@ -35,8 +35,8 @@ def look_at(eye, target, up) -> np.ndarray:
     """
     eye = np.asarray(eye, dtype=np.float64)
     f = _unit(np.asarray(target, dtype=np.float64) - eye, "target - position")
-    r = np.cross(f, np.asarray(up, dtype=np.float64))
-    if np.linalg.norm(r) < 1e-12:  # up parallel to the view: pick any perpendicular
+    r = np.cross(f, _unit(np.asarray(up, dtype=np.float64), "up"))
+    if np.linalg.norm(r) < 1e-9:  # up parallel to the view: pick any perpendicular
         alt = np.array([0.0, 0.0, 1.0]) if abs(f[1]) > 0.9 else np.array([0.0, 1.0, 0.0])
         r = np.cross(f, alt)
     r = _unit(r, "right axis")

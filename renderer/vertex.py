@@ -11,7 +11,8 @@ def transform_points(points: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     """Apply a 4×4 affine matrix to (N, 3) points; returns float32 (N, 3)."""
     m = np.asarray(matrix, np.float64)
     p = np.asarray(points, np.float64)
-    return np.ascontiguousarray(p @ m[:3, :3].T + m[:3, 3], dtype=np.float32)
+    with np.errstate(over="ignore"):  # beyond float32 becomes inf; callers check
+        return np.ascontiguousarray(p @ m[:3, :3].T + m[:3, 3], dtype=np.float32)
 
 
 def transform_normals(normals: np.ndarray, matrix: np.ndarray) -> np.ndarray:

@@ -208,3 +208,29 @@ def test_two_objects_get_their_own_ids_and_materials():
     ys, xs = np.nonzero(oid == 0)
     d = frame.aovs["depth"][int(ys.mean()), int(xs.mean())]
     assert 3.1 < d < 3.35 and not math.isnan(d)
+
+
+def test_object_id_is_the_index_into_objects_even_with_hidden_objects():
+    objs = [
+        {"name": "hidden", "visible": False, "mesh": {"primitive": "cube"}},
+        {
+            "name": "ball",
+            "mesh": {"primitive": "uv_sphere"},
+            "material": {"base_color": [0, 1, 0], "specular": 0},
+        },
+    ]
+    frame = cs.render(load_scene(_scene(objects=objs)), width=32, height=32, samples=1)
+    assert set(np.unique(frame.aovs["object_id"])) == {-1, 1}
+    assert frame.rgb[16, 16, 1] > 0 and frame.rgb[16, 16, 0] == 0  # ball's own material
+
+
+def test_transform_beyond_float32_is_a_scene_error():
+    objs = [{"mesh": {"primitive": "cube"}, "transform": {"translate": [1e39, 0, 0]}}]
+    with pytest.raises(cs.SceneError, match=r"objects\[0\]\.transform"):
+        cs.render(load_scene(_scene(objects=objs)), width=8, height=8)
+
+
+def test_a_folder_named_like_a_preset_does_not_hide_it(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "crystal-sphere").mkdir()
+    assert cs.load_scene("crystal-sphere").objects

@@ -179,3 +179,11 @@ def test_tilted_plane_depth_and_uv_are_perspective_correct():
     np.testing.assert_allclose(frame.aovs["depth"][inside], depth_ref[inside], rtol=1e-4)
     u_ref = (hit[..., 0] + 3.0) / 6.0
     np.testing.assert_allclose(frame.rgb[..., 0][inside], u_ref[inside], atol=2e-3)
+
+
+def test_tiny_up_vector_is_a_direction_not_parallel():
+    from renderer.transforms import look_at
+
+    a = look_at((0, 0, 4), (0, 0, 0), (1e-13, 0, 0))
+    b = look_at((0, 0, 4), (0, 0, 0), (1, 0, 0))
+    np.testing.assert_allclose(a, b, atol=1e-12)

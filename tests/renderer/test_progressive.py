@@ -177,3 +177,11 @@ def test_two_renders_in_parallel_threads_agree(scene):
     for th in ths:
         th.join()
     assert out[0].tobytes() == out[1].tobytes() == out[2].tobytes()
+
+
+def test_flag_set_before_event_still_counts_as_cancelled(scene):
+    # The state a kernel can observe mid-cancel: the flag is set, the event not yet.
+    tok = renderer.CancelToken()
+    tok.flag[0] = 1
+    assert tok.cancelled
+    assert renderer.render(scene, 64, 64, 1, cancel=tok) is None
