@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import config as C
+from .transforms import look_at, orthographic, perspective
 
 
 @dataclass(frozen=True)
@@ -42,14 +43,10 @@ class Camera:
 
     def view(self) -> np.ndarray:
         """World-to-view matrix."""
-        from .transforms import look_at
-
         return look_at(self.position, self.target, self.up)
 
     def projection(self, aspect: float) -> np.ndarray:
         """View-to-clip matrix for an image of the given width / height."""
-        from .transforms import orthographic, perspective
-
         if self.orthographic:
             return orthographic(self.ortho_height, aspect, self.near, self.far)
         return perspective(self.fov_y_deg, aspect, self.near, self.far)

@@ -28,9 +28,8 @@ from .vertex import to_clip
 class _Pass:
     """Set-up geometry of one resolution: clipped, projected, binned triangles."""
 
-    def __init__(self, inputs: RenderInputs, width: int, height: int, aspect: float):
+    def __init__(self, inputs: RenderInputs, width: int, height: int, clip, depth):
         cam = inputs.camera
-        clip, depth = to_clip(inputs.positions, cam.view(), cam.projection(aspect))
         cull = bool(inputs.flags[C.FLAG_CULL_BACK])
         self.tris = setup_triangles(
             clip, depth, inputs.triangles, width, height, cam.near, cam.far, cull
@@ -102,13 +101,15 @@ def render_progressive(
     width, height, samples = int(width), int(height), int(samples)
     token = cancel if cancel is not None else CancelToken()
     flag = token.flag
-    aspect = width / height
     seed = int(inputs.seed)
+    # Clip coordinates depend on the aspect only, so the preview shares them.
+    cam = inputs.camera
+    clip, depth = to_clip(inputs.positions, cam.view(), cam.projection(width / height))
 
     if preview and width >= 2 * C.PREVIEW_SCALE and height >= 2 * C.PREVIEW_SCALE:
         t0 = time.perf_counter()
         pw, ph = width // C.PREVIEW_SCALE, height // C.PREVIEW_SCALE
-        pp = _Pass(inputs, pw, ph, aspect)
+        pp = _Pass(inputs, pw, ph, clip, depth)
         pp.sample(0, seed, flag, bg_scale=(width / pw, height / ph), full_size=(width, height))
         if token.cancelled:
             return
@@ -120,7 +121,7 @@ def render_progressive(
         yield Frame(rgb, alpha, {}, "preview", 0, samples, (time.perf_counter() - t0) * 1e3)
 
     t0 = time.perf_counter()
-    p = _Pass(inputs, width, height, aspect)
+    p = _Pass(inputs, width, height, clip, depth)
     centre_alpha = np.empty((height, width), np.float32)
     p.sample(0, seed, flag, alpha=centre_alpha)
     if token.cancelled:
