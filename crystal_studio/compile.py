@@ -71,6 +71,14 @@ _atlas = _LRU(8)
 stats = {"geometry": 0, "merged": 0, "atlas": 0}
 
 
+_stats_lock = threading.Lock()
+
+
+def _count(stage: str) -> None:
+    with _stats_lock:
+        stats[stage] += 1
+
+
 def clear_caches() -> None:
     """Forget every compiled stage."""
     for c in (_geometry, _merged, _atlas):
@@ -90,7 +98,7 @@ def _world(mesh: Mesh, transform) -> tuple[tuple, _WorldGeometry]:
     key = (mesh.content_hash, t)
 
     def build():
-        stats["geometry"] += 1
+        _count("geometry")
         m = model_matrix(*t)
         uvs = mesh.uvs if mesh.uvs is not None else np.zeros((len(mesh.positions), 2), np.float32)
         return _WorldGeometry(
@@ -108,7 +116,7 @@ def _merge(parts: list[tuple[int, tuple, _WorldGeometry]]):
     key = tuple((i, k) for i, k, _ in parts)
 
     def build():
-        stats["merged"] += 1
+        _count("merged")
         if not parts:
             z3, z2 = np.zeros((0, 3), np.float32), np.zeros((0, 2), np.float32)
             return z3, z3, z2, np.zeros((0, 3), np.int32), np.zeros(0, np.int32)
@@ -148,7 +156,7 @@ class _TextureTable:
 
     def pack(self) -> Textures:
         def build():
-            stats["atlas"] += 1
+            _count("atlas")
             return Textures.pack(self.arrays)
 
         return _atlas.get(tuple(self.keys), build)

@@ -57,13 +57,15 @@ class _Pass:
         return jitter
 
 
-def _check(inputs, width, height, samples):
+def _check(inputs, width, height, samples, wave_seconds):
     if not isinstance(inputs, RenderInputs):
         raise TypeError(f"expected RenderInputs, got {type(inputs).__name__}")
     if int(width) < 1 or int(height) < 1:
         raise ValueError(f"image size must be at least 1×1, got {width}×{height}")
     if int(samples) < 1:
         raise ValueError(f"samples must be ≥ 1, got {samples}")
+    if not wave_seconds >= 0.0:  # also rejects NaN
+        raise ValueError(f"wave_seconds must be ≥ 0, got {wave_seconds}")
 
 
 def render_progressive(
@@ -97,7 +99,7 @@ def render_progressive(
     Frame
         The last one has ``final=True`` (unless cancelled).
     """
-    _check(inputs, width, height, samples)
+    _check(inputs, width, height, samples, wave_seconds)
     width, height, samples = int(width), int(height), int(samples)
     token = cancel if cancel is not None else CancelToken()
     flag = token.flag

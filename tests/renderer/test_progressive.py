@@ -185,3 +185,11 @@ def test_flag_set_before_event_still_counts_as_cancelled(scene):
     tok.flag[0] = 1
     assert tok.cancelled
     assert renderer.render(scene, 64, 64, 1, cancel=tok) is None
+
+
+@pytest.mark.parametrize("bad", [dict(samples=0), dict(width=0), dict(wave_seconds=float("nan"))])
+def test_bad_arguments_are_rejected(scene, bad):
+    args = dict(width=8, height=8, samples=1) | bad
+    wave = args.pop("wave_seconds", 0.1)
+    with pytest.raises(ValueError):
+        list(renderer.render_progressive(scene, wave_seconds=wave, **args))
