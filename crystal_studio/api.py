@@ -33,9 +33,8 @@ def load_scene(source) -> Scene:
         and os.sep not in source
     ):
         if source in list_presets():
-            return _load_scene_file(preset_path(source)).with_origin(
-                preset_path(source).parent, source
-            )
+            path = preset_path(source)
+            return _load_scene_file(path).with_origin(path.parent, source)
         raise SceneError(
             f"no such file or preset; presets are {', '.join(list_presets())}", source=source
         )

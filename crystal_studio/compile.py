@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import os
 import threading
-from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +24,7 @@ from renderer.inputs import RenderInputs, Textures, background_row, default_mate
 from renderer.transforms import model_matrix, uv_affine
 from renderer.vertex import transform_normals, transform_points
 
+from .cache import LRUCache
 from .errors import CrystalStudioError, SceneError
 from .images import load_image
 from .mesh import Mesh, load_mesh
@@ -41,32 +41,9 @@ _SLOT_FIELDS = (
 )
 
 
-class _LRU:
-    """A small thread-safe least-recently-used cache."""
-
-    def __init__(self, size: int):
-        self.size, self._d, self._lock = size, OrderedDict(), threading.Lock()
-
-    def get(self, key, build):
-        with self._lock:
-            if key in self._d:
-                self._d.move_to_end(key)
-                return self._d[key]
-        value = build()
-        with self._lock:
-            self._d[key] = value
-            while len(self._d) > self.size:
-                self._d.popitem(last=False)
-        return value
-
-    def clear(self):
-        with self._lock:
-            self._d.clear()
-
-
-_geometry = _LRU(32)
-_merged = _LRU(8)
-_atlas = _LRU(8)
+_geometry = LRUCache(32)
+_merged = LRUCache(8)
+_atlas = LRUCache(8)
 #: Counts of cache misses per stage, for tests and the studio's log.
 stats = {"geometry": 0, "merged": 0, "atlas": 0}
 

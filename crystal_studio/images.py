@@ -7,9 +7,7 @@ data images (specular, normal maps) are kept as stored values in [0, 1].
 from __future__ import annotations
 
 import os
-import threading
 import warnings
-from collections import OrderedDict
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +16,7 @@ from PIL import Image, UnidentifiedImageError
 from renderer.color import srgb8_to_linear, srgb_to_linear, to_srgb8
 
 from .atomic import atomic_path
+from .cache import LRUCache
 from .errors import ImageError
 
 #: Refuse images with more pixels than this (decompression-bomb guard).
@@ -27,8 +26,7 @@ CACHE_SIZE = 32
 #: Output formats by suffix.
 WRITE_FORMATS = {".png": "PNG", ".tif": "TIFF", ".tiff": "TIFF", ".jpg": "JPEG", ".jpeg": "JPEG"}
 
-_cache: OrderedDict[tuple, np.ndarray] = OrderedDict()
-_lock = threading.Lock()
+_cache: LRUCache[np.ndarray] = LRUCache(CACHE_SIZE)
 
 
 def _decode(im: Image.Image, colorspace: str) -> np.ndarray:
@@ -81,11 +79,10 @@ def load_image(path: str | os.PathLike, colorspace: str = "srgb") -> np.ndarray:
     except OSError as e:
         raise ImageError(f"cannot open: {e.strerror or e}", source=p) from None
     key = (str(p.resolve()), st.st_mtime_ns, st.st_size, colorspace)
-    with _lock:
-        hit = _cache.get(key)
-        if hit is not None:
-            _cache.move_to_end(key)
-            return hit
+    return _cache.get(key, lambda: _read(p, colorspace))
+
+
+def _read(p: Path, colorspace: str) -> np.ndarray:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error", Image.DecompressionBombWarning)
@@ -113,10 +110,6 @@ def load_image(path: str | os.PathLike, colorspace: str = "srgb") -> np.ndarray:
         raise ImageError("image contains NaN or infinite values; expected finite pixels", source=p)
     arr = np.ascontiguousarray(arr, dtype=np.float32)
     arr.setflags(write=False)
-    with _lock:
-        _cache[key] = arr
-        while len(_cache) > CACHE_SIZE:
-            _cache.popitem(last=False)
     return arr
 
 
@@ -137,21 +130,23 @@ def save_image(path: str | os.PathLike, rgb: np.ndarray) -> Path:
             source=p,
         )
     im = Image.fromarray(to_srgb8(rgb), "RGB")
-    try:
-        with atomic_path(p) as tmp:
-            im.save(tmp, format=fmt)
-    except OSError as e:
-        raise ImageError(f"cannot write: {e.strerror or e}", source=p) from None
-    return p
+    return _write(p, lambda tmp: im.save(tmp, format=fmt))
 
 
 def save_array(path: str | os.PathLike, array: np.ndarray) -> Path:
     """Write a NumPy ``.npy`` file atomically."""
-    p = Path(path)
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as fh:  # a file object: np.save would add ".npy" to a name
+            np.save(fh, array, allow_pickle=False)
+
+    return _write(Path(path), write)
+
+
+def _write(p: Path, write) -> Path:
+    # write(tmp) fills a temp file beside p, which then replaces p; a failure leaves p intact.
     try:
         with atomic_path(p) as tmp:
-            with open(tmp, "wb") as fh:
-                np.save(fh, array)
+            write(tmp)
     except OSError as e:
         raise ImageError(f"cannot write: {e.strerror or e}", source=p) from None
     return p

@@ -21,7 +21,11 @@ import numpy as np
 from numba import njit
 
 from . import config as C
+from .frame import cancel_flag
 from .threads import parallel_for
+
+#: Passed to kernels in place of a jitter array when samples sit at pixel centres.
+NO_JITTER = np.zeros((1, 1, 2), np.float32)
 
 
 @njit(**C.JIT)
@@ -137,13 +141,13 @@ class Accumulator:
 
     def add(self, color, sid, jitter=None, cancel=None) -> None:
         """Add one sample per pixel (``color`` float32 H×W×3, ``sid`` its visibility)."""
-        flag = np.zeros(1, np.uint8) if cancel is None else cancel
+        flag = cancel_flag(cancel)
         parallel_for(
             _accumulate,
             color.shape[0],
             color,
             sid,
-            np.zeros((1, 1, 2), np.float32) if jitter is None else jitter,
+            NO_JITTER if jitter is None else jitter,
             jitter is not None,
             self.kind,
             self.rgb,

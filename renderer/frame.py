@@ -86,6 +86,13 @@ class Frame:
         return self.rgb.shape[1]
 
 
+def cancel_flag(cancel: CancelToken | np.ndarray | None) -> np.ndarray:
+    """The uint8 flag array kernels poll: a token's, a given array, or a fresh unset one."""
+    if cancel is None:
+        return np.zeros(1, np.uint8)
+    return cancel.flag if isinstance(cancel, CancelToken) else cancel
+
+
 class CancelToken:
     """Thread-safe cancel flag, checked between waves and inside long kernels.
 

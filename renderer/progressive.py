@@ -112,14 +112,22 @@ def render_progressive(
         t0 = time.perf_counter()
         pw, ph = width // C.PREVIEW_SCALE, height // C.PREVIEW_SCALE
         pp = _Pass(inputs, pw, ph, clip, depth)
-        pp.sample(0, seed, flag, bg_scale=(width / pw, height / ph), full_size=(width, height))
+        small_alpha = np.empty((ph, pw), np.float32)
+        pp.sample(
+            0,
+            seed,
+            flag,
+            alpha=small_alpha,
+            bg_scale=(width / pw, height / ph),
+            full_size=(width, height),
+        )
         if token.cancelled:
             return
         # Nearest-neighbour upsampling to the full size.
         iy = np.arange(height) * ph // height
         ix = np.arange(width) * pw // width
         rgb = pp.color[iy][:, ix]
-        alpha = (pp.vbuf.sid[iy][:, ix] >= 0).astype(np.float32)
+        alpha = small_alpha[iy][:, ix]
         yield Frame(rgb, alpha, {}, "preview", 0, samples, (time.perf_counter() - t0) * 1e3)
 
     t0 = time.perf_counter()

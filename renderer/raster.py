@@ -20,6 +20,8 @@ import numpy as np
 from numba import njit
 
 from . import config as C
+from .aa import NO_JITTER
+from .frame import cancel_flag
 from .threads import parallel_for
 
 
@@ -203,7 +205,6 @@ class VisibilityBuffer:
         self.l2 = np.empty((height, width), np.float32)
 
 
-_NO_JITTER = np.zeros((1, 1, 2), np.float32)
 
 
 def rasterize(tris, bins: Bins, vbuf: VisibilityBuffer, far: float, jitter=None, cancel=None):
@@ -222,7 +223,7 @@ def rasterize(tris, bins: Bins, vbuf: VisibilityBuffer, far: float, jitter=None,
     cancel : uint8 (1,), optional
         Stops the kernel between tiles when ``cancel[0]`` becomes non-zero.
     """
-    flag = np.zeros(1, np.uint8) if cancel is None else cancel
+    flag = cancel_flag(cancel)
     parallel_for(
         _raster,
         bins.tiles_x * bins.tiles_y,
@@ -237,7 +238,7 @@ def rasterize(tris, bins: Bins, vbuf: VisibilityBuffer, far: float, jitter=None,
         C.TILE,
         tris.width,
         tris.height,
-        _NO_JITTER if jitter is None else jitter,
+        NO_JITTER if jitter is None else jitter,
         jitter is not None,
         float(far),
         vbuf.depth,

@@ -22,7 +22,9 @@ import numpy as np
 from numba import njit
 
 from . import config as C
+from .aa import NO_JITTER
 from .background import background_at
+from .frame import cancel_flag
 from .texture import sample_slot
 from .threads import parallel_for
 
@@ -217,7 +219,6 @@ def _spec_cutoffs(materials: np.ndarray) -> np.ndarray:
 
 
 _DUMMYF = np.zeros((1, 1), np.float32)
-_NO_JITTER = np.zeros((1, 1, 2), np.float32)
 
 
 def _view(camera):
@@ -261,14 +262,14 @@ def shade(
     h, w = vbuf.sid.shape
     fw, fh = full_size if full_size is not None else (w, h)
     eye, fwd = _view(inputs.camera)
-    flag = np.zeros(1, np.uint8) if cancel is None else cancel
+    flag = cancel_flag(cancel)
     parallel_for(
         _shade,
         h,
         vbuf.sid,
         vbuf.l1,
         vbuf.l2,
-        _NO_JITTER if jitter is None else jitter,
+        NO_JITTER if jitter is None else jitter,
         jitter is not None,
         float(bg_scale[0]),
         float(bg_scale[1]),

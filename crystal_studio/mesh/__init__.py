@@ -8,11 +8,10 @@ from __future__ import annotations
 
 import json
 import os
-import threading
-from collections import OrderedDict
 from collections.abc import Mapping
 from pathlib import Path
 
+from ..cache import LRUCache
 from ..errors import MeshError
 from ..resources import resolve_path
 from .model import Mesh, MtlMaterial
@@ -39,28 +38,12 @@ SUPPORTED_SUFFIXES = (".obj",)
 #: How many meshes the in-process cache keeps (least recently used go first).
 CACHE_SIZE = 16
 
-_cache: OrderedDict[tuple, Mesh] = OrderedDict()
-_lock = threading.Lock()
+_cache: LRUCache[Mesh] = LRUCache(CACHE_SIZE)
 
 
 def clear_mesh_cache() -> None:
     """Forget every cached mesh."""
-    with _lock:
-        _cache.clear()
-
-
-def _cached(key: tuple, build) -> Mesh:
-    with _lock:
-        mesh = _cache.get(key)
-        if mesh is not None:
-            _cache.move_to_end(key)
-            return mesh
-    mesh = build()
-    with _lock:
-        _cache[key] = mesh
-        while len(_cache) > CACHE_SIZE:
-            _cache.popitem(last=False)
-    return mesh
+    _cache.clear()
 
 
 def _path_of(spec) -> str | os.PathLike:
@@ -111,7 +94,7 @@ def load_mesh(spec, base_dir: str | os.PathLike | None = None) -> Mesh:
                             source="mesh")
         canon = canonical_spec(spec)
         key = ("primitive", json.dumps(canon, sort_keys=True))
-        return _cached(key, lambda: make_primitive(canon))
+        return _cache.get(key, lambda: make_primitive(canon))
     if not isinstance(spec, (str, os.PathLike, Mapping)):
         raise MeshError(f"expected a mesh path, {{'path': ...}} or {{'primitive': ...}}, "
                         f"found {type(spec).__name__}", source="mesh")
@@ -129,4 +112,4 @@ def load_mesh(spec, base_dir: str | os.PathLike | None = None) -> Mesh:
     except OSError as exc:
         raise MeshError(f"cannot open: {exc.strerror or exc}", source=resolved) from None
     key = ("file", str(resolved), st.st_mtime_ns, st.st_size)
-    return _cached(key, lambda: read_obj(resolved))
+    return _cache.get(key, lambda: read_obj(resolved))
