@@ -26,13 +26,9 @@ def _wrap(i, n, mode):
 
 
 @njit(**C.INLINE)
-def _bilerp(data, off, w, c, x0, x1, y0, y1, fx, fy, k):
-    # Lerp along x on rows y0 and y1, then along y.
-    r0 = off + y0 * w * c + k
-    r1 = off + y1 * w * c + k
-    top = data[r0 + x0 * c] * (1.0 - fx) + data[r0 + x1 * c] * fx
-    bot = data[r1 + x0 * c] * (1.0 - fx) + data[r1 + x1 * c] * fx
-    return top * (1.0 - fy) + bot * fy
+def _tap(data, i00, i10, i01, i11, w00, w10, w01, w11, k):
+    # One channel: Σ weight · texel over the 2×2 footprint.
+    return w00 * data[i00 + k] + w10 * data[i10 + k] + w01 * data[i01 + k] + w11 * data[i11 + k]
 
 
 @njit(**C.INLINE)
@@ -59,12 +55,23 @@ def sample_bilinear(data, meta, ti, u, v, mode):
     x1 = _wrap(int(fx0) + 1, w, mode)
     y0 = _wrap(int(fy0), h, mode)
     y1 = _wrap(int(fy0) + 1, h, mode)
-    r = _bilerp(data, off, w, c, x0, x1, y0, y1, fx, fy, 0)
+    # Footprint addresses and bilinear weights once, for every channel (float32 maths
+    # on float32 texels).
+    i00 = off + (y0 * w + x0) * c
+    i10 = off + (y0 * w + x1) * c
+    i01 = off + (y1 * w + x0) * c
+    i11 = off + (y1 * w + x1) * c
+    gx = np.float32(fx)
+    gy = np.float32(fy)
+    hx = np.float32(1.0) - gx
+    hy = np.float32(1.0) - gy
+    w00, w10, w01, w11 = hx * hy, gx * hy, hx * gy, gx * gy
+    r = _tap(data, i00, i10, i01, i11, w00, w10, w01, w11, 0)
     if c < 3:
-        return r, r, r, 1.0
-    g = _bilerp(data, off, w, c, x0, x1, y0, y1, fx, fy, 1)
-    b = _bilerp(data, off, w, c, x0, x1, y0, y1, fx, fy, 2)
-    a = _bilerp(data, off, w, c, x0, x1, y0, y1, fx, fy, 3) if c == 4 else 1.0
+        return r, r, r, np.float32(1.0)
+    g = _tap(data, i00, i10, i01, i11, w00, w10, w01, w11, 1)
+    b = _tap(data, i00, i10, i01, i11, w00, w10, w01, w11, 2)
+    a = _tap(data, i00, i10, i01, i11, w00, w10, w01, w11, 3) if c == 4 else np.float32(1.0)
     return r, g, b, a
 
 
