@@ -28,20 +28,25 @@ from .frame import cancel_flag
 from .texture import sample_slot
 from .threads import parallel_for
 
+# Shading runs in float32 (the arrays' type): its divisions and square roots are about
+# a third cheaper than float64's. Constants are float32 too, or they would promote.
+_0 = np.float32(0.0)
+_1 = np.float32(1.0)
+
 
 @njit(**C.INLINE)
 def _norm3(x, y, z):
     n2 = x * x + y * y + z * z
-    if n2 == 0.0:
-        return 0.0, 0.0, 0.0
-    k = 1.0 / math.sqrt(n2)
+    if n2 == _0:
+        return _0, _0, _0
+    k = _1 / math.sqrt(n2)
     return x * k, y * k, z * k
 
 
 @njit(**C.INLINE)
 def _original_barycentrics(s, m1, m2, st_tri, st_bary):
     # b = Σ_k λ_k B_k: the screen triangle's barycentrics mapped to the original's.
-    m0 = 1.0 - m1 - m2
+    m0 = _1 - m1 - m2
     b0 = m0 * st_bary[s, 0] + m1 * st_bary[s, 3] + m2 * st_bary[s, 6]
     b1 = m0 * st_bary[s, 1] + m1 * st_bary[s, 4] + m2 * st_bary[s, 7]
     b2 = m0 * st_bary[s, 2] + m1 * st_bary[s, 5] + m2 * st_bary[s, 8]
@@ -85,7 +90,7 @@ def _spec_pow(x, s):
     # than pow), others through pow.
     if s == math.floor(s) and 0.0 <= s <= 1024.0:
         n = int(s)
-        r = 1.0
+        r = _1
         while n > 0:
             if n & 1:
                 r *= x
@@ -175,9 +180,9 @@ def _shade(
             ka = mats[o, C.MAT_AMBIENT]
             kd = mats[o, C.MAT_DIFFUSE]
             shin = mats[o, C.MAT_SHININESS]
-            cr = 0.0
-            cg = 0.0
-            cb = 0.0
+            cr = _0
+            cg = _0
+            cb = _0
             for li in range(lights.shape[0]):
                 kind = int(lights[li, 0])
                 lr, lg, lb = lights[li, 1], lights[li, 2], lights[li, 3]
@@ -188,21 +193,21 @@ def _shade(
                     continue
                 if kind == C.LIGHT_DIRECTIONAL:
                     lx, ly, lz = -lights[li, 4], -lights[li, 5], -lights[li, 6]
-                    att = 1.0
+                    att = _1
                 else:
                     dx, dy, dz = lights[li, 4] - px, lights[li, 5] - py, lights[li, 6] - pz
                     d2 = dx * dx + dy * dy + dz * dz
                     if d2 == 0.0:
                         continue
                     lx, ly, lz = _norm3(dx, dy, dz)
-                    att = 1.0 / d2 if lights[li, 7] != 0.0 else 1.0
+                    att = _1 / d2 if lights[li, 7] != 0.0 else _1
                 ndl = nx * lx + ny * ly + nz * lz
                 if ndl <= 0.0:
                     continue
                 hx, hy, hz = _norm3(lx + vx, ly + vy, lz + vz)
                 ndh = nx * hx + ny * hy + nz * hz
                 # (n·h)^shininess, skipped where it is below SPEC_CUTOFF (invisible).
-                spec = ks * _spec_pow(ndh, shin) if (ks > 0.0 and ndh > spec_cut[o]) else 0.0
+                spec = ks * _spec_pow(ndh, shin) if (ks > 0.0 and ndh > spec_cut[o]) else _0
                 dif = kd * ndl
                 cr += att * lr * (dif * ar + spec)
                 cg += att * lg * (dif * ag + spec)
@@ -215,7 +220,7 @@ def _shade(
 def _spec_cutoffs(materials: np.ndarray) -> np.ndarray:
     # n·h below c gives (n·h)^s < SPEC_CUTOFF: c = SPEC_CUTOFF^(1/s).
     shin = np.maximum(materials[:, C.MAT_SHININESS].astype(np.float64), 1e-6)
-    return np.ascontiguousarray(C.SPEC_CUTOFF ** (1.0 / shin))
+    return np.ascontiguousarray(C.SPEC_CUTOFF ** (1.0 / shin), dtype=np.float32)
 
 
 _DUMMYF = np.zeros((1, 1), np.float32)
@@ -224,7 +229,7 @@ _DUMMYF = np.zeros((1, 1), np.float32)
 def _view(camera):
     eye = np.asarray(camera.position, np.float64)
     fwd = np.asarray(camera.target, np.float64) - eye
-    return eye, fwd / np.linalg.norm(fwd)
+    return eye.astype(np.float32), (fwd / np.linalg.norm(fwd)).astype(np.float32)
 
 
 def shade(
