@@ -205,8 +205,6 @@ class VisibilityBuffer:
         self.l2 = np.empty((height, width), np.float32)
 
 
-
-
 def rasterize(tris, bins: Bins, vbuf: VisibilityBuffer, far: float, jitter=None, cancel=None):
     """Fill ``vbuf`` with the nearest screen triangle at each pixel's sample.
 

@@ -25,7 +25,7 @@ from . import config as C
 from .aa import NO_JITTER
 from .background import background_at
 from .frame import cancel_flag
-from .texture import sample_slot
+from .texture import fetch, same_footprint, slot_footprint
 from .threads import parallel_for
 
 # Shading runs in float32 (the arrays' type): its divisions and square roots are about
@@ -131,6 +131,7 @@ def _shade(
     full_w,
     full_h,
     spec_cut,
+    spec_shares,
     out,
     want_alpha,
     alpha,
@@ -170,12 +171,17 @@ def _shade(
             v = b0 * uv[i0, 1] + b1 * uv[i1, 1] + b2 * uv[i2, 1]
             o = tri_obj[t]
             ar, ag, ab = mats[o, C.MAT_BASE_R], mats[o, C.MAT_BASE_G], mats[o, C.MAT_BASE_B]
-            if use_tex and slots[o, C.SLOT_DIFFUSE, 0] >= 0.0:
-                tr, tg, tb, _ = sample_slot(tex_data, tex_meta, slots, o, C.SLOT_DIFFUSE, u, v)
+            has_tex = use_tex and slots[o, C.SLOT_DIFFUSE, 0] >= 0.0
+            fp = (0, 0, 0, 0, _0, _0, _0, _0)
+            if has_tex:
+                fp = slot_footprint(tex_meta, slots, o, C.SLOT_DIFFUSE, u, v)
+                tr, tg, tb, _ = fetch(tex_data, tex_meta, int(slots[o, C.SLOT_DIFFUSE, 0]), fp)
                 ar, ag, ab = ar * tr, ag * tg, ab * tb
             ks = mats[o, C.MAT_SPECULAR]
             if use_spec and slots[o, C.SLOT_SPECULAR, 0] >= 0.0:
-                sr, _, _, _ = sample_slot(tex_data, tex_meta, slots, o, C.SLOT_SPECULAR, u, v)
+                if not (has_tex and spec_shares[o]):  # else the diffuse footprint serves
+                    fp = slot_footprint(tex_meta, slots, o, C.SLOT_SPECULAR, u, v)
+                sr, _, _, _ = fetch(tex_data, tex_meta, int(slots[o, C.SLOT_SPECULAR, 0]), fp)
                 ks *= sr
             ka = mats[o, C.MAT_AMBIENT]
             kd = mats[o, C.MAT_DIFFUSE]
@@ -298,6 +304,7 @@ def shade(
         float(fw),
         float(fh),
         _spec_cutoffs(inputs.materials),
+        same_footprint(inputs.slots, inputs.textures.meta, C.SLOT_DIFFUSE, C.SLOT_SPECULAR),
         out,
         alpha is not None,
         _DUMMYF if alpha is None else alpha,

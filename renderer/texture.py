@@ -32,13 +32,12 @@ def _tap(data, i00, i10, i01, i11, w00, w10, w01, w11, k):
 
 
 @njit(**C.INLINE)
-def sample_bilinear(data, meta, ti, u, v, mode):
-    """Bilinear sample of texture ``ti`` at (u, v); returns (r, g, b, a).
+def footprint(w, h, u, v, mode):
+    """The 2×2 texel footprint of (u, v) in a w × h texture: texel (x, y) pairs and weights.
 
-    A one-channel texture returns its value in r, g and b with a = 1; a
-    three-channel one returns a = 1.
+    Returns (x0, x1, y0, y1, w00, w10, w01, w11) with w_ij the bilinear weight of
+    texel (x_i, y_j). It depends on the size only, so maps of one size share it.
     """
-    off, w, h, c = meta[ti, 0], meta[ti, 1], meta[ti, 2], meta[ti, 3]
     if mode == C.WRAP_REPEAT:
         u = u - np.floor(u)
         v = v - np.floor(v)
@@ -49,23 +48,35 @@ def sample_bilinear(data, meta, ti, u, v, mode):
     y = (1.0 - v) * h - 0.5
     fx0 = np.floor(x)
     fy0 = np.floor(y)
-    fx = x - fx0
-    fy = y - fy0
-    x0 = _wrap(int(fx0), w, mode)
-    x1 = _wrap(int(fx0) + 1, w, mode)
-    y0 = _wrap(int(fy0), h, mode)
-    y1 = _wrap(int(fy0) + 1, h, mode)
-    # Footprint addresses and bilinear weights once, for every channel (float32 maths
-    # on float32 texels).
+    gx = np.float32(x - fx0)
+    gy = np.float32(y - fy0)
+    hx = np.float32(1.0) - gx
+    hy = np.float32(1.0) - gy
+    return (
+        _wrap(int(fx0), w, mode),
+        _wrap(int(fx0) + 1, w, mode),
+        _wrap(int(fy0), h, mode),
+        _wrap(int(fy0) + 1, h, mode),
+        hx * hy,
+        gx * hy,
+        hx * gy,
+        gx * gy,
+    )
+
+
+@njit(**C.INLINE)
+def fetch(data, meta, ti, fp):
+    """Filter texture ``ti`` over footprint ``fp``; returns (r, g, b, a) as float32.
+
+    A one-channel texture returns its value in r, g and b with a = 1; a
+    three-channel one returns a = 1.
+    """
+    off, w, c = meta[ti, 0], meta[ti, 1], meta[ti, 3]
+    x0, x1, y0, y1, w00, w10, w01, w11 = fp
     i00 = off + (y0 * w + x0) * c
     i10 = off + (y0 * w + x1) * c
     i01 = off + (y1 * w + x0) * c
     i11 = off + (y1 * w + x1) * c
-    gx = np.float32(fx)
-    gy = np.float32(fy)
-    hx = np.float32(1.0) - gx
-    hy = np.float32(1.0) - gy
-    w00, w10, w01, w11 = hx * hy, gx * hy, hx * gy, gx * gy
     r = _tap(data, i00, i10, i01, i11, w00, w10, w01, w11, 0)
     if c < 3:
         return r, r, r, np.float32(1.0)
@@ -76,15 +87,34 @@ def sample_bilinear(data, meta, ti, u, v, mode):
 
 
 @njit(**C.INLINE)
-def sample_slot(data, meta, slots, o, k, u, v):
-    """Sample texture slot k of material o, [tex, a, b, c, d, e, f, wrap], at (u, v).
+def sample_bilinear(data, meta, ti, u, v, mode):
+    """Bilinear sample of texture ``ti`` at (u, v); returns (r, g, b, a) (see :func:`fetch`)."""
+    return fetch(data, meta, ti, footprint(meta[ti, 1], meta[ti, 2], u, v, mode))
+
+
+@njit(**C.INLINE)
+def slot_footprint(meta, slots, o, k, u, v):
+    """Footprint of slot k of material o, [tex, a, b, c, d, e, f, wrap], at (u, v).
 
     The slot is read by index (no array view: a view per sample costs
     reference counting in the hot loop).
     """
     uu = slots[o, k, 1] * u + slots[o, k, 2] * v + slots[o, k, 3]
     vv = slots[o, k, 4] * u + slots[o, k, 5] * v + slots[o, k, 6]
-    return sample_bilinear(data, meta, int(slots[o, k, 0]), uu, vv, int(slots[o, k, 7]))
+    ti = int(slots[o, k, 0])
+    return footprint(meta[ti, 1], meta[ti, 2], uu, vv, int(slots[o, k, 7]))
+
+
+def same_footprint(slots: np.ndarray, meta: np.ndarray, a: int, b: int) -> np.ndarray:
+    """Per material: do slots a and b use one UV transform, wrap and texture size?
+
+    Where they do, the shading pass filters both maps over one footprint.
+    """
+    ta, tb = slots[:, a, 0].astype(int), slots[:, b, 0].astype(int)
+    used = (ta >= 0) & (tb >= 0)
+    size = np.zeros(len(slots), bool)
+    size[used] = np.all(meta[ta[used], 1:3] == meta[tb[used], 1:3], axis=1)
+    return (used & size & np.all(slots[:, a, 1:] == slots[:, b, 1:], axis=1)).astype(np.int32)
 
 
 def sample_many(textures, ti: int, u, v, wrap: int = C.WRAP_REPEAT) -> np.ndarray:

@@ -63,3 +63,46 @@ def test_srgb_round_trip_and_known_values():
         [0.0, 0.215861, 1.0], abs=1e-5
     )
     assert to_srgb8(np.array([0.0, 0.5, 1.0, 2.0])).tolist() == [0, 188, 255, 255]
+
+
+def test_same_footprint_flags_slots_with_one_transform_and_size():
+    from renderer.inputs import default_material
+    from renderer.texture import same_footprint
+
+    tex = Textures.pack([np.zeros((4, 8, 3)), np.zeros((4, 8, 1)), np.zeros((8, 8, 1))])
+    rows = []
+    for spec_tex, spec_scale in [(1, 1.0), (2, 1.0), (1, 2.0), (-1, 1.0)]:
+        _, s = default_material()
+        s[C.SLOT_DIFFUSE, 0] = 0
+        s[C.SLOT_SPECULAR, 0] = spec_tex
+        s[C.SLOT_SPECULAR, 1] = spec_scale
+        rows.append(s)
+    flags = same_footprint(np.array(rows), tex.meta, C.SLOT_DIFFUSE, C.SLOT_SPECULAR)
+    assert flags.tolist() == [1, 0, 0, 0]  # same size and UVs; other size; other scale; none
+
+
+def test_shared_footprint_renders_like_separate_sampling(monkeypatch):
+    import renderer
+    import renderer.shade as shade_mod
+    from renderer.inputs import default_material, light_row
+
+    from .conftest import make_inputs, uv_sphere
+
+    rng = np.random.default_rng(5)
+    tex = Textures.pack([rng.random((16, 32, 3), np.float32), rng.random((16, 32, 1), np.float32)])
+    m, s = default_material(specular=1.0, shininess=20)
+    s[C.SLOT_DIFFUSE, 0], s[C.SLOT_SPECULAR, 0] = 0, 1
+    p, n, uv, t = uv_sphere(32, 16)
+    inputs = make_inputs(
+        p,
+        n,
+        uv,
+        t,
+        material=(m, s),
+        textures=tex,
+        lights=[light_row(C.LIGHT_DIRECTIONAL, vector=(-1, -1, -1))],
+    )
+    shared = renderer.render(inputs, 48, 48, 1).rgb
+    monkeypatch.setattr(shade_mod, "same_footprint", lambda *a: np.zeros(1, np.int32))
+    separate = renderer.render(inputs, 48, 48, 1).rgb
+    np.testing.assert_array_equal(shared, separate)
