@@ -45,8 +45,11 @@ def write_sphere_obj(path: Path, segments: int, rings: int, quads: bool = False)
 
     faces = []
     j = np.arange(s)
-    faces.append(np.stack([np.ones(s, int), t_id(0, j), v_id(1, j + 1), t_id(1, j + 1),
-                           v_id(1, j), t_id(1, j)], 1))
+    faces.append(
+        np.stack(
+            [np.ones(s, int), t_id(0, j), v_id(1, j + 1), t_id(1, j + 1), v_id(1, j), t_id(1, j)], 1
+        )
+    )
     i = np.arange(1, r - 1)[:, None]
     a, b, c, d = (i, j), (i, j + 1), (i + 1, j + 1), (i + 1, j)
     band = []
@@ -54,8 +57,19 @@ def write_sphere_obj(path: Path, segments: int, rings: int, quads: bool = False)
         ids = [x for p in corners for x in (v_id(*p), t_id(*p))]
         band.append(np.stack(np.broadcast_arrays(*ids), -1).reshape(-1, len(ids)))
     top = len(pos)
-    faces.append(np.stack([v_id(r - 1, j), t_id(r - 1, j), v_id(r - 1, j + 1),
-                           t_id(r - 1, j + 1), np.full(s, top), t_id(r, j)], 1))
+    faces.append(
+        np.stack(
+            [
+                v_id(r - 1, j),
+                t_id(r - 1, j),
+                v_id(r - 1, j + 1),
+                t_id(r - 1, j + 1),
+                np.full(s, top),
+                t_id(r, j),
+            ],
+            1,
+        )
+    )
 
     def lines(f):  # v/vt/vn with vn = v (one normal per position)
         n = f.shape[1] // 2
@@ -100,14 +114,19 @@ def main() -> None:
             size = path.stat().st_size / 1e6
             t, mesh = best_of(lambda p=path: read_obj(p), args.repeat)
             assert mesh.triangle_count == ntri
-            print(f"sphere OBJ, {label}: {ntri:,} triangles, {size:.1f} MB "
-                  f"(generated in {gen:.1f} s)")
-            print(f"  read_obj: {t:.2f} s best of {args.repeat} "
-                  f"({mesh.vertex_count:,} vertices, {size / t:.0f} MB/s)")
+            print(
+                f"sphere OBJ, {label}: {ntri:,} triangles, {size:.1f} MB (generated in {gen:.1f} s)"
+            )
+            print(
+                f"  read_obj: {t:.2f} s best of {args.repeat} "
+                f"({mesh.vertex_count:,} vertices, {size / t:.0f} MB/s)"
+            )
     if HEAD.is_file():
         t, mesh = best_of(lambda: read_obj(HEAD), max(args.repeat, 5))
-        print(f"read_obj african_head: {t * 1000:.1f} ms "
-              f"({mesh.vertex_count:,} vertices, {mesh.triangle_count:,} triangles)")
+        print(
+            f"read_obj african_head: {t * 1000:.1f} ms "
+            f"({mesh.vertex_count:,} vertices, {mesh.triangle_count:,} triangles)"
+        )
     else:
         print(f"african_head not found at {HEAD}; skipped")
 

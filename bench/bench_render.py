@@ -13,10 +13,12 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import sys
+import time
 
 import numpy as np
-from _common import HEAD_DIR, timeit
+from _common import HEAD_DIR
 
 import crystal_studio as cs
 import renderer
@@ -59,8 +61,10 @@ def head_scene(size: int) -> cs.Scene:
     )
 
 
-def vtk_frame_time(scene: cs.Scene, size: int, repeat: int):
+def vtk_plotter(scene: cs.Scene, size: int):
+    """A pyvista offscreen plotter showing the same mesh, texture, light and camera."""
     import pyvista as pv
+    from PIL import Image
 
     mesh = cs.load_mesh(scene.objects[0].mesh.path)
     faces = np.column_stack([np.full(len(mesh.triangles), 3), mesh.triangles]).ravel()
@@ -68,8 +72,6 @@ def vtk_frame_time(scene: cs.Scene, size: int, repeat: int):
     poly.active_texture_coordinates = mesh.uvs
     poly.point_data["Normals"] = mesh.normals
     poly.point_data.active_normals_name = "Normals"
-    from PIL import Image
-
     with Image.open(HEAD_DIR / "african_head_diffuse.tga") as im:
         # VTK's texture origin is the bottom-left corner.
         tex = pv.Texture(np.ascontiguousarray(np.asarray(im.convert("RGB"))[::-1]))
@@ -86,22 +88,13 @@ def vtk_frame_time(scene: cs.Scene, size: int, repeat: int):
     pl.camera.view_angle = c.fov_y_deg
     pl.camera.clipping_range = (c.near, c.far)
     pl.show(auto_close=False)
-    info = pl.ren_win.ReportCapabilities().splitlines()[:3]
-
-    def frame():
-        pl.render()
-        return pl.screenshot(return_img=True)
-
-    img = frame()
-    med, best = timeit(frame, repeat)
-    pl.close()
-    return med, best, img, info
+    return pl
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=800)
-    ap.add_argument("--repeat", type=int, default=30)
+    ap.add_argument("--repeat", type=int, default=40)
     ap.add_argument("--save", help="write our image here (PNG)")
     args = ap.parse_args(argv)
     if not (HEAD_DIR / "african_head.obj").exists():
@@ -111,9 +104,6 @@ def main(argv=None) -> int:
     scene = head_scene(args.size)
     inputs = compile_scene(scene)
     n = args.size
-
-    ours_med, ours_best = timeit(lambda: renderer.render(inputs, n, n, 1), args.repeat)
-    api_med, _ = timeit(lambda: cs.render(scene, samples=1), args.repeat)
     frame = renderer.render(inputs, n, n, 1)
     cov = (frame.aovs["object_id"] >= 0).mean()
     print(f"machine: {os.cpu_count()} cores, renderer threads {N_THREADS}")
@@ -121,25 +111,50 @@ def main(argv=None) -> int:
         f"scene: African head, {len(inputs.triangles)} triangles, {n}x{n}, 1 sample, "
         f"coverage {cov:.1%}, diffuse + specular map"
     )
-    print(f"ours  renderer.render       median {ours_med:7.2f} ms   best {ours_best:7.2f} ms")
-    print(f"ours  cs.render (+compile)  median {api_med:7.2f} ms")
     if args.save:
         from crystal_studio.images import save_image
 
         save_image(args.save, frame.rgb)
+    steps = {
+        "ours": lambda: renderer.render(inputs, n, n, 1),
+        "ours+compile": lambda: cs.render(scene, samples=1),
+    }
     try:
-        vtk_med, vtk_best, _, info = vtk_frame_time(scene, n, args.repeat)
+        pl = vtk_plotter(scene, n)
+        info = pl.ren_win.ReportCapabilities().splitlines()[:3]
+
+        def vtk_frame():
+            pl.render()
+            return pl.screenshot(return_img=True)
+
+        steps["vtk"] = vtk_frame
     except Exception as e:  # no VTK / no EGL: still report ours
         print(f"VTK peer unavailable: {e.__class__.__name__}: {e}")
-        return 0
-    print(
-        f"VTK   render + read-back    median {vtk_med:7.2f} ms   best {vtk_best:7.2f} ms "
-        f"({'; '.join(s.strip() for s in info if s.strip())})"
-    )
-    print(
-        f"ratio ours / VTK (median)   {ours_med / vtk_med:6.2f}x   goal ≤ 0.5x; "
-        f"ours goal ≤ 25 ms: {'met' if ours_med <= 25 else 'NOT met'}"
-    )
+    # Alternate the contenders inside one loop so they meet the same machine noise.
+    times = {k: [] for k in steps}
+    for i in range(args.repeat + 3):
+        for k, fn in steps.items():
+            t0 = time.perf_counter()
+            fn()
+            if i >= 3:  # warm-up rounds
+                times[k].append((time.perf_counter() - t0) * 1e3)
+    med = {k: statistics.median(v) for k, v in times.items()}
+    labels = {
+        "ours": "ours  renderer.render      ",
+        "ours+compile": "ours  cs.render (+compile) ",
+        "vtk": "VTK   render + read-back   ",
+    }
+    for k, v in times.items():
+        print(f"{labels[k]} median {med[k]:7.2f} ms   best {min(v):7.2f} ms")
+    if "vtk" in med:
+        print(f"      ({'; '.join(x.strip() for x in info if x.strip())})")
+        pl.close()
+        ratio = med["ours"] / med["vtk"]
+        print(
+            f"ratio ours / VTK (median)   {ratio:6.2f}x   goal ≤ 0.5x: "
+            f"{'met' if ratio <= 0.5 else 'NOT met'}"
+        )
+    print(f"ours median ≤ 25 ms: {'met' if med['ours'] <= 25 else 'NOT met'}")
     return 0
 
 
