@@ -69,13 +69,13 @@ def _owns(dx, dy):
 
 
 @njit(**C.INLINE)
-def _span(a, r, lo, hi):
-    # Narrow [lo, hi] to the pixels x whose centre x + 0.5 can satisfy a (x + 0.5) + r >= 0,
-    # widened by one pixel against rounding (the exact test follows).
+def _span(a, ia, r, lo, hi):
+    # Narrow [lo, hi] to the pixels x whose centre x + 0.5 can satisfy a (x + 0.5) + r >= 0
+    # (ia = 1/a), widened by one pixel against rounding (the exact test follows).
     if a > 0.0:
-        lo = max(lo, math.floor(-r / a - 0.5) - 1.0)
+        lo = max(lo, math.floor(-r * ia - 0.5) - 1.0)
     elif a < 0.0:
-        hi = min(hi, math.ceil(r / -a - 0.5) + 1.0)
+        hi = min(hi, math.ceil(-r * ia - 0.5) + 1.0)
     elif r < 0.0:
         return 1.0, 0.0
     return lo, hi
@@ -140,6 +140,9 @@ def _raster(
             m0 = (abs(a0) + abs(b0)) * j
             m1 = (abs(a1) + abs(b1)) * j
             m2 = (abs(a2) + abs(b2)) * j
+            ia0 = 1.0 / a0 if a0 != 0.0 else 0.0
+            ia1 = 1.0 / a1 if a1 != 0.0 else 0.0
+            ia2 = 1.0 / a2 if a2 != 0.0 else 0.0
             for y in range(ya, yb + 1):
                 syc = y + 0.5
                 lo = float(xa)
@@ -147,9 +150,9 @@ def _raster(
                 r0 = b0 * (syc - by) - a0 * bx + m0
                 r1 = b1 * (syc - cy) - a1 * cx + m1
                 r2 = b2 * (syc - ay) - a2 * ax + m2
-                lo, hi = _span(a0, r0, lo, hi)
-                lo, hi = _span(a1, r1, lo, hi)
-                lo, hi = _span(a2, r2, lo, hi)
+                lo, hi = _span(a0, ia0, r0, lo, hi)
+                lo, hi = _span(a1, ia1, r1, lo, hi)
+                lo, hi = _span(a2, ia2, r2, lo, hi)
                 if lo > hi:
                     continue
                 # Edge functions at the first pixel centre of the span, stepped by a_i
