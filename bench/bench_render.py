@@ -130,13 +130,16 @@ def main(argv=None) -> int:
         steps["vtk"] = vtk_frame
     except Exception as e:  # no VTK / no EGL: still report ours
         print(f"VTK peer unavailable: {e.__class__.__name__}: {e}")
-    # Alternate the contenders inside one loop so they meet the same machine noise.
+    # Alternate the contenders in short blocks, so they meet the same machine noise but
+    # neither runs while the other's threads (llvmpipe's) are still winding down.
     times = {k: [] for k in steps}
-    for i in range(args.repeat + 3):
+    block = 5
+    for _ in range(max(1, args.repeat // block)):
         for k, fn in steps.items():
-            t0 = time.perf_counter()
-            fn()
-            if i >= 3:  # warm-up rounds
+            fn()  # first call of a block: warm-up, not timed
+            for _ in range(block):
+                t0 = time.perf_counter()
+                fn()
                 times[k].append((time.perf_counter() - t0) * 1e3)
     med = {k: statistics.median(v) for k, v in times.items()}
     labels = {
