@@ -73,6 +73,35 @@ def _array(value, dtype, tail: tuple[int, ...], what: str, source) -> np.ndarray
     return arr
 
 
+#: The optional stored tangent-frame fields of a Mesh, all given or all None.
+TANGENT_FIELDS = ("tangents", "bitangents", "tangent_signs")
+
+
+def _tangent_fields(mesh, n: int, src) -> tuple:
+    """Validate the stored tangent frames of ``mesh`` (n vertices): arrays or Nones."""
+    given = [getattr(mesh, f) is not None for f in TANGENT_FIELDS]
+    if not any(given):
+        return (None, None, None)
+    if not all(given):
+        missing = [f for f, g in zip(TANGENT_FIELDS, given, strict=True) if not g]
+        raise MeshError(f"tangent frames: expected tangents, bitangents and tangent_signs "
+                        f"together, missing {', '.join(missing)}", source=src)
+    tan = _array(mesh.tangents, np.float32, (3,), "tangents", src)
+    bit = _array(mesh.bitangents, np.float32, (3,), "bitangents", src)
+    sgn = _array(mesh.tangent_signs, np.float32, (), "tangent_signs", src)
+    for what, arr in (("tangents", tan), ("bitangents", bit), ("tangent_signs", sgn)):
+        if len(arr) != n:
+            raise MeshError(f"{what}: expected {n} rows like positions, found {len(arr)}",
+                            source=src)
+        if not np.isfinite(arr).all():
+            raise MeshError(f"{what}: expected finite numbers, found nan or inf", source=src)
+    if not np.isin(sgn, (-1.0, 1.0)).all():
+        bad = int(np.flatnonzero(~np.isin(sgn, (-1.0, 1.0)))[0])
+        raise MeshError(f"tangent_signs[{bad}]: expected 1 or -1, found {float(sgn[bad]):g}",
+                        source=src)
+    return (tan, bit, sgn)
+
+
 @dataclass(frozen=True, eq=False)
 class Mesh:
     """A welded triangle mesh.
@@ -95,6 +124,11 @@ class Mesh:
         A display name and the file (or None) the mesh came from.
     normals_from_file : bool
         True when every normal was read from the file rather than computed.
+    tangents, bitangents : ndarray, (N, 3) float32 or None
+        Stored per-vertex tangent frames (from a mesh JSON file), kept as given;
+        all three tangent fields are present together or all are None.
+    tangent_signs : ndarray, (N,) float32 or None
+        Handedness per vertex, +1 or -1: bitangent = sign · cross(normal, tangent).
     """
 
     positions: np.ndarray
@@ -106,6 +140,9 @@ class Mesh:
     name: str = "mesh"
     source: str | None = None
     normals_from_file: bool = False
+    tangents: np.ndarray | None = None
+    bitangents: np.ndarray | None = None
+    tangent_signs: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         src = self.source
@@ -135,7 +172,9 @@ class Mesh:
                 f"triangle_material: expected indices in 0..{max(1, len(materials)) - 1}",
                 source=src,
             )
+        frames = _tangent_fields(self, n, src)
         for field, value in (
+            *zip(TANGENT_FIELDS, frames, strict=True),
             ("positions", pos),
             ("normals", nrm),
             ("uvs", uvs),
@@ -144,6 +183,11 @@ class Mesh:
             ("materials", materials),
         ):
             object.__setattr__(self, field, value)
+
+    @property
+    def has_tangents(self) -> bool:
+        """True when the mesh carries stored tangent frames."""
+        return self.tangents is not None
 
     @property
     def vertex_count(self) -> int:
@@ -166,6 +210,12 @@ class Mesh:
                 continue
             h.update(f"{field}:{arr.dtype.str}:{arr.shape};".encode())
             h.update(memoryview(arr).cast("B"))
+        # Stored frames only when present, so meshes without them keep their old hash.
+        for field in TANGENT_FIELDS:
+            arr = getattr(self, field)
+            if arr is not None:
+                h.update(f"{field}:{arr.dtype.str}:{arr.shape};".encode())
+                h.update(memoryview(arr).cast("B"))
         return h.hexdigest()
 
     @property
