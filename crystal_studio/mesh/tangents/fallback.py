@@ -98,7 +98,7 @@ def _finish_kernel(nrm, vidx, t, s, fallback, t32, b32, s32):
     """
     for r in range(t.shape[0]):
         v = vidx[r]
-        nx, ny, nz = float(nrm[v, 0]), float(nrm[v, 1]), float(nrm[v, 2])
+        nx, ny, nz = np.float64(nrm[v, 0]), np.float64(nrm[v, 1]), np.float64(nrm[v, 2])
         ln = math.sqrt(nx * nx + ny * ny + nz * nz)
         if ln > 0.0 and ln < math.inf:
             nx, ny, nz = nx / ln, ny / ln, nz / ln
@@ -117,7 +117,7 @@ def _finish_kernel(nrm, vidx, t, s, fallback, t32, b32, s32):
         t32[r, 0] = tx / lt
         t32[r, 1] = ty / lt
         t32[r, 2] = tz / lt
-        tx, ty, tz = float(t32[r, 0]), float(t32[r, 1]), float(t32[r, 2])
+        tx, ty, tz = np.float64(t32[r, 0]), np.float64(t32[r, 1]), np.float64(t32[r, 2])
         b32[r, 0] = s[r] * (ny * tz - nz * ty)
         b32[r, 1] = s[r] * (nz * tx - nx * tz)
         b32[r, 2] = s[r] * (nx * ty - ny * tx)

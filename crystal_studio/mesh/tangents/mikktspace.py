@@ -271,19 +271,19 @@ def _group_tangent_kernel(pos, nrm, tri, flags, vos, assigned, ng):
             v = tri[f, i]
             vp = tri[f, (i + 2) % 3]
             vn = tri[f, (i + 1) % 3]
-            nx, ny, nz = float(nrm[v, 0]), float(nrm[v, 1]), float(nrm[v, 2])
+            nx, ny, nz = np.float64(nrm[v, 0]), np.float64(nrm[v, 1]), np.float64(nrm[v, 2])
             # the face tangent projected onto the vertex's tangent plane
             d = vos[f, 0] * nx + vos[f, 1] * ny + vos[f, 2] * nz
             sx, sy, sz = _normalize3(vos[f, 0] - d * nx, vos[f, 1] - d * ny, vos[f, 2] - d * nz)
             # the corner angle between the two edges, both projected
-            ax = float(pos[vp, 0]) - pos[v, 0]
-            ay = float(pos[vp, 1]) - pos[v, 1]
-            az = float(pos[vp, 2]) - pos[v, 2]
+            ax = np.float64(pos[vp, 0]) - np.float64(pos[v, 0])
+            ay = np.float64(pos[vp, 1]) - np.float64(pos[v, 1])
+            az = np.float64(pos[vp, 2]) - np.float64(pos[v, 2])
             d = ax * nx + ay * ny + az * nz
             ax, ay, az = _normalize3(ax - d * nx, ay - d * ny, az - d * nz)
-            bx = float(pos[vn, 0]) - pos[v, 0]
-            by = float(pos[vn, 1]) - pos[v, 1]
-            bz = float(pos[vn, 2]) - pos[v, 2]
+            bx = np.float64(pos[vn, 0]) - np.float64(pos[v, 0])
+            by = np.float64(pos[vn, 1]) - np.float64(pos[v, 1])
+            bz = np.float64(pos[vn, 2]) - np.float64(pos[v, 2])
             d = bx * nx + by * ny + bz * nz
             bx, by, bz = _normalize3(bx - d * nx, by - d * ny, bz - d * nz)
             c = min(1.0, max(-1.0, ax * bx + ay * by + az * bz))

@@ -35,16 +35,16 @@ def _face_kernel(pos, uv, tri, uv_eps, dpdu, dpdv, degenerate):
     """
     for f in range(tri.shape[0]):
         i0, i1, i2 = tri[f, 0], tri[f, 1], tri[f, 2]
-        e1x = float(pos[i1, 0]) - pos[i0, 0]
-        e1y = float(pos[i1, 1]) - pos[i0, 1]
-        e1z = float(pos[i1, 2]) - pos[i0, 2]
-        e2x = float(pos[i2, 0]) - pos[i0, 0]
-        e2y = float(pos[i2, 1]) - pos[i0, 1]
-        e2z = float(pos[i2, 2]) - pos[i0, 2]
-        du1 = float(uv[i1, 0]) - uv[i0, 0]
-        dv1 = float(uv[i1, 1]) - uv[i0, 1]
-        du2 = float(uv[i2, 0]) - uv[i0, 0]
-        dv2 = float(uv[i2, 1]) - uv[i0, 1]
+        e1x = np.float64(pos[i1, 0]) - np.float64(pos[i0, 0])
+        e1y = np.float64(pos[i1, 1]) - np.float64(pos[i0, 1])
+        e1z = np.float64(pos[i1, 2]) - np.float64(pos[i0, 2])
+        e2x = np.float64(pos[i2, 0]) - np.float64(pos[i0, 0])
+        e2y = np.float64(pos[i2, 1]) - np.float64(pos[i0, 1])
+        e2z = np.float64(pos[i2, 2]) - np.float64(pos[i0, 2])
+        du1 = np.float64(uv[i1, 0]) - np.float64(uv[i0, 0])
+        dv1 = np.float64(uv[i1, 1]) - np.float64(uv[i0, 1])
+        du2 = np.float64(uv[i2, 0]) - np.float64(uv[i0, 0])
+        dv2 = np.float64(uv[i2, 1]) - np.float64(uv[i0, 1])
         det = du1 * dv2 - du2 * dv1
         # |e1 × e2|² = 0 means no area in 3D.
         cx = e1y * e2z - e1z * e2y
