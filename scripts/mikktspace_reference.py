@@ -111,44 +111,47 @@ def objs() -> None:
 # ----------------------------------------------------------------- step 2: Blender
 
 
-def dump(extra: list[str]) -> None:
+def blender_tangents(path: Path) -> dict:
+    """Import an OBJ with Blender (axes kept) and return its MikkTSpace tangents per loop."""
     import bpy
 
-    paths = sorted(OUT.glob("*.obj")) + [Path(p) for p in extra]
-    for path in paths:
-        bpy.ops.wm.read_factory_settings(use_empty=True)
-        bpy.ops.wm.obj_import(filepath=str(path), forward_axis="Y", up_axis="Z")
-        obj = next(o for o in bpy.context.scene.objects if o.type == "MESH")
-        me = obj.data
-        if any(len(p.vertices) != 3 for p in me.polygons):
-            raise SystemExit(f"{path}: expected triangles only")
-        me.calc_tangents()
-        n = len(me.loops)
-        tangent = np.empty(3 * n, np.float32)
-        sign = np.empty(n, np.float32)
-        vert = np.empty(n, np.int32)
-        me.loops.foreach_get("tangent", tangent)
-        me.loops.foreach_get("bitangent_sign", sign)
-        me.loops.foreach_get("vertex_index", vert)
-        co = np.empty(3 * len(me.vertices), np.float32)
-        me.vertices.foreach_get("co", co)
-        uv = np.empty(2 * n, np.float32)
-        me.uv_layers.active.data.foreach_get("uv", uv)
-        loop_start = np.empty(len(me.polygons), np.int32)
-        me.polygons.foreach_get("loop_start", loop_start)
-        tri = np.repeat(np.arange(len(me.polygons), dtype=np.int32), 3)
-        corner = (np.arange(n) - loop_start[tri]).astype(np.int8)
-        np.savez_compressed(
-            OUT / f"{path.stem}.npz",
-            triangle=tri,
-            corner=corner,
-            position=co.reshape(-1, 3)[vert],
-            uv=uv.reshape(-1, 2),
-            tangent=tangent.reshape(-1, 3),
-            sign=sign.astype(np.int8),
-            blender_version=np.array(bpy.app.version_string),
-        )
-        print(f"{path.name}: {len(me.polygons)} triangles, {n} loops")
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.wm.obj_import(filepath=str(path), forward_axis="Y", up_axis="Z")
+    obj = next(o for o in bpy.context.scene.objects if o.type == "MESH")
+    me = obj.data
+    if any(len(p.vertices) != 3 for p in me.polygons):
+        raise SystemExit(f"{path}: expected triangles only")
+    me.calc_tangents()
+    n = len(me.loops)
+    tangent = np.empty(3 * n, np.float32)
+    sign = np.empty(n, np.float32)
+    vert = np.empty(n, np.int32)
+    me.loops.foreach_get("tangent", tangent)
+    me.loops.foreach_get("bitangent_sign", sign)
+    me.loops.foreach_get("vertex_index", vert)
+    co = np.empty(3 * len(me.vertices), np.float32)
+    me.vertices.foreach_get("co", co)
+    uv = np.empty(2 * n, np.float32)
+    me.uv_layers.active.data.foreach_get("uv", uv)
+    loop_start = np.empty(len(me.polygons), np.int32)
+    me.polygons.foreach_get("loop_start", loop_start)
+    tri = np.repeat(np.arange(len(me.polygons), dtype=np.int32), 3)
+    return {
+        "triangle": tri,
+        "corner": (np.arange(n) - loop_start[tri]).astype(np.int8),
+        "position": co.reshape(-1, 3)[vert],
+        "uv": uv.reshape(-1, 2),
+        "tangent": tangent.reshape(-1, 3),
+        "sign": sign.astype(np.int8),
+        "blender_version": np.array(bpy.app.version_string),
+    }
+
+
+def dump(extra: list[str]) -> None:
+    for path in sorted(OUT.glob("*.obj")) + [Path(p) for p in extra]:
+        ref = blender_tangents(path)
+        np.savez_compressed(OUT / f"{path.stem}.npz", **ref)
+        print(f"{path.name}: {ref['triangle'][-1] + 1} triangles, {len(ref['sign'])} loops")
 
 
 if __name__ == "__main__":
