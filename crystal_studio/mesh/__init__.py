@@ -34,7 +34,7 @@ __all__ = [
 ]
 
 #: File formats load_mesh reads, by lower-case suffix.
-SUPPORTED_SUFFIXES = (".obj",)
+SUPPORTED_SUFFIXES = (".obj", ".json")
 #: How many meshes the in-process cache keeps (least recently used go first).
 CACHE_SIZE = 16
 
@@ -112,4 +112,8 @@ def load_mesh(spec, base_dir: str | os.PathLike | None = None) -> Mesh:
     except OSError as exc:
         raise MeshError(f"cannot open: {exc.strerror or exc}", source=resolved) from None
     key = ("file", str(resolved), st.st_mtime_ns, st.st_size)
+    if suffix == ".json":
+        from .meshjson import read_mesh_json
+
+        return _cache.get(key, lambda: read_mesh_json(resolved))
     return _cache.get(key, lambda: read_obj(resolved))
