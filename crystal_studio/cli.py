@@ -19,6 +19,7 @@ from .errors import CrystalStudioError
 
 SUBCOMMANDS = ("render", "mesh", "presets", "schema", "open")
 AOVS = ("depth", "normal", "shadow", "object_id")
+TANGENT_MODES = ("seed", "per_fragment", "mikktspace")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -66,8 +67,16 @@ def build_parser() -> argparse.ArgumentParser:
     m = sub.add_parser("mesh", help="mesh tools")
     msub = m.add_subparsers(dest="mesh_command", parser_class=_Parser, required=True)
     mi = msub.add_parser("inspect", help="print a mesh's statistics")
-    mi.add_argument("input", help="mesh file (.obj)")
+    mi.add_argument("input", help="mesh file (.obj or .json)")
     mi.add_argument("--json", action="store_true", help="print JSON")
+    mi.add_argument("--tangents", choices=TANGENT_MODES, default="mikktspace",
+                    help="tangent mode the tangent statistics use (default: mikktspace)")
+    mc = msub.add_parser("convert", help="write a mesh as mesh JSON with tangent frames")
+    mc.add_argument("input", help="mesh file (.obj or .json)")
+    mc.add_argument("output", help="output mesh JSON (.json)")
+    mc.add_argument("--tangents", choices=TANGENT_MODES, default=None,
+                    help="how to compute the frames (default: mikktspace; a mesh JSON "
+                         "input keeps its stored frames unless a mode is given)")
     sub.add_parser("presets", help="list the bundled presets")
     sub.add_parser("schema", help="print the scene JSON Schema")
     o = sub.add_parser("open", help="open the studio (default when no command is given)")
@@ -148,13 +157,43 @@ def cmd_render(args) -> int:
     return 0
 
 
+def cmd_mesh(args) -> int:
+    return cmd_mesh_convert(args) if args.mesh_command == "convert" else cmd_mesh_inspect(args)
+
+
+def cmd_mesh_convert(args) -> int:
+    from .mesh import load_mesh
+    from .mesh.meshjson import save_mesh_json
+    from .mesh.tangents import tangent_frames
+
+    src, out = Path(args.input), Path(args.output)
+    if not src.exists():
+        raise CrystalStudioError("no such file", source=src)
+    if out.suffix.lower() != ".json":
+        raise CrystalStudioError(f"unsupported output format '{out.suffix or '(none)'}'; "
+                                 "expected .json", source=out)
+    if not out.parent.exists():
+        raise CrystalStudioError("output folder does not exist", source=out.parent)
+    mesh = load_mesh(src)
+    frames = tangent_frames(mesh, args.tangents or "mikktspace",
+                            use_stored=args.tangents is None)
+    save_mesh_json(out, mesh, frames)
+    print(f"wrote {out} ({frames.mesh.vertex_count} vertices, {frames.mesh.triangle_count} "
+          f"triangles, tangents {frames.mode}, fallback {frames.fallback_count})",
+          file=sys.stderr)
+    return 0
+
+
 def cmd_mesh_inspect(args) -> int:
     from .mesh import load_mesh, mesh_stats
+    from .mesh.tangents import tangent_frames, tangent_stats
 
     path = Path(args.input)
     if not path.exists():
         raise CrystalStudioError("no such file", source=path)
-    stats = mesh_stats(load_mesh(path))
+    mesh = load_mesh(path)
+    stats = mesh_stats(mesh)
+    stats.update(tangent_stats(mesh, tangent_frames(mesh, args.tangents)))
     if args.json:
         print(json.dumps(stats, indent=2))
         return 0
@@ -172,6 +211,14 @@ def cmd_mesh_inspect(args) -> int:
         rows.append(("degenerate UV triangles", stats["degenerate_uv_triangles"]))
     if stats.get("materials"):
         rows.append(("materials", ", ".join(stats["materials"])))
+    rows += [
+        ("tangents", f"{stats['tangent_mode']} (fallback at {stats['tangent_fallback_count']}"
+                     f" vertices, {stats['tangent_split_vertices']} split)"),
+        ("handedness flips", stats["handedness_flips"]),
+    ]
+    if stats["mirrored_uv_islands"] is not None:
+        rows.append(("mirrored UV islands",
+                     f"{stats['mirrored_uv_islands']} of {stats['uv_islands']}"))
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print(f"{k:<{width}}  {v}")
@@ -231,7 +278,7 @@ def main(argv: list[str] | None = None) -> int:
         "presets": cmd_presets,
         "schema": cmd_schema,
         "open": cmd_open,
-        "mesh": cmd_mesh_inspect,
+        "mesh": cmd_mesh,
     }
     try:
         with warnings.catch_warnings():
