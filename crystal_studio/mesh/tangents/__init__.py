@@ -44,6 +44,7 @@ from .stats import tangent_stats
 __all__ = [
     "MODES",
     "TangentFrames",
+    "clear_tangent_cache",
     "face_tangents",
     "fallback_tangents",
     "tangent_frames",
