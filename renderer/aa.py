@@ -20,9 +20,10 @@ import math
 import numpy as np
 from numba import njit
 
+from . import buffers
 from . import config as C
 from .frame import cancel_flag
-from .threads import parallel_for
+from .threads import claim, parallel_items
 
 #: Passed to kernels in place of a jitter array when samples sit at pixel centres.
 NO_JITTER = np.zeros((1, 1, 2), np.float32)
@@ -53,10 +54,13 @@ def _hash(x, y, seed, dim):
 
 
 @njit(**C.JIT)
-def _offsets(start, step, width, height, s, seed, out):
+def _offsets(counter, width, height, s, seed, out):
     hx = _radical_inverse(s, 2)
     hy = _radical_inverse(s, 3)
-    for y in range(start, height, step):
+    while True:
+        y = claim(counter)
+        if y >= height:
+            return
         for x in range(width):
             ox = hx + _hash(x, y, seed, 0)
             oy = hy + _hash(x, y, seed, 1)
@@ -70,8 +74,8 @@ def sample_offsets(width: int, height: int, s: int, seed: int = 0) -> np.ndarray
     """Offsets from the pixel centre of sample ``s``: float32 (H, W, 2), None for s = 0."""
     if s == 0:
         return None
-    out = np.empty((height, width, 2), np.float32)
-    parallel_for(_offsets, height, width, height, int(s), int(seed) & 0x7FFFFFFF, out)
+    out = buffers.empty((height, width, 2), np.float32)
+    parallel_items(_offsets, height, width, height, int(s), int(seed) & 0x7FFFFFFF, out)
     return out
 
 
@@ -90,11 +94,12 @@ def filter_weight(kind, dx, dy):
 
 
 @njit(**C.JIT)
-def _accumulate(start, step, color, sid, jitter, use_jitter, kind, acc, acc_a, acc_w, cancel):
+def _accumulate(counter, color, sid, jitter, use_jitter, kind, acc, acc_a, acc_w, cancel):
     height, width = sid.shape
     r = 0 if kind == C.FILTER_BOX else 1
-    for y in range(start, height, step):
-        if cancel[0]:
+    while True:
+        y = claim(counter)
+        if y >= height or cancel[0]:
             return
         for x in range(width):
             sr = 0.0
@@ -142,7 +147,7 @@ class Accumulator:
     def add(self, color, sid, jitter=None, cancel=None) -> None:
         """Add one sample per pixel (``color`` float32 H×W×3, ``sid`` its visibility)."""
         flag = cancel_flag(cancel)
-        parallel_for(
+        parallel_items(
             _accumulate,
             color.shape[0],
             color,
@@ -159,16 +164,19 @@ class Accumulator:
     def resolve(self) -> tuple[np.ndarray, np.ndarray]:
         """The image so far: (rgb float32 H×W×3, alpha float32 H×W)."""
         h, w = self.weight.shape
-        rgb = np.empty((h, w, 3), np.float32)
-        alpha = np.empty((h, w), np.float32)
-        parallel_for(_resolve, h, self.rgb, self.alpha, self.weight, rgb, alpha)
+        rgb = buffers.empty((h, w, 3), np.float32)
+        alpha = buffers.empty((h, w), np.float32)
+        parallel_items(_resolve, h, self.rgb, self.alpha, self.weight, rgb, alpha)
         return rgb, alpha
 
 
 @njit(**C.JIT)
-def _resolve(start, step, acc, acc_a, acc_w, rgb, alpha):
+def _resolve(counter, acc, acc_a, acc_w, rgb, alpha):
     # Normalise the weighted sums: c = Σ w c / Σ w.
-    for y in range(start, acc.shape[0], step):
+    while True:
+        y = claim(counter)
+        if y >= acc.shape[0]:
+            return
         for x in range(acc.shape[1]):
             k = 1.0 / acc_w[y, x] if acc_w[y, x] > 0.0 else 0.0
             rgb[y, x, 0] = acc[y, x, 0] * k

@@ -15,6 +15,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
+from . import buffers
 from . import config as C
 from .aa import Accumulator, sample_offsets
 from .clip import setup_triangles
@@ -36,7 +37,7 @@ class _Pass:
         )
         self.bins = bin_triangles(self.tris)
         self.vbuf = VisibilityBuffer(height, width)
-        self.color = np.empty((height, width, 3), np.float32)
+        self.color = buffers.empty((height, width, 3), np.float32)
         self.inputs = inputs
         self.width, self.height = width, height
 
@@ -112,7 +113,7 @@ def render_progressive(
         t0 = time.perf_counter()
         pw, ph = width // C.PREVIEW_SCALE, height // C.PREVIEW_SCALE
         pp = _Pass(inputs, pw, ph, clip, depth)
-        small_alpha = np.empty((ph, pw), np.float32)
+        small_alpha = buffers.empty((ph, pw), np.float32)
         pp.sample(
             0,
             seed,
@@ -132,7 +133,7 @@ def render_progressive(
 
     t0 = time.perf_counter()
     p = _Pass(inputs, width, height, clip, depth)
-    centre_alpha = np.empty((height, width), np.float32)
+    centre_alpha = buffers.empty((height, width), np.float32)
     p.sample(0, seed, flag, alpha=centre_alpha)
     if token.cancelled:
         return
@@ -146,7 +147,7 @@ def render_progressive(
         acc.add(p.color, p.vbuf.sid, None, flag)
         rgb, alpha = acc.resolve()
         p.vbuf = VisibilityBuffer(height, width)  # the first one now belongs to the AOVs
-        p.color = np.empty_like(p.color)
+        p.color = buffers.empty(p.color.shape, np.float32)
     t_first = time.perf_counter() - t0
     yield Frame(rgb, alpha, aovs, "full", 1, samples, t_first * 1e3, final=samples == 1)
 

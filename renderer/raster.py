@@ -19,10 +19,11 @@ import math
 import numpy as np
 from numba import njit
 
+from . import buffers
 from . import config as C
 from .aa import NO_JITTER
 from .frame import cancel_flag
-from .threads import parallel_for
+from .threads import claim, parallel_items
 
 
 @njit(**C.JIT)
@@ -83,8 +84,7 @@ def _span(a, ia, r, lo, hi):
 
 @njit(**C.JIT)
 def _raster(
-    start,
-    step,
+    counter,
     xy,
     inv_w,
     dep,
@@ -105,9 +105,10 @@ def _raster(
     l2buf,
     cancel,
 ):
-    for k in range(start, tiles_x * tiles_y, step):
-        if cancel[0]:
-            continue
+    while True:
+        k = claim(counter)
+        if k >= tiles_x * tiles_y or cancel[0]:
+            return
         tx = k % tiles_x
         ty = k // tiles_x
         px0 = tx * tile
@@ -202,10 +203,10 @@ class VisibilityBuffer:
     __slots__ = ("depth", "sid", "l1", "l2")
 
     def __init__(self, height: int, width: int):
-        self.depth = np.empty((height, width), np.float32)
-        self.sid = np.empty((height, width), np.int32)
-        self.l1 = np.empty((height, width), np.float32)
-        self.l2 = np.empty((height, width), np.float32)
+        self.depth = buffers.empty((height, width), np.float32)
+        self.sid = buffers.empty((height, width), np.int32)
+        self.l1 = buffers.empty((height, width), np.float32)
+        self.l2 = buffers.empty((height, width), np.float32)
 
 
 def rasterize(tris, bins: Bins, vbuf: VisibilityBuffer, far: float, jitter=None, cancel=None):
@@ -225,7 +226,7 @@ def rasterize(tris, bins: Bins, vbuf: VisibilityBuffer, far: float, jitter=None,
         Stops the kernel between tiles when ``cancel[0]`` becomes non-zero.
     """
     flag = cancel_flag(cancel)
-    parallel_for(
+    parallel_items(
         _raster,
         bins.tiles_x * bins.tiles_y,
         tris.xy,

@@ -21,12 +21,13 @@ import math
 import numpy as np
 from numba import njit
 
+from . import buffers
 from . import config as C
 from .aa import NO_JITTER
 from .background import background_at
 from .frame import cancel_flag
 from .texture import fetch, same_footprint, slot_footprint
-from .threads import parallel_for
+from .threads import claim, parallel_items
 
 # Shading runs in float32 (the arrays' type): its divisions and square roots are about
 # a third cheaper than float64's. Constants are float32 too, or they would promote.
@@ -102,8 +103,7 @@ def _spec_pow(x, s):
 
 @njit(**C.FAST)
 def _shade(
-    start,
-    step,
+    counter,
     sid,
     l1buf,
     l2buf,
@@ -141,8 +141,9 @@ def _shade(
     use_tex = flags[C.FLAG_TEXTURE] != 0
     use_spec = flags[C.FLAG_SPECULAR_MAP] != 0
     bg_mode = int(bg[0])
-    for y in range(start, height, step):
-        if cancel[0]:
+    while True:
+        y = claim(counter)
+        if y >= height or cancel[0]:
             return
         for x in range(width):
             s = sid[y, x]
@@ -274,7 +275,7 @@ def shade(
     fw, fh = full_size if full_size is not None else (w, h)
     eye, fwd = _view(inputs.camera)
     flag = cancel_flag(cancel)
-    parallel_for(
+    parallel_items(
         _shade,
         h,
         vbuf.sid,
@@ -314,8 +315,7 @@ def shade(
 
 @njit(**C.JIT)
 def _surface_aovs(
-    start,
-    step,
+    counter,
     sid,
     l1buf,
     l2buf,
@@ -332,7 +332,10 @@ def _surface_aovs(
     obj,
     shadow,
 ):
-    for y in range(start, sid.shape[0], step):
+    while True:
+        y = claim(counter)
+        if y >= sid.shape[0]:
+            return
         for x in range(sid.shape[1]):
             s = sid[y, x]
             if s < 0:
@@ -361,11 +364,11 @@ def surface_aovs(vbuf, tris, inputs) -> dict:
     h, w = vbuf.sid.shape
     eye, fwd = _view(inputs.camera)
     out = {
-        "normal": np.empty((h, w, 3), np.float32),
-        "object_id": np.empty((h, w), np.int32),
-        "shadow": np.empty((h, w), np.float32),
+        "normal": buffers.empty((h, w, 3), np.float32),
+        "object_id": buffers.empty((h, w), np.int32),
+        "shadow": buffers.empty((h, w), np.float32),
     }
-    parallel_for(
+    parallel_items(
         _surface_aovs,
         h,
         vbuf.sid,

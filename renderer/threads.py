@@ -1,17 +1,30 @@
-"""Run a nogil kernel on every core: each thread takes an interleaved share.
+"""Run a nogil kernel on every core.
 
-The kernels are plain serial ``@njit(nogil=True)`` functions whose first two
-arguments are ``(start, step)``: thread k of n processes items k, k + n, k + 2n …
-(rows, tiles or triangles). Interleaving balances the load without a scheduler,
-outputs are disjoint, so the result never depends on timing. Serial kernels
-also compile several times faster than ``prange`` ones, which keeps the cold
-start short.
+The kernels are plain serial ``@njit(nogil=True)`` functions, called once per
+thread. Two ways to share the work:
+
+- :func:`parallel_for`: the first two arguments are ``(start, step)`` and thread
+  k of n processes items k, k + n, k + 2n … — for kernels whose output layout
+  depends on which thread did what (the two-pass triangle set-up).
+- :func:`parallel_items`: the first argument is an int64 counter and threads
+  claim items one at a time with :func:`claim`, so a thread that the machine
+  delays (a busy 2-core VM) does not hold up the frame: the others take its rows.
+
+Either way each item writes only its own outputs, so results never depend on
+timing. Serial kernels also compile several times faster than ``prange`` ones,
+which keeps the cold start short.
 """
 
 from __future__ import annotations
 
 import os
 from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+from numba import njit
+
+from . import config as C
+from .atomics import _fetch_add
 
 #: Worker threads used per kernel call (the calling thread is one of them).
 N_THREADS = max(1, int(os.environ.get("CRYSTAL_STUDIO_THREADS", os.cpu_count() or 1)))
@@ -40,5 +53,27 @@ def parallel_for(kernel, n_items: int, *args) -> None:
         return
     futures = [_pool.submit(kernel, k, n, *args) for k in range(1, n)]
     kernel(0, n, *args)
+    for f in futures:
+        f.result()
+
+
+@njit(**C.INLINE)
+def claim(counter):
+    """The next unclaimed item index (atomically ``counter[0]++``)."""
+    return _fetch_add(counter, 1)
+
+
+def parallel_items(kernel, n_items: int, *args) -> None:
+    """Call ``kernel(counter, *args)`` on up to N_THREADS threads and wait.
+
+    The kernel loops ``i = claim(counter)`` until ``i >= n_items``.
+    """
+    counter = np.zeros(1, np.int64)
+    n = max(1, min(N_THREADS, int(n_items)))
+    if n == 1 or _pool is None:
+        kernel(counter, *args)
+        return
+    futures = [_pool.submit(kernel, counter, *args) for _ in range(1, n)]
+    kernel(counter, *args)
     for f in futures:
         f.result()
