@@ -184,13 +184,19 @@ def _raster(
                         continue
                     if e2 < 0.0 or (e2 == 0.0 and not own2):
                         continue
-                    # Perspective-correct: weight screen barycentrics by 1/w.
+                    # Perspective-correct: weight screen barycentrics by 1/w. The depth
+                    # z = Σ q d / Σ q is tested as Σ q d < zbuf · Σ q (Σ q > 0), so
+                    # hidden samples cost no division.
                     q0 = e0 * w0
                     q1 = e1 * w1
                     q2 = e2 * w2
-                    inv = 1.0 / (q0 + q1 + q2)
-                    z = (q0 * d0 + q1 * d1 + q2 * d2) * inv
-                    if z < zbuf[y, x] and z <= far:
+                    qs = q0 + q1 + q2
+                    qd = q0 * d0 + q1 * d1 + q2 * d2
+                    if qd < zbuf[y, x] * qs and qd <= far * qs:
+                        inv = 1.0 / qs
+                        z = qd * inv
+                        if z >= zbuf[y, x]:  # rounding at an exact tie: keep the first
+                            continue
                         zbuf[y, x] = z
                         sbuf[y, x] = s
                         l1buf[y, x] = q1 * inv
