@@ -37,7 +37,7 @@ _WRAP = {"repeat": RC.WRAP_REPEAT, "clamp": RC.WRAP_CLAMP}
 _SLOT_FIELDS = (
     ("texture", RC.SLOT_DIFFUSE, "srgb", None, "diffuse_map"),
     ("specular_map", RC.SLOT_SPECULAR, "linear", 1, "specular_map"),  # red channel
-    ("normal_map", RC.SLOT_NORMAL, "linear", 3, "normal_map"),
+    ("normal_map", RC.SLOT_NORMAL, "normal", 3, "normal_map"),
 )
 
 
@@ -152,6 +152,9 @@ def _material_rows(obj, mesh: Mesh, scene: Scene, table: _TextureTable, where: s
     )
     row[RC.MAT_NORMAL_STRENGTH] = mat.normal_strength
     row[RC.MAT_NORMAL_GREEN] = 1.0 if mat.normal_map_convention == "opengl" else -1.0
+    row[RC.MAT_TANGENT_MODE] = (
+        RC.TANGENT_FRAGMENT if obj.tangents == "per_fragment" else RC.TANGENT_VERTEX
+    )
     mtl = mesh.materials[0] if mesh.materials else None
     for field, slot, space, channels, mtl_field in _SLOT_FIELDS:
         ref = getattr(mat, field)

@@ -27,6 +27,9 @@ CACHE_SIZE = 32
 WRITE_FORMATS = {".png": "PNG", ".tif": "TIFF", ".tiff": "TIFF", ".jpg": "JPEG", ".jpeg": "JPEG"}
 
 _cache: LRUCache[np.ndarray] = LRUCache(CACHE_SIZE)
+#: Tangent-space normal-map bytes to components: x = (k - 128) / 127, so the byte 128
+#: is exactly 0 ("no nudge") and 255 is 1; 0 clamps to -1.
+_NORMAL8 = np.clip((np.arange(256) - 128) / 127.0, -1.0, 1.0).astype(np.float32)
 
 
 def _decode(im: Image.Image, colorspace: str) -> np.ndarray:
@@ -43,12 +46,16 @@ def _decode(im: Image.Image, colorspace: str) -> np.ndarray:
         a = np.asarray(im, dtype=np.float64)
         a = a / (65535.0 if im.mode.startswith("I;16") or a.max() > 255 else 255.0)
         a = np.clip(a, 0, 1).astype(np.float32)
+        if colorspace == "normal":
+            return (2 * a - 1).astype(np.float32)
         return srgb_to_linear(a) if colorspace == "srgb" else a
     if im.mode == "F":
         return np.asarray(im, dtype=np.float32)
     a = np.asarray(im)
     if a.dtype != np.uint8:
         a = np.clip(a, 0, 255).astype(np.uint8)
+    if colorspace == "normal":
+        return _NORMAL8[a]
     if colorspace == "srgb":
         out = srgb8_to_linear(a)
         if out.ndim == 3 and out.shape[2] == 4:  # alpha is linear already
@@ -64,9 +71,10 @@ def load_image(path: str | os.PathLike, colorspace: str = "srgb") -> np.ndarray:
     ----------
     path : path-like
         Any format Pillow reads (PNG, TGA, JPEG, TIFF, BMP, …).
-    colorspace : {"srgb", "linear"}
+    colorspace : {"srgb", "linear", "normal"}
         ``"srgb"`` decodes colour to linear light; ``"linear"`` keeps values
-        (specular and normal maps).
+        (specular maps); ``"normal"`` decodes a tangent-space normal map to
+        components in [-1, 1] with the byte 128 exactly 0 (RGB only).
 
     Raises
     ------
@@ -106,6 +114,12 @@ def _read(p: Path, colorspace: str) -> np.ndarray:
         raise ImageError(f"cannot decode image: {e}", source=p) from None
     if arr.ndim == 2:
         arr = arr[:, :, None]
+    if colorspace == "normal":
+        if arr.shape[2] < 3:
+            raise ImageError(
+                f"normal map has {arr.shape[2]} channel(s); expected an RGB image", source=p
+            )
+        arr = arr[:, :, :3]
     if not np.isfinite(arr).all():
         raise ImageError("image contains NaN or infinite values; expected finite pixels", source=p)
     arr = np.ascontiguousarray(arr, dtype=np.float32)

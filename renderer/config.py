@@ -9,6 +9,7 @@ a worker thread while the CLI and tests may run several renders).
 
 from __future__ import annotations
 
+import hashlib
 import os
 from pathlib import Path
 
@@ -18,14 +19,38 @@ def _default_cache_dir() -> str:
     return os.path.join(base, "crystal-studio", "numba")
 
 
+def _sources_stamp() -> str:
+    """A digest of the renderer's sources.
+
+    Numba's cache checks only the file that defines a kernel, not the helpers it
+    inlines from other files; a cache folder per version of the sources keeps a
+    kernel from outliving a change to them (after an upgrade, or while editing).
+    """
+    h = hashlib.sha1()
+    for path in sorted(Path(__file__).parent.glob("*.py")):
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:12]
+
+
+def _cache_dir(base: str, stamp: str) -> str:
+    # A child process inherits the stamped folder: do not stamp it twice.
+    return base if os.path.basename(os.path.normpath(base)) == stamp else os.path.join(base, stamp)
+
+
 # NUMBA_CACHE_DIR is read when numba is first imported; set it before that import.
-os.environ.setdefault("NUMBA_CACHE_DIR", _default_cache_dir())
+_STAMP = _sources_stamp()
+os.environ["NUMBA_CACHE_DIR"] = _cache_dir(
+    os.environ.get("NUMBA_CACHE_DIR") or _default_cache_dir(), _STAMP
+)
 try:
     os.makedirs(os.environ["NUMBA_CACHE_DIR"], exist_ok=True)
 except OSError:  # read-only home: fall back to a temp folder
     import tempfile
 
-    os.environ["NUMBA_CACHE_DIR"] = os.path.join(tempfile.gettempdir(), "crystal-studio-numba")
+    os.environ["NUMBA_CACHE_DIR"] = os.path.join(
+        tempfile.gettempdir(), "crystal-studio-numba", _STAMP
+    )
     os.makedirs(os.environ["NUMBA_CACHE_DIR"], exist_ok=True)
 
 import numba  # noqa: E402
@@ -81,6 +106,9 @@ MAT_SPECULAR = 5
 MAT_SHININESS = 6
 MAT_NORMAL_STRENGTH = 7
 MAT_NORMAL_GREEN = 8  # +1 OpenGL, -1 DirectX
+MAT_TANGENT_MODE = 9  # where the normal map's frame comes from:
+TANGENT_VERTEX = 0  # the per-vertex tangents (seed, mikktspace or from the file)
+TANGENT_FRAGMENT = 1  # per pixel, from the triangle's position and UV deltas
 MAT_STRIDE = 12
 
 # Texture slots of a material: each row is [tex_index, a, b, c, d, e, f, wrap] where the

@@ -113,6 +113,9 @@ class RenderInputs:
     textures: Textures = field(default_factory=Textures)
     aa_filter: int = C.FILTER_TENT
     seed: int = 0
+    #: (V, 4) float32 world-space unit tangent and handedness sign (±1) per vertex,
+    #: for normal mapping; None = zeros (the frame then comes from the normal).
+    tangents: np.ndarray | None = None
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -138,6 +141,10 @@ class RenderInputs:
         )
         set_(self, "flags", np.ascontiguousarray(self.flags, np.int32).reshape(C.N_FLAGS))
         n_v, n_t = len(self.positions), len(tris)
+        tan = np.zeros((n_v, 4), np.float32) if self.tangents is None else self.tangents
+        set_(self, "tangents", _f32(tan, (4,), "tangents"))
+        if len(self.tangents) != n_v:
+            raise ValueError("tangents must have one row per vertex")
         if len(self.normals) != n_v or len(self.uvs) != n_v:
             raise ValueError("positions, normals and uvs must have the same length")
         if len(self.tri_object) != n_t:

@@ -26,6 +26,7 @@ from . import config as C
 from .aa import NO_JITTER
 from .background import background_at
 from .frame import cancel_flag
+from .tangent import normal_mapped
 from .texture import fetch, same_footprint, slot_footprint
 from .threads import claim, parallel_items
 
@@ -56,10 +57,11 @@ def _original_barycentrics(s, m1, m2, st_tri, st_bary):
 
 @njit(**C.INLINE)
 def surface(b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho):
-    """Position p, unit shading normal n and unit view vector v at a surface point.
+    """Position p, unit shading normal n, unit view vector v and the turn fl = ±1.
 
     n is turned to face the viewer (two-sided lighting): the geometric normal
-    g = (p1 - p0) × (p2 - p0) is flipped toward v, then n into g's hemisphere.
+    g = (p1 - p0) × (p2 - p0) is flipped toward v, then n into g's hemisphere;
+    fl = -1 when n is the interpolated normal reversed.
     """
     px = b0 * pos[i0, 0] + b1 * pos[i1, 0] + b2 * pos[i2, 0]
     py = b0 * pos[i0, 1] + b1 * pos[i1, 1] + b2 * pos[i2, 1]
@@ -78,11 +80,13 @@ def surface(b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho):
         vx, vy, vz = _norm3(eye[0] - px, eye[1] - py, eye[2] - pz)
     if gx * vx + gy * vy + gz * vz < 0.0:
         gx, gy, gz = -gx, -gy, -gz
+    fl = _1
     if nx * gx + ny * gy + nz * gz < 0.0:
         nx, ny, nz = -nx, -ny, -nz
+        fl = -_1
     if nx == 0.0 and ny == 0.0 and nz == 0.0:
         nx, ny, nz = _norm3(gx, gy, gz)
-    return px, py, pz, nx, ny, nz, vx, vy, vz
+    return px, py, pz, nx, ny, nz, vx, vy, vz, fl
 
 
 @njit(**C.INLINE)
@@ -132,6 +136,8 @@ def _shade(
     full_h,
     spec_cut,
     spec_shares,
+    nm_shares,
+    tan,
     out,
     want_alpha,
     alpha,
@@ -140,6 +146,7 @@ def _shade(
     height, width = sid.shape
     use_tex = flags[C.FLAG_TEXTURE] != 0
     use_spec = flags[C.FLAG_SPECULAR_MAP] != 0
+    use_nm = flags[C.FLAG_NORMAL_MAP] != 0
     bg_mode = int(bg[0])
     while True:
         y = claim(counter)
@@ -165,7 +172,7 @@ def _shade(
                 continue
             t, b0, b1, b2 = _original_barycentrics(s, l1buf[y, x], l2buf[y, x], st_tri, st_bary)
             i0, i1, i2 = tris[t, 0], tris[t, 1], tris[t, 2]
-            px, py, pz, nx, ny, nz, vx, vy, vz = surface(
+            px, py, pz, nx, ny, nz, vx, vy, vz, fl = surface(
                 b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho
             )
             u = b0 * uv[i0, 0] + b1 * uv[i1, 0] + b2 * uv[i2, 0]
@@ -178,6 +185,15 @@ def _shade(
                 fp = slot_footprint(tex_meta, slots, o, C.SLOT_DIFFUSE, u, v)
                 tr, tg, tb, _ = fetch(tex_data, tex_meta, int(slots[o, C.SLOT_DIFFUSE, 0]), fp)
                 ar, ag, ab = ar * tr, ag * tg, ab * tb
+            if use_nm and slots[o, C.SLOT_NORMAL, 0] >= 0.0:
+                # Normal map, before any lighting; it shares the diffuse footprint when it can.
+                nfp = fp
+                if not (has_tex and nm_shares[o]):
+                    nfp = slot_footprint(tex_meta, slots, o, C.SLOT_NORMAL, u, v)
+                nx, ny, nz = normal_mapped(
+                    nx, ny, nz, fl, b0, b1, b2, i0, i1, i2, o, pos, uv, tan, mats, slots,
+                    tex_data, tex_meta, nfp,
+                )
             ks = mats[o, C.MAT_SPECULAR]
             if use_spec and slots[o, C.SLOT_SPECULAR, 0] >= 0.0:
                 if not (has_tex and spec_shares[o]):  # else the diffuse footprint serves
@@ -306,6 +322,8 @@ def shade(
         float(fh),
         _spec_cutoffs(inputs.materials),
         same_footprint(inputs.slots, inputs.textures.meta, C.SLOT_DIFFUSE, C.SLOT_SPECULAR),
+        same_footprint(inputs.slots, inputs.textures.meta, C.SLOT_DIFFUSE, C.SLOT_NORMAL),
+        inputs.tangents,
         out,
         alpha is not None,
         _DUMMYF if alpha is None else alpha,
@@ -324,7 +342,14 @@ def _surface_aovs(
     tris,
     pos,
     nrm,
+    uv,
+    tan,
     tri_obj,
+    mats,
+    slots,
+    tex_data,
+    tex_meta,
+    flags,
     eye,
     fwd,
     ortho,
@@ -332,6 +357,7 @@ def _surface_aovs(
     obj,
     shadow,
 ):
+    use_nm = flags[C.FLAG_NORMAL_MAP] != 0
     while True:
         y = claim(counter)
         if y >= sid.shape[0]:
@@ -346,11 +372,21 @@ def _surface_aovs(
                 shadow[y, x] = np.nan
                 continue
             t, b0, b1, b2 = _original_barycentrics(s, l1buf[y, x], l2buf[y, x], st_tri, st_bary)
-            _, _, _, nx, ny, nz, _, _, _ = surface(
-                b0, b1, b2, tris[t, 0], tris[t, 1], tris[t, 2], pos, nrm, eye, fwd, ortho
+            i0, i1, i2 = tris[t, 0], tris[t, 1], tris[t, 2]
+            _, _, _, nx, ny, nz, _, _, _, fl = surface(
+                b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho
             )
+            o = tri_obj[t]
+            if use_nm and slots[o, C.SLOT_NORMAL, 0] >= 0.0:  # as in _shade
+                u = b0 * uv[i0, 0] + b1 * uv[i1, 0] + b2 * uv[i2, 0]
+                v = b0 * uv[i0, 1] + b1 * uv[i1, 1] + b2 * uv[i2, 1]
+                fp = slot_footprint(tex_meta, slots, o, C.SLOT_NORMAL, u, v)
+                nx, ny, nz = normal_mapped(
+                    nx, ny, nz, fl, b0, b1, b2, i0, i1, i2, o, pos, uv, tan, mats, slots,
+                    tex_data, tex_meta, fp,
+                )
             normal[y, x, 0], normal[y, x, 1], normal[y, x, 2] = nx, ny, nz
-            obj[y, x] = tri_obj[t]
+            obj[y, x] = o
             shadow[y, x] = 1.0  # until shadow maps: every covered sample is lit
 
 
@@ -379,7 +415,14 @@ def surface_aovs(vbuf, tris, inputs) -> dict:
         inputs.triangles,
         inputs.positions,
         inputs.normals,
+        inputs.uvs,
+        inputs.tangents,
         inputs.tri_object,
+        inputs.materials,
+        inputs.slots,
+        inputs.textures.data,
+        inputs.textures.meta,
+        inputs.flags,
         eye,
         fwd,
         bool(inputs.camera.orthographic),

@@ -234,3 +234,22 @@ def test_a_folder_named_like_a_preset_does_not_hide_it(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "crystal-sphere").mkdir()
     assert cs.load_scene("crystal-sphere").objects
+
+
+@pytest.mark.parametrize("tangents", ["seed", "per_fragment", "mikktspace"])
+def test_a_flat_normal_map_file_changes_nothing(tmp_path, tangents):
+    Image.new("RGB", (8, 8), (128, 128, 255)).save(tmp_path / "flat.png")
+    Image.new("RGB", (8, 8), (200, 90, 240)).save(tmp_path / "bumpy.png")
+    data = _scene()
+    data["lights"].append({"kind": "ambient", "intensity": 0.2})
+    data["objects"][0]["tangents"] = tangents
+    data["objects"][0]["material"].update(specular=0.5, shininess=16)
+    (tmp_path / "plain.json").write_text(json.dumps(data))
+    data["objects"][0]["material"]["normal_map"] = "flat.png"
+    (tmp_path / "flat.json").write_text(json.dumps(data))
+    data["objects"][0]["material"]["normal_map"] = "bumpy.png"
+    (tmp_path / "bumpy.json").write_text(json.dumps(data))
+    plain = cs.render(tmp_path / "plain.json", samples=2)
+    flat = cs.render(tmp_path / "flat.json", samples=2)
+    np.testing.assert_array_equal(flat.rgb, plain.rgb)
+    assert not np.array_equal(cs.render(tmp_path / "bumpy.json", samples=2).rgb, plain.rgb)

@@ -87,3 +87,21 @@ def test_save_is_atomic_and_keeps_old_file_on_failure(tmp_path, monkeypatch):
         save_image(out, np.zeros((4, 4, 3), np.float32))
     assert out.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["o.png"]  # no temp file left
+
+
+def test_normal_maps_decode_128_to_exactly_zero(tmp_path):
+    img = np.array([[[128, 128, 255], [0, 255, 128], [64, 192, 200]]], np.uint8)
+    Image.fromarray(img).save(tmp_path / "nm.png")
+    arr = load_image(tmp_path / "nm.png", "normal")
+    assert arr.shape == (1, 3, 3)
+    np.testing.assert_array_equal(arr[0, 0], [0, 0, 1])
+    np.testing.assert_array_equal(arr[0, 1], [-1, 1, 0])
+    np.testing.assert_allclose(arr[0, 2], (img[0, 2].astype(int) - 128) / 127, rtol=1e-6)
+    Image.fromarray(np.dstack([img, np.full((1, 3), 7, np.uint8)])).save(tmp_path / "a.png")
+    assert load_image(tmp_path / "a.png", "normal").shape == (1, 3, 3)  # alpha dropped
+
+
+def test_a_grey_normal_map_is_an_error_naming_the_file(tmp_path):
+    Image.new("L", (4, 4), 128).save(tmp_path / "grey_nm.png")
+    with pytest.raises(ImageError, match=r"grey_nm\.png.*expected an RGB image"):
+        load_image(tmp_path / "grey_nm.png", "normal")
