@@ -44,34 +44,20 @@ def _inputs(
     slots[C.SLOT_NORMAL, 1:7] = uv_affine() if affine is None else affine
     flags = default_flags()
     flags[C.FLAG_NORMAL_MAP] = int(nm)
-    return (
-        make_inputs(
-            positions,
-            np.tile([0, 0, 1], (4, 1)),
-            uvs,
-            QUAD_T,
-            camera=CAM,
-            material=(row, slots),
-            lights=[light_row(C.LIGHT_DIRECTIONAL, vector=light)],
-            textures=Textures.pack([np.broadcast_to(np.float32(m), (4, 4, 3))]),
-            flags=flags,
-        )
-        if tangent is None
-        else dataclasses.replace(
-            make_inputs(
-                positions,
-                np.tile([0, 0, 1], (4, 1)),
-                uvs,
-                QUAD_T,
-                camera=CAM,
-                material=(row, slots),
-                lights=[light_row(C.LIGHT_DIRECTIONAL, vector=light)],
-                textures=Textures.pack([np.broadcast_to(np.float32(m), (4, 4, 3))]),
-                flags=flags,
-            ),
-            tangents=np.tile(np.float32(tangent), (4, 1)),
-        )
+    inputs = make_inputs(
+        positions,
+        np.tile([0, 0, 1], (4, 1)),
+        uvs,
+        QUAD_T,
+        camera=CAM,
+        material=(row, slots),
+        lights=[light_row(C.LIGHT_DIRECTIONAL, vector=light)],
+        textures=Textures.pack([np.broadcast_to(np.float32(m), (4, 4, 3))]),
+        flags=flags,
     )
+    if tangent is None:
+        return inputs
+    return dataclasses.replace(inputs, tangents=np.tile(np.float32(tangent), (4, 1)))
 
 
 def _centre(inputs):
