@@ -8,6 +8,7 @@ from annotated_types import Gt
 from pydantic import BeforeValidator, ConfigDict, Discriminator, Field, Tag
 from pydantic_core import PydanticCustomError
 
+from ..mesh.primitives import PRIMITIVE_NAMES
 from .base import Flag, Number, PositiveVec3, SceneModel, Vec3, fld
 from .material import Material
 
@@ -21,8 +22,8 @@ __all__ = [
     "UNION_TAGS",
 ]
 
-#: The procedural meshes a scene can name (see DESIGN.md for their sizes).
-PRIMITIVES = ("uv_sphere", "icosphere", "plane", "cube")
+#: The procedural meshes a scene can name: the mesh registry's (see DESIGN.md for sizes).
+PRIMITIVES = PRIMITIVE_NAMES
 
 #: Internal tags of the callable-discriminated unions below; they appear in
 #: pydantic's error locations and are removed from the JSON paths we report.
@@ -38,7 +39,7 @@ class PrimitiveMesh(SceneModel):
 
     model_config = ConfigDict(extra="allow", json_schema_extra={"not": {"required": ["path"]}})
 
-    primitive: Literal["uv_sphere", "icosphere", "plane", "cube"] = fld(
+    primitive: Literal[PRIMITIVES] = fld(  # type: ignore[valid-type]
         ..., "Which procedural mesh (unit-sized, centred at the origin)."
     )
 

@@ -182,7 +182,7 @@ def test_cube():
         ({"primitive": "icosphere", "subdivisions": -1}, "parameter 'subdivisions'"),
         ({"primitive": "plane", "subdivisions": 0}, "parameter 'subdivisions'"),
         ({"primitive": "cube", "size": 2}, "unknown parameter 'size'; expected no parameters"),
-        ({"primitive": "torus"}, "unknown primitive 'torus'"),
+        ({"primitive": "dodecahedron"}, "unknown primitive 'dodecahedron'"),
         ({"primitive": 3}, "unknown primitive"),
         ({"segments": 3}, "expected a primitive spec"),
     ],
@@ -191,7 +191,7 @@ def test_bad_parameters_raise_naming_them(spec, match):
     with pytest.raises(MeshError, match=match) as info:
         make_primitive(spec)
     name = spec.get("primitive")
-    if isinstance(name, str) and name != "torus":
+    if isinstance(name, str) and name != "dodecahedron":
         assert info.value.source == f"primitive {name}"
 
 
@@ -204,7 +204,8 @@ def test_integral_float_parameters_are_accepted():
 def test_list_primitives_describes_controls():
     info = list_primitives()
     json.dumps(info)  # plain values only
-    assert set(info) == {"uv_sphere", "icosphere", "plane", "cube"}
+    assert set(info) == {"uv_sphere", "icosphere", "plane", "cube", "torus", "cylinder",
+                         "lathe", "bottle", "teapot"}
     seg = info["uv_sphere"]["parameters"]["segments"]
     assert seg["type"] == "int" and seg["default"] == 64 and seg["min"] == 3
     assert info["uv_sphere"]["parameters"]["rings"]["default"] == 32
@@ -213,8 +214,10 @@ def test_list_primitives_describes_controls():
     for name, desc in info.items():
         assert desc["description"]
         for p in desc["parameters"].values():
-            assert p["min"] <= p["default"] <= p["max"]
-            # The extremes build (the upper one only where it is cheap).
-            make_primitive({"primitive": name, **{k: v["min"] for k, v in
-                                                  desc["parameters"].items()}})
+            assert p["description"] and "unit" in p
+            if p["type"] in ("int", "float"):
+                assert p["min"] <= p["default"] <= p["max"]
+        # The lower extremes build (the upper ones only where they are cheap).
+        lows = {k: v["min"] for k, v in desc["parameters"].items() if v["type"] == "int"}
+        make_primitive({"primitive": name, **lows})
     make_primitive({"primitive": "icosphere", "subdivisions": 7})

@@ -139,9 +139,10 @@ BAD = [
         "not both",
     ),
     (
-        _with("objects.0.mesh", {"primitive": "torus"}),
+        _with("objects.0.mesh", {"primitive": "dodecahedron"}),
         "objects[0].mesh.primitive",
-        "expected one of 'uv_sphere', 'icosphere', 'plane', 'cube', found 'torus'",
+        "expected one of 'uv_sphere', 'icosphere', 'plane', 'cube', 'torus', 'cylinder', "
+        "'lathe', 'bottle', 'teapot', found 'dodecahedron'",
     ),
     (_with("camera.far", 0.05), "camera.far", "expected far > near (0.1), found 0.05"),
     (
