@@ -172,6 +172,14 @@ def cmd_mesh_inspect(args) -> int:
         rows.append(("degenerate UV triangles", stats["degenerate_uv_triangles"]))
     if stats.get("materials"):
         rows.append(("materials", ", ".join(stats["materials"])))
+    rows += [
+        ("watertight", "yes" if stats["watertight"] else "no"),
+        ("boundary / non-manifold edges",
+         f"{stats['boundary_edges']} / {stats['non_manifold_edges']}"),
+        ("duplicate vertices", stats["duplicate_vertices"]),
+    ]
+    if stats["has_uvs"]:
+        rows.append(("UV seam edges", stats["uv_seam_edges"]))
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print(f"{k:<{width}}  {v}")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .model import Mesh
+from .topology import topology_stats
 
 #: A triangle is degenerate when twice its area is below this times the squared
 #: diagonal of the bounding box (of the positions, or of the UVs for UV triangles).
@@ -46,6 +47,11 @@ def mesh_stats(mesh: Mesh) -> dict:
         ``degenerate_triangles`` (zero area in 3D, tolerance relative to the
         bounding box), ``degenerate_uv_triangles`` (zero area in UV space; None
         without UVs), ``surface_area``, ``materials`` (names) and ``content_hash``.
+
+        Also the position-space topology of
+        :func:`~crystal_studio.mesh.topology.topology_stats`: ``edge_count``,
+        ``boundary_edges``, ``non_manifold_edges``, ``inconsistent_edges``,
+        ``uv_seam_edges``, ``duplicate_vertices`` and ``watertight``.
     """
     p = mesh.positions.astype(np.float64)
     tri = mesh.triangles.astype(np.int64)
@@ -68,4 +74,5 @@ def mesh_stats(mesh: Mesh) -> dict:
         "surface_area": float(twice.sum() / 2.0),
         "materials": [m.name for m in mesh.materials],
         "content_hash": mesh.content_hash,
+        **topology_stats(mesh),
     }
