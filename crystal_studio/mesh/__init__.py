@@ -1,4 +1,4 @@
-"""Meshes: OBJ/MTL reading, procedural primitives, normals and statistics.
+"""Meshes: OBJ/MTL, PLY and STL reading, procedural primitives, normals and statistics.
 
 :func:`load_mesh` is the entry point the scene compiler uses; it accepts a path,
 ``{"path": ...}`` or a primitive spec and caches what it built.
@@ -17,8 +17,10 @@ from ..resources import resolve_path
 from .model import Mesh, MtlMaterial
 from .normals import face_normals, vertex_normals
 from .obj import read_obj
+from .ply import read_ply
 from .primitives import canonical_spec, list_primitives, make_primitive
 from .stats import mesh_stats
+from .stl import read_stl
 
 __all__ = [
     "Mesh",
@@ -30,11 +32,15 @@ __all__ = [
     "make_primitive",
     "mesh_stats",
     "read_obj",
+    "read_ply",
+    "read_stl",
     "vertex_normals",
 ]
 
+#: The reader of each file format load_mesh reads, by lower-case suffix.
+_READERS = {".obj": read_obj, ".ply": read_ply, ".stl": read_stl}
 #: File formats load_mesh reads, by lower-case suffix.
-SUPPORTED_SUFFIXES = (".obj",)
+SUPPORTED_SUFFIXES = tuple(_READERS)
 #: How many meshes the in-process cache keeps (least recently used go first).
 CACHE_SIZE = 16
 
@@ -112,4 +118,4 @@ def load_mesh(spec, base_dir: str | os.PathLike | None = None) -> Mesh:
     except OSError as exc:
         raise MeshError(f"cannot open: {exc.strerror or exc}", source=resolved) from None
     key = ("file", str(resolved), st.st_mtime_ns, st.st_size)
-    return _cache.get(key, lambda: read_obj(resolved))
+    return _cache.get(key, lambda: _READERS[suffix](resolved))

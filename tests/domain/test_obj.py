@@ -618,13 +618,13 @@ def test_load_mesh_forms_and_cache(tmp_path):
 @pytest.mark.parametrize(
     "spec,match",
     [
-        ("model.stl", "unsupported mesh format '.stl'; expected .obj"),
+        ("model.fbx", "unsupported mesh format '.fbx'; expected .obj or .ply or .stl"),
         ({"path": "m.obj", "scale": 2}, "unexpected key"),
         ({"path": 3}, "expected a string"),
         ({"primitive": "cube", "path": "m.obj"}, "not both"),
         ({"mesh": "m.obj"}, "expected a 'path' or 'primitive'"),
         (42, "expected a mesh path"),
-        ({"primitive": "torus"}, "unknown primitive"),
+        ({"primitive": "dodecahedron"}, "unknown primitive"),
     ],
 )
 def test_load_mesh_bad_specs(spec, match):
