@@ -28,11 +28,20 @@ _LIB_ERRORS = (ValueError, TypeError, IndexError, KeyError, EOFError, struct.err
 
 
 def _read(path: Path):
-    from plyfile import PlyData, PlyParseError
+    from plyfile import PlyData, PlyElementParseError, PlyParseError
 
+    # Triangles first: plyfile then reads a binary face list as one block, not row by
+    # row (about 500 times faster); any other polygon makes it re-read generally.
+    triangles = {"face": {k: 3 for k in _FACE_LISTS}}
     try:
         with open(path, "rb") as fh:
-            return PlyData.read(fh)
+            try:
+                return PlyData.read(fh, known_list_len=triangles)  # needs its mmap
+            except PlyElementParseError as exc:
+                if "unexpected list length" not in str(exc):
+                    raise
+                fh.seek(0)
+                return PlyData.read(fh)
     except OSError as exc:
         raise MeshError(f"cannot open: {exc.strerror or exc}", source=path) from None
     except PlyParseError as exc:

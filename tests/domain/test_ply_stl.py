@@ -71,6 +71,16 @@ def test_ply_without_uvs_loads_and_its_seam_twins_become_duplicates(tmp_path):
     assert stats["watertight"]
 
 
+def test_binary_ply_quads_take_the_general_path(tmp_path):
+    # Binary triangle lists are read as one block; anything else is re-read row by row.
+    pos = np.array([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (2, 0, 0), (2, 1, 0)],
+                   dtype=np.float32)
+    path = tmp_path / "quads.ply"
+    _write_ply(path, pos, [(0, 1, 2, 3), (1, 4, 5, 2)], text=False)
+    mesh = read_ply(path)
+    np.testing.assert_array_equal(mesh.triangles, [[0, 1, 2], [0, 2, 3], [1, 4, 5], [1, 5, 2]])
+
+
 def test_ply_mixed_polygon_sizes_keep_face_order(tmp_path):
     path = tmp_path / "mixed.ply"
     path.write_text(
