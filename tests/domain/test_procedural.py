@@ -375,3 +375,32 @@ def test_canonical_specs_have_plain_typed_values():
     assert type(c["crease_deg"]) is float and c["caps"] is False
     assert canonical_spec({"primitive": "teapot", "level": 8.0})["level"] == 8
     assert canonical_spec({"primitive": "lathe"})["profile"] == "bottle"
+
+
+# ----------------------------------------------------------------------------- scenes
+
+
+@pytest.mark.parametrize("mesh", [{"primitive": "teapot", "level": 8},
+                                  {"primitive": "torus", "ratio": 0.3},
+                                  {"primitive": "cylinder", "caps": False},
+                                  {"primitive": "lathe", "profile": [[0.5, -1], [1, 1]]},
+                                  {"primitive": "bottle"}],
+                         ids=lambda m: m["primitive"])
+def test_new_primitives_compile_in_a_scene(mesh):
+    from crystal_studio.compile import compile_scene
+    from crystal_studio.scene import load_scene, scene_to_dict
+
+    scene = load_scene({"objects": [{"mesh": mesh}]})
+    assert scene_to_dict(scene)["objects"][0]["mesh"] == mesh  # parameters kept as given
+    inputs = compile_scene(scene)
+    assert len(inputs.triangles) == make_primitive(mesh).triangle_count
+
+
+def test_bad_primitive_parameters_in_a_scene_name_the_json_path():
+    from crystal_studio.compile import compile_scene
+    from crystal_studio.errors import CrystalStudioError
+    from crystal_studio.scene import load_scene
+
+    scene = load_scene({"objects": [{"mesh": {"primitive": "teapot", "level": 0}}]})
+    with pytest.raises(CrystalStudioError, match=r"objects\[0\]\.mesh.*parameter 'level'"):
+        compile_scene(scene)
