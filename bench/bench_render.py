@@ -1,10 +1,12 @@
 """Frame time of the textured African head at 800×800, 1 sample, warm — ours vs VTK.
 
 Ours: ``renderer.render`` on the compiled scene (diffuse + specular map, one
-directional light, Blinn-Phong). Peer, measured in the same run: pyvista
-offscreen (VTK on Mesa llvmpipe through EGL) rendering the same mesh and
-diffuse texture with the same camera, *including* reading the image back.
-Goals (issue 2): ours ≤ 25 ms and ≤ 0.5× VTK.
+directional light, Blinn-Phong), and again with the tangent-space normal map
+too. Peer, measured in the same run: pyvista offscreen (VTK on Mesa llvmpipe
+through EGL) rendering the same mesh and diffuse texture with the same camera,
+*including* reading the image back (VTK has no normal map).
+Goals: ours ≤ 25 ms and ≤ 0.5× VTK (issue 2); with the normal map ≤ 30 ms and
+≤ 0.6× VTK (issue 3).
 
 Usage: ``.venv/bin/python bench/bench_render.py [--size 800] [--repeat 30]``
 """
@@ -26,7 +28,8 @@ from crystal_studio.compile import compile_scene
 from renderer.threads import N_THREADS
 
 
-def head_scene(size: int) -> cs.Scene:
+def head_scene(size: int, normal_map: bool = False) -> cs.Scene:
+    maps = {"normal_map": str(HEAD_DIR / "african_head_nm_tangent.tga")} if normal_map else {}
     return cs.load_scene(
         {
             "image": {"width": size, "height": size, "background": {"color": [0.1, 0.1, 0.12]}},
@@ -53,6 +56,7 @@ def head_scene(size: int) -> cs.Scene:
                         "shininess": 24,
                         "texture": str(HEAD_DIR / "african_head_diffuse.tga"),
                         "specular_map": str(HEAD_DIR / "african_head_spec.tga"),
+                        **maps,
                     },
                 }
             ],
@@ -115,8 +119,10 @@ def main(argv=None) -> int:
         from crystal_studio.images import save_image
 
         save_image(args.save, frame.rgb)
+    nm_inputs = compile_scene(head_scene(args.size, normal_map=True))
     steps = {
         "ours": lambda: renderer.render(inputs, n, n, 1),
+        "ours_nm": lambda: renderer.render(nm_inputs, n, n, 1),
         "ours+compile": lambda: cs.render(scene, samples=1),
     }
     try:
@@ -144,6 +150,7 @@ def main(argv=None) -> int:
     med = {k: statistics.median(v) for k, v in times.items()}
     labels = {
         "ours": "ours  renderer.render      ",
+        "ours_nm": "ours  + normal map         ",
         "ours+compile": "ours  cs.render (+compile) ",
         "vtk": "VTK   render + read-back   ",
     }
@@ -152,12 +159,14 @@ def main(argv=None) -> int:
     if "vtk" in med:
         print(f"      ({'; '.join(x.strip() for x in info if x.strip())})")
         pl.close()
-        ratio = med["ours"] / med["vtk"]
-        print(
-            f"ratio ours / VTK (median)   {ratio:6.2f}x   goal ≤ 0.5x: "
-            f"{'met' if ratio <= 0.5 else 'NOT met'}"
-        )
-    print(f"ours median ≤ 25 ms: {'met' if med['ours'] <= 25 else 'NOT met'}")
+        for k, goal in (("ours", 0.5), ("ours_nm", 0.6)):
+            ratio = med[k] / med["vtk"]
+            print(
+                f"ratio {k:7s} / VTK (median) {ratio:6.2f}x   goal ≤ {goal}x: "
+                f"{'met' if ratio <= goal else 'NOT met'}"
+            )
+    for k, goal in (("ours", 25), ("ours_nm", 30)):
+        print(f"{k} median ≤ {goal} ms: {'met' if med[k] <= goal else 'NOT met'}")
     return 0
 
 
