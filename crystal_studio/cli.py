@@ -67,12 +67,12 @@ def build_parser() -> argparse.ArgumentParser:
     m = sub.add_parser("mesh", help="mesh tools")
     msub = m.add_subparsers(dest="mesh_command", parser_class=_Parser, required=True)
     mi = msub.add_parser("inspect", help="print a mesh's statistics")
-    mi.add_argument("input", help="mesh file (.obj or .json)")
+    mi.add_argument("input", help="mesh file (.obj, .ply, .stl or .json)")
     mi.add_argument("--json", action="store_true", help="print JSON")
     mi.add_argument("--tangents", choices=TANGENT_MODES, default="mikktspace",
                     help="tangent mode the tangent statistics use (default: mikktspace)")
     mc = msub.add_parser("convert", help="write a mesh as mesh JSON with tangent frames")
-    mc.add_argument("input", help="mesh file (.obj or .json)")
+    mc.add_argument("input", help="mesh file (.obj, .ply, .stl or .json)")
     mc.add_argument("output", help="output mesh JSON (.json)")
     mc.add_argument("--tangents", choices=TANGENT_MODES, default=None,
                     help="how to compute the frames (default: mikktspace; a mesh JSON "
@@ -211,6 +211,14 @@ def cmd_mesh_inspect(args) -> int:
         rows.append(("degenerate UV triangles", stats["degenerate_uv_triangles"]))
     if stats.get("materials"):
         rows.append(("materials", ", ".join(stats["materials"])))
+    rows += [
+        ("watertight", "yes" if stats["watertight"] else "no"),
+        ("boundary / non-manifold edges",
+         f"{stats['boundary_edges']} / {stats['non_manifold_edges']}"),
+        ("duplicate vertices", stats["duplicate_vertices"]),
+    ]
+    if stats["has_uvs"]:
+        rows.append(("UV seam edges", stats["uv_seam_edges"]))
     rows += [
         ("tangents", f"{stats['tangent_mode']} (fallback at {stats['tangent_fallback_count']}"
                      f" vertices, {stats['tangent_split_vertices']} split)"),

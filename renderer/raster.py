@@ -19,10 +19,11 @@ import math
 import numpy as np
 from numba import njit
 
+from . import buffers
 from . import config as C
 from .aa import NO_JITTER
 from .frame import cancel_flag
-from .threads import parallel_for
+from .threads import claim, parallel_items
 
 
 @njit(**C.JIT)
@@ -83,8 +84,7 @@ def _span(a, ia, r, lo, hi):
 
 @njit(**C.JIT)
 def _raster(
-    start,
-    step,
+    counter,
     xy,
     inv_w,
     dep,
@@ -105,9 +105,10 @@ def _raster(
     l2buf,
     cancel,
 ):
-    for k in range(start, tiles_x * tiles_y, step):
-        if cancel[0]:
-            continue
+    while True:
+        k = claim(counter)
+        if k >= tiles_x * tiles_y or cancel[0]:
+            return
         tx = k % tiles_x
         ty = k // tiles_x
         px0 = tx * tile
@@ -183,13 +184,19 @@ def _raster(
                         continue
                     if e2 < 0.0 or (e2 == 0.0 and not own2):
                         continue
-                    # Perspective-correct: weight screen barycentrics by 1/w.
+                    # Perspective-correct: weight screen barycentrics by 1/w. The depth
+                    # z = Σ q d / Σ q is tested as Σ q d < zbuf · Σ q (Σ q > 0), so
+                    # hidden samples cost no division.
                     q0 = e0 * w0
                     q1 = e1 * w1
                     q2 = e2 * w2
-                    inv = 1.0 / (q0 + q1 + q2)
-                    z = (q0 * d0 + q1 * d1 + q2 * d2) * inv
-                    if z < zbuf[y, x] and z <= far:
+                    qs = q0 + q1 + q2
+                    qd = q0 * d0 + q1 * d1 + q2 * d2
+                    if qd < zbuf[y, x] * qs and qd <= far * qs:
+                        inv = 1.0 / qs
+                        z = qd * inv
+                        if z >= zbuf[y, x]:  # rounding at an exact tie: keep the first
+                            continue
                         zbuf[y, x] = z
                         sbuf[y, x] = s
                         l1buf[y, x] = q1 * inv
@@ -202,10 +209,10 @@ class VisibilityBuffer:
     __slots__ = ("depth", "sid", "l1", "l2")
 
     def __init__(self, height: int, width: int):
-        self.depth = np.empty((height, width), np.float32)
-        self.sid = np.empty((height, width), np.int32)
-        self.l1 = np.empty((height, width), np.float32)
-        self.l2 = np.empty((height, width), np.float32)
+        self.depth = buffers.empty((height, width), np.float32)
+        self.sid = buffers.empty((height, width), np.int32)
+        self.l1 = buffers.empty((height, width), np.float32)
+        self.l2 = buffers.empty((height, width), np.float32)
 
 
 def rasterize(tris, bins: Bins, vbuf: VisibilityBuffer, far: float, jitter=None, cancel=None):
@@ -225,7 +232,7 @@ def rasterize(tris, bins: Bins, vbuf: VisibilityBuffer, far: float, jitter=None,
         Stops the kernel between tiles when ``cancel[0]`` becomes non-zero.
     """
     flag = cancel_flag(cancel)
-    parallel_for(
+    parallel_items(
         _raster,
         bins.tiles_x * bins.tiles_y,
         tris.xy,
