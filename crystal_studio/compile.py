@@ -22,12 +22,13 @@ from renderer import config as RC
 from renderer.inputs import Camera as RCamera
 from renderer.inputs import RenderInputs, Textures, background_row, default_material, light_row
 from renderer.transforms import model_matrix, uv_affine
-from renderer.vertex import transform_normals, transform_points
+from renderer.vertex import transform_normals, transform_points, transform_tangents
 
 from .cache import LRUCache
 from .errors import CrystalStudioError, SceneError
 from .images import load_image
 from .mesh import Mesh, load_mesh
+from .mesh.tangents import tangent_frames
 from .resources import resolve_path
 from .scene import Scene
 
@@ -68,21 +69,39 @@ class _WorldGeometry:
     normals: np.ndarray
     uvs: np.ndarray
     triangles: np.ndarray
+    tangents: np.ndarray  # (V, 4): world tangent and sign; zeros when not needed
 
 
-def _world(mesh: Mesh, transform) -> tuple[tuple, _WorldGeometry]:
+def _tangent_mode(obj, mesh: Mesh) -> str | None:
+    """The per-vertex tangent mode an object needs: only with a normal map, not per fragment."""
+    mtl = mesh.materials[0] if mesh.materials else None
+    has_map = obj.material.normal_map is not None or (mtl is not None and mtl.normal_map)
+    return obj.tangents if has_map and obj.tangents != "per_fragment" else None
+
+
+def _world(mesh: Mesh, transform, tangent_mode: str | None) -> tuple[tuple, _WorldGeometry]:
     t = (tuple(transform.translate), tuple(transform.rotate_deg), tuple(transform.scale_xyz))
-    key = (mesh.content_hash, t)
+    key = (mesh.content_hash, t, tangent_mode)
 
     def build():
         _count("geometry")
         m = model_matrix(*t)
-        uvs = mesh.uvs if mesh.uvs is not None else np.zeros((len(mesh.positions), 2), np.float32)
+        src = mesh
+        if tangent_mode is not None:
+            # MikkTSpace may split vertices: the frames' mesh replaces the input.
+            frames = tangent_frames(mesh, tangent_mode)
+            src = frames.mesh
+            tangents = transform_tangents(frames.tangents, frames.signs, m)
+        else:
+            tangents = np.zeros((len(src.positions), 4), np.float32)
+        n = len(src.positions)
+        uvs = src.uvs if src.uvs is not None else np.zeros((n, 2), np.float32)
         return _WorldGeometry(
-            transform_points(mesh.positions, m),
-            transform_normals(mesh.normals, m),
+            transform_points(src.positions, m),
+            transform_normals(src.normals, m),
             np.ascontiguousarray(uvs, np.float32),
-            mesh.triangles,
+            src.triangles,
+            tangents,
         )
 
     return key, _geometry.get(key, build)
@@ -96,7 +115,8 @@ def _merge(parts: list[tuple[int, tuple, _WorldGeometry]]):
         _count("merged")
         if not parts:
             z3, z2 = np.zeros((0, 3), np.float32), np.zeros((0, 2), np.float32)
-            return z3, z3, z2, np.zeros((0, 3), np.int32), np.zeros(0, np.int32)
+            z4 = np.zeros((0, 4), np.float32)
+            return z3, z3, z2, np.zeros((0, 3), np.int32), np.zeros(0, np.int32), z4
         geo = [g for _, _, g in parts]
         offsets = np.cumsum([0] + [len(g.positions) for g in geo[:-1]])
         tris = [g.triangles + o for g, o in zip(geo, offsets, strict=True)]
@@ -106,6 +126,7 @@ def _merge(parts: list[tuple[int, tuple, _WorldGeometry]]):
             np.concatenate([g.uvs for g in geo]),
             np.concatenate(tris).astype(np.int32),
             np.concatenate([np.full(len(g.triangles), i, np.int32) for i, _, g in parts]),
+            np.concatenate([g.tangents for g in geo]),
         )
 
     return _merged.get(key, build)
@@ -263,7 +284,7 @@ def compile_scene(scene: Scene) -> RenderInputs:
             mesh = load_mesh(spec, scene.base_dir)
         except CrystalStudioError as e:
             raise _at(e, scene, f"{where}.mesh") from None
-        key, geometry = _world(mesh, obj.transform)
+        key, geometry = _world(mesh, obj.transform, _tangent_mode(obj, mesh))
         if not np.isfinite(geometry.positions).all():
             raise SceneError("the transform puts vertices beyond float32 range; expected "
                              "coordinates below about 1e38", source=scene.source,
@@ -272,7 +293,7 @@ def compile_scene(scene: Scene) -> RenderInputs:
         row, slot = _material_rows(obj, mesh, scene, table, where)
         mats.append(row)
         slots.append(slot)
-    positions, normals, uvs, triangles, tri_object = _merge(parts)
+    positions, normals, uvs, triangles, tri_object, tangents = _merge(parts)
     if not mats:  # no objects: one unused material keeps the arrays well-formed
         row, slot = default_material()
         mats, slots = [row], [slot]
@@ -293,4 +314,5 @@ def compile_scene(scene: Scene) -> RenderInputs:
         textures=table.pack(),
         aa_filter=RC.FILTERS[aa.filter],
         seed=int(aa.seed),
+        tangents=tangents,
     )

@@ -23,6 +23,22 @@ def transform_normals(normals: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(n, dtype=np.float32)
 
 
+def transform_tangents(tangents: np.ndarray, signs: np.ndarray, matrix: np.ndarray) -> np.ndarray:
+    """Transform (N, 3) tangents and (N,) signs by ``matrix``; returns float32 (N, 4).
+
+    A tangent is a surface direction, so it maps by the linear part M (not the
+    normal matrix) and is renormalised. A mirroring M (det M < 0) reverses
+    N × T relative to the surface, so the handedness sign flips with it.
+    """
+    m = np.asarray(matrix, np.float64)[:3, :3]
+    t = np.asarray(tangents, np.float64) @ m.T
+    length = np.linalg.norm(t, axis=1, keepdims=True)
+    t = np.divide(t, length, out=np.zeros_like(t), where=length > 0)
+    flip = -1.0 if np.linalg.det(m) < 0 else 1.0
+    w = np.asarray(signs, np.float64).reshape(-1, 1) * flip
+    return np.ascontiguousarray(np.hstack([t, w]), dtype=np.float32)
+
+
 def to_clip(world: np.ndarray, view: np.ndarray, proj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """World positions to clip coordinates and eye-space depth.
 
