@@ -1,8 +1,10 @@
 """Face and vertex normals.
 
-Vertex normals are area weighted: the cross product of two edges of a triangle has
-length 2·area, so summing the raw cross products per vertex weighs each face by its
-area, and degenerate (zero-area) triangles contribute nothing.
+Vertex normals are angle weighted, as Blender computes them: each face adds its
+unit normal times the face's corner angle at the vertex, so a vertex normal does
+not depend on how a polygon was split into triangles, and tangent frames match
+those of tools that bake normal maps (MikkTSpace takes the normals as given).
+Degenerate (zero-area) triangles contribute nothing.
 """
 
 from __future__ import annotations
@@ -54,37 +56,23 @@ def face_normals(positions, triangles, *, normalize: bool = True) -> np.ndarray:
     return n.astype(np.float32)
 
 
-def accumulate(count: int, triangles, values: np.ndarray) -> np.ndarray:
-    """Sum per-triangle vectors onto the triangles' vertices.
-
-    Parameters
-    ----------
-    count : int
-        Number of vertices.
-    triangles : array_like, (M, 3) int
-        Vertex indices.
-    values : ndarray, (M, 3)
-        One vector per triangle, added to each of its three vertices.
-
-    Returns
-    -------
-    ndarray, (count, 3) float64
-    """
-    idx = np.asarray(triangles, dtype=np.int64).ravel()
-    out = np.empty((count, 3), dtype=np.float64)
+def _corner_angles(p: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """(M, 3) interior angles at each triangle's corners: atan2(|e1 × e2|, e1 · e2)."""
+    out = np.empty(t.shape, dtype=np.float64)
     for k in range(3):
-        # bincount is a fast scatter-add: out[idx] += values repeated per corner.
-        w = np.repeat(values[:, k], 3)
-        out[:, k] = np.bincount(idx, weights=w, minlength=count)[:count]
+        a, b, c = p[t[:, k]], p[t[:, (k + 1) % 3]], p[t[:, (k + 2) % 3]]
+        e1, e2 = b - a, c - a
+        out[:, k] = np.arctan2(np.linalg.norm(np.cross(e1, e2), axis=1), (e1 * e2).sum(axis=1))
     return out
 
 
 def vertex_normals(positions, triangles) -> np.ndarray:
-    """Smooth, area-weighted vertex normals.
+    """Smooth, angle-weighted vertex normals.
 
-    Vertices are shared by index: n_v = normalize(sum over faces f at v of
-    (p1 - p0) × (p2 - p0)). Degenerate triangles contribute nothing; a vertex
-    whose sum is zero (unused, or only on degenerate faces) gets (0, 0, 1).
+    Vertices are shared by index: n_v = normalize(Σ over faces f at v of α_f,v n_f)
+    with n_f the unit face normal and α_f,v the face's interior angle at v.
+    Degenerate triangles contribute nothing; a vertex whose sum is zero (unused,
+    or only on degenerate faces) gets (0, 0, 1).
 
     Parameters
     ----------
@@ -98,7 +86,14 @@ def vertex_normals(positions, triangles) -> np.ndarray:
     ndarray, (N, 3) float32
         Unit normals.
     """
-    positions = np.asarray(positions)
-    triangles = np.asarray(triangles).reshape(-1, 3)
-    acc = accumulate(len(positions), triangles, _cross(positions, triangles))
+    p = np.asarray(positions, dtype=np.float64)
+    t = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    unit = _normalize(_cross(p, t), fallback=(0.0, 0.0, 0.0))
+    angles = _corner_angles(p, t)
+    idx = t.ravel()
+    acc = np.empty((len(p), 3), dtype=np.float64)
+    for k in range(3):
+        # bincount scatter-adds the per-corner contributions α n_f[k] onto the vertices.
+        w = (angles * unit[:, k, None]).ravel()
+        acc[:, k] = np.bincount(idx, weights=w, minlength=len(p))[: len(p)]
     return _normalize(acc).astype(np.float32)

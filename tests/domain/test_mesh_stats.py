@@ -75,12 +75,12 @@ def test_stats_of_an_obj(tmp_path):
 # ----------------------------------------------------------------------------- normals
 
 
-def test_vertex_normals_are_area_weighted():
-    # Two triangles share vertex 0: a big one in z = 0 (normal +Z), a small one in x = 0 (+X).
-    pos = [(0, 0, 0), (4, 0, 0), (0, 4, 0), (0, 0, -1), (0, 1, 0)]
+def test_vertex_normals_are_angle_weighted():
+    # Two triangles share vertex 0: a big one in z = 0 (normal +Z, 90° corner at vertex 0)
+    # and a small one in x = 0 (normal +X, 45° corner). Areas (8 and 0.5) do not matter.
+    pos = [(0, 0, 0), (4, 0, 0), (0, 4, 0), (0, 0, -1), (0, 1, -1)]
     n = vertex_normals(pos, [(0, 1, 2), (0, 3, 4)])
-    big, small = 8.0, 0.5  # areas
-    want = np.array([small, 0, big]) / np.hypot(small, big)
+    want = np.array([np.pi / 4, 0, np.pi / 2]) / np.hypot(np.pi / 4, np.pi / 2)
     np.testing.assert_allclose(n[0], want, atol=1e-6)
     np.testing.assert_allclose(n[1], [0, 0, 1], atol=1e-7)
 

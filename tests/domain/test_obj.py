@@ -85,7 +85,7 @@ def test_cube_with_per_face_uvs_welds_to_24_vertices(tmp_path):
         same = np.all(mesh.positions == corner, axis=1)
         assert same.sum() == 3
         assert np.ptp(mesh.normals[same], axis=0).max() == 0
-        # Area weighted over the fan triangles: outward, between the three face normals.
+        # Angle weighted over the fan triangles: outward, between the three face normals.
         assert np.all(np.sign(mesh.normals[same][0]) == np.sign(corner))
 
 
