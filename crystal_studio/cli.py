@@ -197,27 +197,21 @@ def cmd_schema(args) -> int:
 
 
 def cmd_open(args) -> int:
-    """Open the studio. Until the Qt studio lands, render the scene to a PNG instead."""
-    from .api import load_scene, render
-    from .images import save_image
-    from .presets import DEFAULT_PRESET
+    """Open the studio window on a scene, mesh or preset (the default preset without one).
 
-    source = args.path or DEFAULT_PRESET
-    scene = load_scene(source)
-    out_dir = Path(os.environ.get("CRYSTAL_STUDIO_OUT", Path.cwd() / "out"))
-    out_dir.mkdir(parents=True, exist_ok=True)
-    name = Path(str(source)).stem if args.path else DEFAULT_PRESET
-    out = out_dir / f"{name}.png"
-    _warm_up(False)
-    t0 = time.perf_counter()
-    frame = render(scene)
-    save_image(out, frame.rgb)
-    print(
-        f"The studio window is not built yet; rendered {source} "
-        f"({frame.width}×{frame.height}, {frame.samples} samples, "
-        f"{time.perf_counter() - t0:.2f} s) to {out}"
-    )
-    return 0
+    The Qt layer is imported by name here, so ``crystal_studio`` itself never
+    imports it (see the import contracts in pyproject.toml).
+    """
+    import importlib
+
+    try:
+        app = importlib.import_module("ui.app")
+    except ImportError as exc:
+        raise CrystalStudioError(
+            f"the studio needs PySide6, pyvista and pyvistaqt ({exc}); "
+            "`crystal-studio render` works without them"
+        ) from None
+    return int(app.run(args.path) or 0)
 
 
 def main(argv: list[str] | None = None) -> int:

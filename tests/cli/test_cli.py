@@ -109,11 +109,27 @@ def test_mesh_inspect_text_and_json(tmp_path, capsys):
     assert "triangles" in text and "3" in text
 
 
-def test_open_without_studio_renders_default_preset(tmp_path, monkeypatch, capsys):
-    monkeypatch.setenv("CRYSTAL_STUDIO_OUT", str(tmp_path))
-    assert main(["open", "crystal-sphere"]) == 0
-    assert (tmp_path / "crystal-sphere.png").is_file()
-    assert str(tmp_path / "crystal-sphere.png") in capsys.readouterr().out
+def test_no_command_or_a_path_opens_the_studio(monkeypatch):
+    import sys
+    import types
+
+    calls = []
+    fake = types.ModuleType("ui.app")
+    fake.run = lambda path=None: calls.append(path) or 0
+    monkeypatch.setitem(sys.modules, "ui.app", fake)
+    assert main([]) == 0
+    assert main(["scene.json"]) == 0
+    assert main(["open", "head.obj"]) == 0
+    assert calls == [None, "scene.json", "head.obj"]
+
+
+def test_open_without_qt_is_one_line_and_exit_1(monkeypatch, capsys):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "ui.app", None)  # import fails like a missing PySide6
+    assert main(["open"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "crystal-studio render" in err
 
 
 @pytest.mark.parametrize(

@@ -1,0 +1,608 @@
+"""Controls generated from the scene model's field metadata (``field_info``).
+
+Each editor is bound to one JSON path of a :class:`~ui.document.QtDocument`.
+It follows the document (``refresh`` sets its value with signals blocked) and
+changes it by assignment (``doc.set(path, value)``); a slider drag carries one
+drag id so the whole drag is one undo step. :func:`build_form` lays out every
+field of a model class, so a parameter added to the model appears here
+without UI code.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from PySide6.QtCore import QSignalBlocker, Qt, Signal
+from PySide6.QtGui import QColor, QIcon, QPixmap
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QColorDialog,
+    QComboBox,
+    QDoubleSpinBox,
+    QFileDialog,
+    QFormLayout,
+    QGroupBox,
+    QHBoxLayout,
+    QLabel,
+    QLineEdit,
+    QPushButton,
+    QSlider,
+    QSpinBox,
+    QToolButton,
+    QVBoxLayout,
+    QWidget,
+)
+
+from crystal_studio.document import path_affects
+from crystal_studio.errors import SceneError
+from crystal_studio.scene import field_info
+
+from .document import QtDocument, new_drag_id
+
+SLIDER_STEPS = 1000
+BIG = 1e9
+IMAGE_FILTER = "Images (*.png *.jpg *.jpeg *.tga *.tif *.tiff *.bmp *.exr);;All files (*)"
+
+
+def label_text(name: str) -> str:
+    """``fov_y_deg`` → ``FOV y``; ``base_color`` → ``Base color``."""
+    words = name.replace("_deg", "").split("_")
+    special = {"fov": "FOV", "aa": "AA", "uv": "UV", "xtoon": "X-Toon"}
+    out = [special.get(w, w) for w in words]
+    text = " ".join(out)
+    return text[:1].upper() + text[1:]
+
+
+def linear_to_srgb(c: float) -> float:
+    c = max(0.0, min(1.0, c))
+    return 12.92 * c if c <= 0.0031308 else 1.055 * c ** (1 / 2.4) - 0.055
+
+
+def srgb_to_linear(c: float) -> float:
+    return c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4
+
+
+class FieldEditor(QWidget):
+    """Base: one JSON path, a ``refresh`` from the document, ``commit`` to it."""
+
+    def __init__(self, doc: QtDocument, path: str, info: dict | None = None, parent=None):
+        super().__init__(parent)
+        self.doc, self.path, self.info = doc, path, info or {}
+        self._drag_id = 0
+        self.setToolTip(self._tooltip())
+
+    def _tooltip(self) -> str:
+        i = self.info
+        parts = [i.get("description", "")]
+        rng = []
+        for key, sym in (("ge", "≥"), ("gt", ">"), ("le", "≤"), ("lt", "<")):
+            if i.get(key) is not None:
+                rng.append(f"{sym} {i[key]:g}")
+        if rng:
+            parts.append("range " + ", ".join(rng))
+        if i.get("unit"):
+            parts.append(f"unit: {i['unit']}")
+        parts.append(f"<i>{self.path}</i>")
+        return "<br>".join(p for p in parts if p)
+
+    def value(self) -> Any:
+        try:
+            return self.doc.get(self.path)
+        except SceneError:
+            return None
+
+    def commit(self, value: Any) -> None:
+        self.doc.set(self.path, value, self._drag_id)
+
+    def on_changed(self, paths) -> None:
+        if paths is None or any(path_affects(p, self.path) for p in paths):
+            self.refresh()
+
+    def refresh(self) -> None:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+
+def _bounds(info: dict) -> tuple[float, float]:
+    lo = info.get("ge")
+    if lo is None and info.get("gt") is not None:
+        lo = info["gt"] + (1e-6 if info["type"] == "float" else 1)
+    hi = info.get("le")
+    if hi is None and info.get("lt") is not None:
+        hi = info["lt"] - 1e-6
+    return (-BIG if lo is None else float(lo)), (BIG if hi is None else float(hi))
+
+
+def _decimals(step: float | None) -> int:
+    if not step:
+        return 3
+    return max(0, min(6, int(math.ceil(-math.log10(step))) + 1))
+
+
+def make_spin(info: dict, lo=None, hi=None) -> QDoubleSpinBox:
+    s = QDoubleSpinBox()
+    blo, bhi = _bounds(info)
+    s.setRange(blo if lo is None else lo, bhi if hi is None else hi)
+    step = info.get("step") or 0.1
+    s.setSingleStep(step)
+    s.setDecimals(_decimals(step))
+    s.setKeyboardTracking(False)
+    s.setAccelerated(True)
+    if info.get("unit") and info["unit"] not in ("world",):
+        s.setSuffix(" °" if info["unit"] == "deg" else f" {info['unit']}")
+    s.setMinimumWidth(56)
+    return s
+
+
+class FloatEditor(FieldEditor):
+    """A spin box, with a slider beside it when the field asks for one.
+
+    Fields with a slider but no upper bound get a soft slider range (the spin
+    box still accepts any valid value); a range spanning three decades or more
+    maps the slider logarithmically.
+    """
+
+    def __init__(self, doc, path, info, parent=None, soft_range=None):
+        super().__init__(doc, path, info, parent)
+        self.spin = make_spin(info)
+        lay = QHBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        self.slider = None
+        if info.get("widget") == "slider" or soft_range is not None:
+            lo, hi = _bounds(info)
+            if soft_range is not None:
+                lo, hi = soft_range
+            if hi >= BIG:
+                d = info.get("default") or 1.0
+                hi = max(4.0 * abs(d), 10.0 * (info.get("step") or 0.1), lo + 1)
+            if lo <= -BIG:
+                lo = -hi
+            self._lo, self._hi = lo, hi
+            self._log = lo > 0 and hi / lo >= 1000
+            self.slider = QSlider(Qt.Orientation.Horizontal)
+            self.slider.setRange(0, SLIDER_STEPS)
+            self.slider.setMinimumWidth(80)
+            self.slider.sliderPressed.connect(self._press)
+            self.slider.sliderReleased.connect(self._release)
+            self.slider.valueChanged.connect(self._slid)
+            lay.addWidget(self.slider, 1)
+        lay.addWidget(self.spin)
+        self.spin.valueChanged.connect(lambda v: self.commit(float(v)))
+        self.refresh()
+
+    def _to_slider(self, v: float) -> int:
+        lo, hi = self._lo, self._hi
+        if self._log:
+            t = (math.log(max(v, lo)) - math.log(lo)) / (math.log(hi) - math.log(lo))
+        else:
+            t = (v - lo) / (hi - lo)
+        return int(round(max(0.0, min(1.0, t)) * SLIDER_STEPS))
+
+    def _from_slider(self, i: int) -> float:
+        t = i / SLIDER_STEPS
+        lo, hi = self._lo, self._hi
+        v = math.exp(math.log(lo) + t * (math.log(hi) - math.log(lo))) if self._log else (
+            lo + t * (hi - lo))
+        step = self.info.get("step")
+        if step:
+            v = round(v / step) * step
+        return round(v, _decimals(step) + 1)
+
+    def _press(self) -> None:
+        self._drag_id = new_drag_id()
+
+    def _release(self) -> None:
+        self._drag_id = 0
+
+    def _slid(self, i: int) -> None:
+        v = self._from_slider(i)
+        with QSignalBlocker(self.spin):
+            self.spin.setValue(v)
+        self.commit(float(self.spin.value()))
+
+    def refresh(self) -> None:
+        v = self.value()
+        if not isinstance(v, (int, float)):
+            return
+        with QSignalBlocker(self.spin):
+            self.spin.setValue(float(v))
+        if self.slider is not None and not self.slider.isSliderDown():
+            with QSignalBlocker(self.slider):
+                self.slider.setValue(self._to_slider(float(v)))
+
+
+class IntEditor(FieldEditor):
+    def __init__(self, doc, path, info, parent=None):
+        super().__init__(doc, path, info, parent)
+        lo, hi = _bounds(info)
+        self.spin = QSpinBox()
+        self.spin.setRange(int(max(lo, -2**31 + 1)), int(min(hi, 2**31 - 1)))
+        self.spin.setKeyboardTracking(False)
+        if info.get("unit"):
+            self.spin.setSuffix(f" {info['unit']}")
+        lay = QHBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.addWidget(self.spin)
+        lay.addStretch(1)
+        self.spin.valueChanged.connect(lambda v: self.commit(int(v)))
+        self.refresh()
+
+    def refresh(self) -> None:
+        v = self.value()
+        if isinstance(v, int):
+            with QSignalBlocker(self.spin):
+                self.spin.setValue(v)
+
+
+class BoolEditor(FieldEditor):
+    def __init__(self, doc, path, info, parent=None, text: str = ""):
+        super().__init__(doc, path, info, parent)
+        self.box = QCheckBox(text)
+        lay = QHBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.addWidget(self.box)
+        self.box.toggled.connect(lambda b: self.commit(bool(b)))
+        self.refresh()
+
+    def refresh(self) -> None:
+        with QSignalBlocker(self.box):
+            self.box.setChecked(bool(self.value()))
+
+
+class ChoiceEditor(FieldEditor):
+    def __init__(self, doc, path, info, parent=None):
+        super().__init__(doc, path, info, parent)
+        self.combo = QComboBox()
+        for c in info.get("choices") or ():
+            self.combo.addItem(str(c).replace("_", " "), c)
+        lay = QHBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.addWidget(self.combo, 1)
+        self.combo.currentIndexChanged.connect(
+            lambda i: self.commit(self.combo.itemData(i)) if i >= 0 else None)
+        self.refresh()
+
+    def refresh(self) -> None:
+        with QSignalBlocker(self.combo):
+            self.combo.setCurrentIndex(self.combo.findData(self.value()))
+
+
+class StrEditor(FieldEditor):
+    def __init__(self, doc, path, info, parent=None):
+        super().__init__(doc, path, info, parent)
+        self.edit = QLineEdit()
+        lay = QHBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.addWidget(self.edit)
+        self.edit.editingFinished.connect(lambda: self.commit(self.edit.text()))
+        self.refresh()
+
+    def refresh(self) -> None:
+        v = self.value()
+        with QSignalBlocker(self.edit):
+            self.edit.setText("" if v is None else str(v))
+
+
+class VectorEditor(FieldEditor):
+    """N spin boxes in a row (or, with ``sliders``, one slider row per component)."""
+
+    AXES = "XYZW"
+
+    def __init__(self, doc, path, info, parent=None, n=3, sliders=None):
+        super().__init__(doc, path, info, parent)
+        self.n = n
+        self.parts: list[Any] = []
+        if sliders is not None:
+            lay = QVBoxLayout(self)
+            lay.setContentsMargins(0, 0, 0, 0)
+            lay.setSpacing(2)
+            for i in range(n):
+                sub = {**info, "description": f"{info.get('description', '')} ({self.AXES[i]})"}
+                ed = FloatEditor(doc, f"{path}[{i}]", sub, self, soft_range=sliders)
+                row = QHBoxLayout()
+                axis = QLabel(self.AXES[i])
+                axis.setFixedWidth(12)
+                row.addWidget(axis)
+                row.addWidget(ed, 1)
+                lay.addLayout(row)
+                self.parts.append(ed)
+            return
+        lay = QHBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.setSpacing(3)
+        for _ in range(n):
+            s = make_spin(info)
+            s.setMinimumWidth(44)
+            s.setButtonSymbols(QDoubleSpinBox.ButtonSymbols.NoButtons)
+            s.valueChanged.connect(self._edited)
+            lay.addWidget(s, 1)
+            self.parts.append(s)
+        self.refresh()
+
+    def _edited(self) -> None:
+        self.commit([float(s.value()) for s in self.parts])
+
+    def refresh(self) -> None:
+        if self.parts and isinstance(self.parts[0], FieldEditor):
+            for ed in self.parts:
+                ed.refresh()
+            return
+        v = self.value()
+        if not isinstance(v, (list, tuple)):
+            return
+        for s, x in zip(self.parts, v, strict=False):
+            with QSignalBlocker(s):
+                s.setValue(float(x))
+
+
+class ColorEditor(FieldEditor):
+    """A swatch (shown in sRGB, stored linear) that opens a colour dialog, plus RGB spins."""
+
+    def __init__(self, doc, path, info, parent=None):
+        super().__init__(doc, path, info, parent)
+        self.button = QPushButton()
+        self.button.setFixedSize(36, 20)
+        self.button.clicked.connect(self._pick)
+        lay = QHBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.setSpacing(3)
+        lay.addWidget(self.button)
+        self.spins = []
+        for _ in range(3):
+            s = QDoubleSpinBox()
+            s.setRange(0.0, 1000.0)
+            s.setDecimals(3)
+            s.setSingleStep(0.01)
+            s.setKeyboardTracking(False)
+            s.setMinimumWidth(44)
+            s.setButtonSymbols(QDoubleSpinBox.ButtonSymbols.NoButtons)
+            s.valueChanged.connect(self._edited)
+            lay.addWidget(s, 1)
+            self.spins.append(s)
+        self.refresh()
+
+    def _edited(self) -> None:
+        self.commit([float(s.value()) for s in self.spins])
+
+    def _qcolor(self, rgb) -> QColor:
+        return QColor.fromRgbF(*(linear_to_srgb(float(c)) for c in rgb))
+
+    def _pick(self) -> None:
+        v = self.value() or (1.0, 1.0, 1.0)
+        c = QColorDialog.getColor(self._qcolor(v), self, "Colour (shown sRGB, stored linear)")
+        if c.isValid():
+            self.commit([round(srgb_to_linear(x), 5) for x in (c.redF(), c.greenF(), c.blueF())])
+
+    def refresh(self) -> None:
+        v = self.value()
+        if not isinstance(v, (list, tuple)):
+            return
+        for s, x in zip(self.spins, v, strict=False):
+            with QSignalBlocker(s):
+                s.setValue(float(x))
+        self.button.setStyleSheet(
+            f"background-color: {self._qcolor(v).name()}; border: 1px solid #666;")
+
+
+class ScaleEditor(FieldEditor):
+    """A uniform scale (one spin) or, with "per axis" checked, three."""
+
+    def __init__(self, doc, path, info, parent=None):
+        super().__init__(doc, path, info, parent)
+        sinfo = {**info, "gt": 0, "ge": None, "type": "float"}
+        self.uniform = make_spin(sinfo)
+        self.axes = [make_spin(sinfo) for _ in range(3)]
+        self.per_axis = QCheckBox("per axis")
+        lay = QHBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.setSpacing(3)
+        lay.addWidget(self.uniform, 1)
+        for s in self.axes:
+            lay.addWidget(s, 1)
+            s.valueChanged.connect(lambda _v: self.commit([x.value() for x in self.axes]))
+        lay.addWidget(self.per_axis)
+        self.uniform.valueChanged.connect(lambda v: self.commit(float(v)))
+        self.per_axis.toggled.connect(self._toggle)
+        self.refresh()
+
+    def _toggle(self, on: bool) -> None:
+        v = self.value()
+        if on and isinstance(v, (int, float)):
+            self.commit([float(v)] * 3)
+        elif not on and isinstance(v, (list, tuple)):
+            self.commit(float(v[0]))
+
+    def refresh(self) -> None:
+        v = self.value()
+        per = isinstance(v, (list, tuple))
+        with QSignalBlocker(self.per_axis):
+            self.per_axis.setChecked(per)
+        self.uniform.setVisible(not per)
+        for i, s in enumerate(self.axes):
+            s.setVisible(per)
+            with QSignalBlocker(s):
+                s.setValue(float(v[i]) if per else float(v or 1.0))
+        with QSignalBlocker(self.uniform):
+            self.uniform.setValue(float(v[0]) if per else float(v or 1.0))
+
+
+def thumbnail(path: str | None, base_dir=None, size: int = 48) -> QPixmap | None:
+    """A small pixmap of an image file (None if it cannot be read)."""
+    if not path:
+        return None
+    from crystal_studio.errors import CrystalStudioError
+    from crystal_studio.resources import resolve_path
+
+    try:
+        p = resolve_path(path, base_dir, what="texture")
+    except CrystalStudioError:
+        return None
+    pm = QPixmap(str(p))
+    if pm.isNull():
+        return None
+    return pm.scaled(size, size, Qt.AspectRatioMode.KeepAspectRatio,
+                     Qt.TransformationMode.SmoothTransformation)
+
+
+class TextureSlotEditor(FieldEditor):
+    """A texture map slot: thumbnail, path, Browse / Clear, and the map's UV fields."""
+
+    browsed = Signal(str)
+
+    def __init__(self, doc, path, info, parent=None):
+        super().__init__(doc, path, info, parent)
+        self.thumb = QLabel()
+        self.thumb.setFixedSize(48, 48)
+        self.thumb.setAlignment(Qt.AlignmentFlag.AlignCenter)
+        self.thumb.setStyleSheet("border: 1px solid #555; background: #222; color: #888;")
+        self.name = QLabel("none")
+        self.name.setWordWrap(True)
+        browse = QToolButton()
+        browse.setText("…")
+        browse.setToolTip("Choose an image")
+        browse.clicked.connect(self._browse)
+        clear = QToolButton()
+        clear.setText("✕")
+        clear.setToolTip("Remove the map")
+        clear.clicked.connect(lambda: self.commit(None))
+        top = QHBoxLayout()
+        top.setContentsMargins(0, 0, 0, 0)
+        top.addWidget(self.thumb)
+        top.addWidget(self.name, 1)
+        top.addWidget(browse)
+        top.addWidget(clear)
+        lay = QVBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.addLayout(top)
+        model = info.get("model")
+        self.sub = QWidget()
+        self.sub_editors: list[FieldEditor] = []
+        if model is not None:
+            form = QFormLayout(self.sub)
+            form.setContentsMargins(54, 0, 0, 0)
+            for fi in field_info(model):
+                if fi["name"] == "path":
+                    continue
+                ed = make_editor(doc, f"{path}.{fi['name']}", fi)
+                if ed is not None:
+                    form.addRow(label_text(fi["name"]), ed)
+                    self.sub_editors.append(ed)
+        lay.addWidget(self.sub)
+        self.refresh()
+
+    def _browse(self) -> None:
+        name, _ = QFileDialog.getOpenFileName(self, "Choose an image", "", IMAGE_FILTER)
+        if name:
+            self.set_file(name)
+
+    def set_file(self, name: str) -> None:
+        v = self.value()
+        if isinstance(v, dict):
+            self.commit({**v, "path": name})
+        else:
+            self.commit(name)
+
+    def refresh(self) -> None:
+        v = self.value()
+        has = isinstance(v, dict)
+        self.sub.setVisible(has)
+        if has:
+            for ed in self.sub_editors:
+                ed.refresh()
+            self.name.setText(v["path"])
+            pm = thumbnail(v["path"], self.doc.scene.base_dir)
+            if pm is not None:
+                self.thumb.setPixmap(pm)
+            else:
+                self.thumb.setText("?")
+        else:
+            self.name.setText("<i>none</i>")
+            self.thumb.clear()
+            self.thumb.setText("—")
+
+    def on_changed(self, paths) -> None:
+        super().on_changed(paths)
+
+
+def make_editor(doc: QtDocument, path: str, info: dict, **kw) -> FieldEditor | None:
+    """The editor for one field, chosen by its type and widget hint (None: not editable here)."""
+    t, w = info["type"], info.get("widget")
+    if w == "color":
+        return ColorEditor(doc, path, info)
+    if w == "scale":
+        return ScaleEditor(doc, path, info)
+    if info.get("model") is not None and "TextureMap" in t:
+        return TextureSlotEditor(doc, path, info)
+    if t == "choice":
+        if len(info.get("choices") or ()) <= 1:
+            return None  # a fixed tag such as a light's kind
+        return ChoiceEditor(doc, path, info)
+    if t == "bool":
+        return BoolEditor(doc, path, info)
+    if t == "float":
+        return FloatEditor(doc, path, info, **kw)
+    if t == "int":
+        return IntEditor(doc, path, info)
+    if t == "str":
+        return StrEditor(doc, path, info)
+    if t in ("vector2", "vector3"):
+        return VectorEditor(doc, path, info, n=int(t[-1]), **kw)
+    return None
+
+
+class Form(QWidget):
+    """Every field of a model class under a path prefix, as a form with nested groups."""
+
+    def __init__(self, doc: QtDocument, model_cls, prefix: str, *, skip=(), overrides=None,
+                 parent=None):
+        super().__init__(parent)
+        self.doc = doc
+        self.editors: list[FieldEditor] = []
+        self.groups: list[Form] = []
+        overrides = overrides or {}
+        lay = QFormLayout(self)
+        lay.setContentsMargins(4, 4, 4, 4)
+        lay.setFieldGrowthPolicy(QFormLayout.FieldGrowthPolicy.AllNonFixedFieldsGrow)
+        for fi in field_info(model_cls):
+            name = fi["name"]
+            if name in skip:
+                continue
+            path = f"{prefix}.{name}" if prefix else name
+            if fi.get("model") is not None and "TextureMap" not in fi["type"] and not fi[
+                "type"
+            ].startswith("list"):
+                if " | " in fi["type"]:
+                    continue  # optional sub-model (e.g. background image): not generated
+                box = QGroupBox(label_text(name))
+                box.setToolTip(fi.get("description", ""))
+                inner = QVBoxLayout(box)
+                inner.setContentsMargins(2, 6, 2, 2)
+                sub = Form(doc, fi["model"], path, parent=box)
+                inner.addWidget(sub)
+                self.groups.append(sub)
+                lay.addRow(box)
+                continue
+            ed = make_editor(doc, path, fi, **overrides.get(name, {}))
+            if ed is None:
+                continue
+            self.editors.append(ed)
+            lbl = QLabel(label_text(name))
+            lbl.setToolTip(ed.toolTip())
+            lay.addRow(lbl, ed)
+        doc.changed.connect(self.on_changed)
+
+    def all_editors(self) -> list[FieldEditor]:
+        out = list(self.editors)
+        for g in self.groups:
+            out.extend(g.all_editors())
+        return out
+
+    def on_changed(self, paths) -> None:
+        for ed in self.editors:
+            ed.on_changed(paths)
+
+
+def swatch_icon(rgb, size: int = 14) -> QIcon:
+    pm = QPixmap(size, size)
+    pm.fill(QColor.fromRgbF(*(linear_to_srgb(float(c)) for c in rgb)))
+    return QIcon(pm)

@@ -1,0 +1,623 @@
+"""The main window: preview and render panel in a splitter, docks, menus, file handling.
+
+Every edit goes through the :class:`~ui.document.QtDocument`; each change
+asks the :class:`~ui.worker.RenderWorker` for a new render (the running one
+is cancelled, the newest state wins). Loading anything (scene, mesh, image)
+either succeeds or shows a message naming the file and the problem, and the
+last good scene stays on screen.
+"""
+
+from __future__ import annotations
+
+import json
+import warnings
+from pathlib import Path
+
+from PySide6.QtCore import QSettings, Qt, QTimer
+from PySide6.QtGui import QAction, QKeySequence
+from PySide6.QtWidgets import (
+    QApplication,
+    QFileDialog,
+    QMainWindow,
+    QMessageBox,
+    QSplitter,
+)
+
+from crystal_studio.api import load_scene
+from crystal_studio.compile import compile_scene
+from crystal_studio.errors import CrystalStudioError, MeshError, SceneError
+from crystal_studio.mesh import load_mesh
+from crystal_studio.presets import DEFAULT_PRESET
+from crystal_studio.scene import Scene, save_scene
+
+from .dialogs import ExportPresetDialog, ImageExport, SaveImageDialog
+from .dialogs.export_preset import slug
+from .docks import (
+    CameraDock,
+    InspectorDock,
+    LightsDock,
+    LogDock,
+    MaterialDock,
+    ObjectDock,
+    PresetsDock,
+    ShadingDock,
+)
+from .docks.object import ObjectSelection
+from .docks.presets import user_preset_dir
+from .document import QtDocument
+from .preview import PreviewWidget
+from .render_panel import RenderPanel
+from .theme import apply_theme
+from .worker import RenderedFrame, RenderWorker
+
+SCENE_FILTER = "Scenes and meshes (*.json *.obj);;Scene JSON (*.json);;OBJ meshes (*.obj)"
+MESH_SUFFIXES = (".obj",)
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tga", ".tif", ".tiff", ".bmp")
+MAX_RECENT = 10
+
+
+def _looks_like_mesh_json(path: Path) -> bool:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(data, dict) and "positions" in data and "objects" not in data
+
+
+class MainWindow(QMainWindow):
+    """The studio window.
+
+    Parameters
+    ----------
+    path : str, optional
+        A scene JSON, a mesh (OBJ) or a preset name; the default preset if None.
+    settings : QSettings, optional
+        Where layout, recent files and the theme are kept (tests pass their own).
+    warm_up : bool
+        Load / compile the renderer kernels in the worker before the first render.
+    confirm_close : bool
+        Ask before closing with unsaved changes.
+    """
+
+    def __init__(self, path: str | None = None, *, settings: QSettings | None = None,
+                 warm_up: bool = True, confirm_close: bool = True):
+        super().__init__()
+        self.setObjectName("CrystalStudioMainWindow")
+        self.settings = settings or QSettings("crystal-studio", "Crystal Studio")
+        self.confirm_close = confirm_close
+        self.last_error: str | None = None
+        self._error_box: QMessageBox | None = None
+        self.exports: list[ImageExport] = []
+        self.resize(1600, 1000)
+        self.setAcceptDrops(True)
+
+        scene, scene_path = self._initial_scene(path)
+        self.doc = QtDocument(scene, scene_path, self)
+        self.selection = ObjectSelection(self)
+
+        # --- central splitter ------------------------------------------------------------
+        self.preview = PreviewWidget(self.doc, self)
+        self.panel = RenderPanel(self)
+        self.splitter = QSplitter(Qt.Orientation.Horizontal, self)
+        self.splitter.setObjectName("centralSplitter")
+        self.splitter.addWidget(self.preview)
+        self.splitter.addWidget(self.panel)
+        self.splitter.setStretchFactor(0, 1)
+        self.splitter.setStretchFactor(1, 1)
+        self.setCentralWidget(self.splitter)
+
+        # --- docks -----------------------------------------------------------------------
+        self.log = LogDock(self)
+        self.object_dock = ObjectDock(self.doc, self.selection, self)
+        self.camera_dock = CameraDock(self.doc, self)
+        self.lights_dock = LightsDock(self.doc, self)
+        self.material_dock = MaterialDock(self.doc, self.selection, self)
+        self.shading_dock = ShadingDock(self.doc, self)
+        self.presets_dock = PresetsDock(self)
+        self.inspector_dock = InspectorDock(self.doc, self)
+        left = Qt.DockWidgetArea.LeftDockWidgetArea
+        right = Qt.DockWidgetArea.RightDockWidgetArea
+        bottom = Qt.DockWidgetArea.BottomDockWidgetArea
+        self.addDockWidget(left, self.object_dock)
+        self.tabifyDockWidget(self.object_dock, self.camera_dock)
+        self.tabifyDockWidget(self.camera_dock, self.lights_dock)
+        self.addDockWidget(right, self.material_dock)
+        self.addDockWidget(right, self.shading_dock)
+        self.addDockWidget(bottom, self.presets_dock)
+        self.splitDockWidget(self.presets_dock, self.inspector_dock, Qt.Orientation.Horizontal)
+        self.tabifyDockWidget(self.inspector_dock, self.log)
+        self.object_dock.raise_()
+        self.inspector_dock.raise_()
+        self.docks = [self.presets_dock, self.object_dock, self.camera_dock, self.lights_dock,
+                      self.material_dock, self.shading_dock, self.inspector_dock, self.log]
+        for d in (self.object_dock, self.camera_dock, self.lights_dock, self.material_dock,
+                  self.shading_dock):
+            d.setMinimumWidth(300)
+        self.setCorner(Qt.Corner.BottomLeftCorner, left)
+        self.setCorner(Qt.Corner.BottomRightCorner, right)
+        self._default_layout = True
+
+        # --- worker ----------------------------------------------------------------------
+        self.worker = RenderWorker(self, warm_up=warm_up)
+        self.worker.warming.connect(self._warming)
+        self.worker.warmedUp.connect(self._warmed)
+        self.worker.renderStarted.connect(self.panel.begin)
+        self.worker.frameReady.connect(self._frame)
+        self.worker.failed.connect(self._render_failed)
+        self._render_timer = QTimer(self, singleShot=True, interval=15)
+        self._render_timer.timeout.connect(self.request_render)
+
+        self._build_actions()
+        self.doc.changed.connect(self._doc_changed)
+        self.doc.dirtyChanged.connect(lambda _d: self._update_title())
+        self.doc.editFailed.connect(lambda m: self.show_error("Invalid value", m, modal=False))
+        self.presets_dock.presetChosen.connect(self.apply_preset)
+        self.preview.status.connect(lambda m: self.statusBar().showMessage(m, 4000))
+        self._install_warning_hook()
+
+        self._restore_settings()
+        self._update_title()
+        self.panel.object_names = [o.name for o in scene.objects]
+        self.worker.start()
+        self.request_render()
+
+    # --- start-up ------------------------------------------------------------------------
+
+    def _initial_scene(self, path: str | None) -> tuple[Scene, Path | None]:
+        self._startup_error = None
+        if path:
+            try:
+                scene, scene_path = self._scene_from_path(Path(path), base=None)
+                return scene, scene_path
+            except CrystalStudioError as exc:
+                self._startup_error = str(exc)
+        return load_scene(DEFAULT_PRESET), None
+
+    def showEvent(self, event) -> None:  # noqa: N802
+        super().showEvent(event)
+        if self._default_layout:
+            self._default_layout = False
+            self.resizeDocks([self.object_dock, self.material_dock], [340, 360],
+                             Qt.Orientation.Horizontal)
+            self.resizeDocks([self.presets_dock], [175], Qt.Orientation.Vertical)
+            self.resizeDocks([self.presets_dock, self.inspector_dock], [700, 500],
+                             Qt.Orientation.Horizontal)
+        if self._startup_error:
+            msg, self._startup_error = self._startup_error, None
+            QTimer.singleShot(0, lambda: self.show_error("Cannot open", msg))
+
+    def _warming(self) -> None:
+        self.panel.view.message = "compiling renderer kernels… (first start of a fresh machine)"
+        self.panel.view.update()
+        self.panel.set_status("compiling…")
+
+    def _warmed(self, seconds: float) -> None:
+        self.log.log("info", f"renderer kernels ready in {seconds:.1f} s")
+        self.panel.view.message = ""
+
+    # --- actions -------------------------------------------------------------------------
+
+    def _action(self, menu, text, slot, shortcut=None, tip="") -> QAction:
+        a = QAction(text, self)
+        if shortcut is not None:
+            a.setShortcut(QKeySequence(shortcut))
+        if tip:
+            a.setStatusTip(tip)
+        a.triggered.connect(slot)
+        menu.addAction(a)
+        return a
+
+    def _build_actions(self) -> None:
+        mb = self.menuBar()
+        f = mb.addMenu("&File")
+        self._action(f, "&Open…", self.open_dialog, QKeySequence.StandardKey.Open,
+                     "Open a scene JSON, an OBJ mesh or a mesh JSON")
+        self.recent_menu = f.addMenu("Open &Recent")
+        f.addSeparator()
+        self._action(f, "&Save", self.save, QKeySequence.StandardKey.Save)
+        self._action(f, "Save &As…", self.save_as, QKeySequence("Ctrl+Shift+S"))
+        f.addSeparator()
+        self._action(f, "Save &Image…", self.save_image_dialog, QKeySequence("Ctrl+E"),
+                     "Render at any resolution and save PNG, JPEG, TIFF, EXR or PFM")
+        self._action(f, "Export &Preset…", self.export_preset_dialog)
+        self.export_mesh_action = self._action(f, "Export &Mesh (JSON with TBN)…",
+                                               self.export_mesh_dialog)
+        f.addSeparator()
+        self._action(f, "&Quit", self.close, QKeySequence.StandardKey.Quit)
+
+        e = mb.addMenu("&Edit")
+        undo = self.doc.undo_stack.createUndoAction(self, "&Undo")
+        undo.setShortcut(QKeySequence.StandardKey.Undo)
+        redo = self.doc.undo_stack.createRedoAction(self, "&Redo")
+        redo.setShortcuts([QKeySequence.StandardKey.Redo, QKeySequence("Ctrl+Y")])
+        e.addAction(undo)
+        e.addAction(redo)
+        self.undo_action, self.redo_action = undo, redo
+
+        v = mb.addMenu("&View")
+        self._action(v, "&Re-render", self.rerender, QKeySequence("F5"))
+        self._action(v, "&Fit render", self.panel.view.fit, QKeySequence("F"))
+        self._action(v, "Actual &pixels", self.panel.view.actual_size, QKeySequence("1"))
+        self.dark_action = self._action(v, "&Dark theme", self.toggle_theme)
+        self.dark_action.setCheckable(True)
+        v.addSeparator()
+        for d in self.docks:
+            v.addAction(d.toggleViewAction())
+        v.addSeparator()
+        self._action(v, "Reset &layout", self.reset_layout)
+
+        h = mb.addMenu("&Help")
+        self._action(h, "&About", lambda: QMessageBox.about(
+            self, "Crystal Studio",
+            "Crystal Studio — design and render crystal-like materials.<br>"
+            "Preview: PyVista; render: our Numba software renderer."))
+        self.panel.rerender_button.clicked.connect(self.rerender)
+        self._refresh_recent()
+
+    # --- rendering -----------------------------------------------------------------------
+
+    def render_size(self) -> tuple[int, int, int]:
+        img = self.doc.scene.image
+        return img.width, img.height, self.doc.scene.shading.antialiasing.samples
+
+    def request_render(self) -> int:
+        """Ask the worker for the current scene (cancels the running render)."""
+        w, h, n = self.render_size()
+        gen = self.worker.request(self.doc.scene, w, h, n)
+        self.panel.begin(gen)
+        return gen
+
+    def rerender(self) -> None:
+        self.request_render()
+
+    def _frame(self, f: RenderedFrame) -> None:
+        if f.generation != self.worker.generation:
+            return
+        self.panel.show_frame(f)
+
+    def _render_failed(self, generation: int, message: str) -> None:
+        if generation == self.worker.generation:
+            self.panel.set_status(f"render failed: {message}")
+            self.log.log("error", message)
+            self.statusBar().showMessage(message, 8000)
+
+    def _doc_changed(self, paths) -> None:
+        self.panel.object_names = [o.name for o in self.doc.scene.objects]
+        self._render_timer.start()
+        self._update_title()
+
+    # --- title, settings -----------------------------------------------------------------
+
+    def _update_title(self) -> None:
+        p = self.doc.model.path
+        name = p.name if p else (self.doc.scene.source or "untitled")
+        self.setWindowModified(self.doc.model.dirty)
+        self.setWindowTitle(f"{name}[*] — Crystal Studio")
+
+    def _restore_settings(self) -> None:
+        s = self.settings
+        geo, state = s.value("window/geometry"), s.value("window/state")
+        if geo is not None:
+            self.restoreGeometry(geo)
+        if state is not None:
+            self._default_layout = not self.restoreState(state)
+        split = s.value("window/splitter")
+        if split is not None:
+            self.splitter.restoreState(split)
+        dark = s.value("view/dark", True)
+        dark = dark in (True, "true", "1", 1)
+        self.dark_action.setChecked(dark)
+        app = QApplication.instance()
+        if app is not None:
+            apply_theme(app, dark)
+
+    def _save_settings(self) -> None:
+        s = self.settings
+        s.setValue("window/geometry", self.saveGeometry())
+        s.setValue("window/state", self.saveState())
+        s.setValue("window/splitter", self.splitter.saveState())
+        s.setValue("view/dark", self.dark_action.isChecked())
+        s.sync()
+
+    def reset_layout(self) -> None:
+        for d in self.docks:
+            d.setFloating(False)
+            d.show()
+        self.splitter.setSizes([1, 1])
+
+    def toggle_theme(self) -> None:
+        apply_theme(QApplication.instance(), self.dark_action.isChecked())
+
+    # --- errors and the log --------------------------------------------------------------
+
+    def show_error(self, title: str, message: str, modal: bool = True) -> None:
+        """Log the error, put it in the status bar and (window-modal, non-blocking) a box."""
+        self.last_error = message
+        self.log.log("error", message)
+        self.statusBar().showMessage(message, 10000)
+        if not modal:
+            return
+        if self._error_box is not None:
+            self._error_box.close()
+        box = QMessageBox(QMessageBox.Icon.Warning, title, message, QMessageBox.StandardButton.Ok,
+                          self)
+        box.setObjectName("errorBox")
+        box.open()
+        self._error_box = box
+
+    def _install_warning_hook(self) -> None:
+        self._old_showwarning = warnings.showwarning
+
+        def show(message, category, filename, lineno, file=None, line=None):
+            try:
+                self.log.log("warning", str(message))
+            except RuntimeError:
+                self._old_showwarning(message, category, filename, lineno, file, line)
+
+        warnings.showwarning = show
+
+    # --- opening -------------------------------------------------------------------------
+
+    def _scene_from_path(self, path: Path, base: Scene | None) -> tuple[Scene, Path | None]:
+        """(scene, path to save it under) for a scene / mesh file or preset name."""
+        name = str(path)
+        suffix = path.suffix.lower()
+        if suffix in MESH_SUFFIXES or (suffix == ".json" and path.is_file()
+                                       and _looks_like_mesh_json(path)):
+            mesh = load_mesh(path.resolve())
+            scene = base if base is not None else load_scene(DEFAULT_PRESET)
+            return self._with_mesh(scene, path.resolve(), mesh), None
+        if suffix == ".json" or path.is_file():
+            scene = load_scene(path)
+            compile_scene(scene)  # surfaces missing meshes / textures now
+            return scene, path
+        scene = load_scene(name)  # a preset name
+        return scene, None
+
+    def _with_mesh(self, scene: Scene, path: Path, mesh) -> Scene:
+        """``scene`` with its first object's mesh replaced, scaled to fit a unit sphere."""
+        import numpy as np
+
+        lo, hi = mesh.bounds
+        centre = (lo + hi) / 2
+        radius = float(np.linalg.norm(hi - lo)) / 2 or 1.0
+        s = 1.0 / radius
+        obj = {"name": path.stem, "mesh": {"path": str(path)},
+               "transform": {"translate": [float(-c * s) for c in centre],
+                             "rotate_deg": [0, 0, 0], "scale": s}}
+        if scene.objects:
+            new = scene.copy_with("objects[0].mesh", obj["mesh"])
+            new = new.copy_with("objects[0].name", obj["name"])
+            new = new.copy_with("objects[0].transform", obj["transform"])
+        else:
+            new = scene.copy_with("objects", [obj])
+        return new
+
+    def load_path(self, path, *, undoable: bool = True) -> bool:
+        """Open a scene, mesh, or image (as the current object's colour texture)."""
+        p = Path(path)
+        try:
+            if p.suffix.lower() in IMAGE_SUFFIXES:
+                return self._apply_texture(p)
+            scene, scene_path = self._scene_from_path(p, base=self.doc.scene)
+        except CrystalStudioError as exc:
+            self.show_error("Cannot open", str(exc))
+            return False
+        except OSError as exc:
+            self.show_error("Cannot open", f"{p}: {exc.strerror or exc}")
+            return False
+        is_scene = scene_path is not None
+        self.doc.replace(scene, f"Open {p.name}", path=scene_path if is_scene else ...,
+                         undoable=undoable and not is_scene)
+        self.selection.set(0)
+        self.preview.apply_scene_camera()
+        self._add_recent(str(p.resolve()))
+        self.log.log("info", f"opened {p}")
+        return True
+
+    def _apply_texture(self, p: Path) -> bool:
+        from crystal_studio.images import load_image
+
+        try:
+            load_image(p)
+        except CrystalStudioError as exc:
+            self.show_error("Cannot use image", str(exc))
+            return False
+        i = self.selection.index
+        if not self.doc.scene.objects:
+            self.show_error("Cannot use image", f"{p}: the scene has no object to texture")
+            return False
+        self.doc.set(f"objects[{i}].material.texture", str(p.resolve()))
+        self.log.log("info", f"{p.name} is now the colour texture of object {i}")
+        return True
+
+    def apply_preset(self, key: str, path: Path) -> None:
+        """Apply a preset at once (undoable); the scene keeps its file name."""
+        try:
+            scene = load_scene(path)
+            if key.startswith("bundled:"):
+                scene = load_scene(key.split(":", 1)[1])
+            compile_scene(scene)
+        except CrystalStudioError as exc:
+            self.show_error("Cannot apply preset", str(exc))
+            return
+        self.doc.replace(scene, f"Apply preset {path.stem}")
+        self.selection.set(0)
+        if self.preview.sync.isChecked():
+            self.preview.apply_scene_camera()
+        self.log.log("info", f"applied preset {path.stem}")
+
+    def open_dialog(self) -> None:
+        name, _ = QFileDialog.getOpenFileName(self, "Open", self._last_dir(), SCENE_FILTER)
+        if name:
+            self.load_path(name)
+
+    def _last_dir(self) -> str:
+        p = self.doc.model.path
+        return str(p.parent) if p else str(self.settings.value("files/last_dir", ""))
+
+    def _add_recent(self, path: str) -> None:
+        recent = [r for r in self.recent_files() if r != path]
+        recent.insert(0, path)
+        self.settings.setValue("files/recent", recent[:MAX_RECENT])
+        self.settings.setValue("files/last_dir", str(Path(path).parent))
+        self._refresh_recent()
+
+    def recent_files(self) -> list[str]:
+        v = self.settings.value("files/recent", [])
+        if isinstance(v, str):
+            v = [v]
+        return [str(x) for x in (v or [])]
+
+    def _refresh_recent(self) -> None:
+        self.recent_menu.clear()
+        files = self.recent_files()
+        for k, f in enumerate(files):
+            a = self.recent_menu.addAction(f"&{k + 1} {Path(f).name}")
+            a.setToolTip(f)
+            a.triggered.connect(lambda _c=False, f=f: self.load_path(f))
+        self.recent_menu.setEnabled(bool(files))
+
+    # --- drag and drop -------------------------------------------------------------------
+
+    def dragEnterEvent(self, event) -> None:  # noqa: N802
+        if event.mimeData().hasUrls():
+            event.acceptProposedAction()
+
+    def dropEvent(self, event) -> None:  # noqa: N802
+        for url in event.mimeData().urls():
+            if url.isLocalFile():
+                self.load_path(url.toLocalFile())
+        event.acceptProposedAction()
+
+    # --- saving --------------------------------------------------------------------------
+
+    def save(self) -> bool:
+        if self.doc.model.path is None:
+            return self.save_as()
+        return self.save_to(self.doc.model.path)
+
+    def save_as(self) -> bool:
+        name, _ = QFileDialog.getSaveFileName(self, "Save scene", self._last_dir(),
+                                              "Scene JSON (*.json)")
+        if not name:
+            return False
+        if not name.lower().endswith(".json"):
+            name += ".json"
+        return self.save_to(Path(name))
+
+    def save_to(self, path) -> bool:
+        path = Path(path)
+        try:
+            save_scene(self.doc.scene, path)
+        except CrystalStudioError as exc:
+            self.show_error("Cannot save", str(exc))
+            return False
+        scene = load_scene(path)  # relative paths now resolve against the new folder
+        self.doc.model.replace(scene, path=path, dirty=False)
+        self.doc.mark_saved(path)
+        self._add_recent(str(path.resolve()))
+        self._update_title()
+        self.statusBar().showMessage(f"saved {path}", 4000)
+        return True
+
+    def save_image(self, path, width: int, height: int, samples: int,
+                   show_progress: bool = True) -> ImageExport:
+        """Render the current scene at any size off the GUI thread and write it."""
+        job = ImageExport(self.doc.scene, path, width, height, samples, self, show_progress)
+        job.finished.connect(lambda ok, msg: self._export_done(job, ok, msg))
+        self.exports.append(job)
+        job.start()
+        return job
+
+    def _export_done(self, job: ImageExport, ok: bool, message: str) -> None:
+        if job in self.exports:
+            self.exports.remove(job)
+        if ok:
+            self.log.log("info", f"saved image {message}")
+            self.statusBar().showMessage(f"saved image {message}", 6000)
+        elif message != "cancelled":
+            self.show_error("Cannot save image", message)
+
+    def save_image_dialog(self) -> None:
+        d = SaveImageDialog(self.doc.scene, self._last_dir(), self)
+        if d.exec():
+            path, w, h, n = d.values()
+            self.save_image(path, w, h, n)
+
+    def export_preset(self, name: str, description: str, path=None) -> Path | None:
+        """Write the scene as a preset (user folder by default), atomically."""
+        target = Path(path) if path else user_preset_dir() / f"{slug(name)}.json"
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            scene = self.doc.scene.copy_with("description", description)
+            save_scene(scene, target)
+        except (CrystalStudioError, OSError) as exc:
+            self.show_error("Cannot export preset", str(exc))
+            return None
+        self.presets_dock.reload()
+        self.log.log("info", f"exported preset {target}")
+        return target
+
+    def export_preset_dialog(self) -> None:
+        d = ExportPresetDialog(self.doc.scene.description, str(user_preset_dir()), self)
+        if not d.exec():
+            return
+        path = None
+        if d.to_file:
+            path, _ = QFileDialog.getSaveFileName(self, "Export preset",
+                                                  f"{slug(d.name.text())}.json",
+                                                  "Scene JSON (*.json)")
+            if not path:
+                return
+        self.export_preset(d.name.text() or "preset", d.description.text(), path)
+
+    def export_mesh_dialog(self) -> None:
+        try:
+            from crystal_studio.mesh import save_mesh_json  # lands with the mesh JSON format
+        except ImportError:
+            self.show_error("Export Mesh", "Mesh JSON export needs the mesh JSON format "
+                            "(crystal_studio.mesh.save_mesh_json), which is not merged yet.")
+            return
+        i = self.selection.index
+        obj = self.doc.scene.objects[i]
+        name, _ = QFileDialog.getSaveFileName(self, "Export mesh", f"{obj.name}.json",
+                                              "Mesh JSON (*.json)")
+        if not name:
+            return
+        try:
+            mesh = load_mesh(obj.mesh.model_dump(mode="json"), self.doc.scene.base_dir)
+            save_mesh_json(mesh, name, tangents=obj.tangents)
+        except (CrystalStudioError, MeshError, SceneError) as exc:
+            self.show_error("Cannot export mesh", str(exc))
+
+    # --- closing -------------------------------------------------------------------------
+
+    def closeEvent(self, event) -> None:  # noqa: N802
+        if self.confirm_close and self.doc.model.dirty:
+            answer = QMessageBox.question(
+                self, "Unsaved changes", "Save the scene before closing?",
+                QMessageBox.StandardButton.Save | QMessageBox.StandardButton.Discard
+                | QMessageBox.StandardButton.Cancel)
+            if answer == QMessageBox.StandardButton.Cancel or (
+                answer == QMessageBox.StandardButton.Save and not self.save()
+            ):
+                event.ignore()
+                return
+        self._save_settings()
+        self.shutdown()
+        super().closeEvent(event)
+
+    def shutdown(self) -> None:
+        """Stop every thread and release the VTK window (idempotent)."""
+        self._render_timer.stop()
+        self.worker.stop()
+        self.presets_dock.stop()
+        for job in list(self.exports):
+            job.stop()
+        if self._error_box is not None:
+            self._error_box.close()
+        if getattr(self, "_old_showwarning", None) is not None:
+            warnings.showwarning = self._old_showwarning
+            self._old_showwarning = None
+        self.preview.close_plotter()

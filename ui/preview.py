@@ -1,0 +1,396 @@
+"""The 3D preview: a pyvistaqt QtInteractor showing the scene's geometry and frames.
+
+Shaded or wireframe meshes; tangent (red), bitangent (green) and normal (blue)
+glyphs with a length and a density limit; UV seams (yellow) and triangles with
+mirrored UVs (magenta); light directions as arrows; the render camera's
+frustum. With "sync camera" on, orbiting here moves the render camera
+(debounced, one undo step per orbit) and editing the render camera moves this
+view. Every VTK call happens on the GUI thread.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pyvista as pv
+from PySide6.QtCore import QTimer, Signal
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QDoubleSpinBox,
+    QHBoxLayout,
+    QLabel,
+    QSpinBox,
+    QVBoxLayout,
+    QWidget,
+)
+from pyvistaqt import QtInteractor
+
+from crystal_studio.errors import CrystalStudioError
+from crystal_studio.mesh import load_mesh
+from renderer.transforms import model_matrix, normal_matrix
+
+from .document import QtDocument, new_drag_id
+from .tbn import flipped_triangles, tangent_frames, uv_seam_edges
+
+#: Paths whose change alters what the preview draws.
+GEOMETRY_KEYS = ("objects", "lights", "camera", "image")
+
+TANGENT, BITANGENT, NORMAL = "#ff3b30", "#34c759", "#3a8bff"
+
+
+def _unit(v) -> np.ndarray:
+    v = np.asarray(v, np.float64)
+    n = np.linalg.norm(v)
+    return v / n if n > 0 else v
+
+
+def _segments(starts: np.ndarray, ends: np.ndarray) -> pv.PolyData:
+    n = len(starts)
+    pts = np.empty((2 * n, 3), np.float32)
+    pts[0::2], pts[1::2] = starts, ends
+    lines = np.empty((n, 3), np.int64)
+    lines[:, 0] = 2
+    lines[:, 1] = np.arange(0, 2 * n, 2)
+    lines[:, 2] = lines[:, 1] + 1
+    return pv.PolyData(pts, lines=lines.ravel())
+
+
+class PreviewWidget(QWidget):
+    """Toolbar of overlay switches above a QtInteractor.
+
+    Signals
+    -------
+    status(str)  a short message (glyph count, approximate tangents) for the status bar
+    """
+
+    status = Signal(str)
+
+    def __init__(self, doc: QtDocument, parent=None):
+        super().__init__(parent)
+        self.setObjectName("preview")
+        self.doc = doc
+        self._names: list[str] = []
+        self._applying_camera = False
+        self._camera_initialised = False
+        self._mesh_cache: dict = {}
+        self.glyph_count = 0
+
+        bar = QHBoxLayout()
+        bar.setContentsMargins(6, 2, 6, 2)
+        bar.setSpacing(6)
+        bar.addWidget(QLabel("<b>Preview</b>"))
+        self.style_box = QComboBox()
+        self.style_box.addItems(["shaded", "wireframe", "shaded + edges"])
+        self.style_box.setToolTip("How the mesh is drawn")
+        bar.addWidget(self.style_box)
+        self.show_t = self._check(bar, "T", "Tangent glyphs (red)", True, TANGENT)
+        self.show_b = self._check(bar, "B", "Bitangent glyphs (green)", True, BITANGENT)
+        self.show_n = self._check(bar, "N", "Normal glyphs (blue)", True, NORMAL)
+        self.length = QDoubleSpinBox()
+        self.length.setRange(0.005, 10.0)
+        self.length.setSingleStep(0.02)
+        self.length.setValue(0.08)
+        self.length.setDecimals(3)
+        self.length.setToolTip("Glyph length in world units")
+        self.length.setPrefix("len ")
+        bar.addWidget(self.length)
+        self.max_glyphs = QSpinBox()
+        self.max_glyphs.setRange(10, 200000)
+        self.max_glyphs.setSingleStep(500)
+        self.max_glyphs.setValue(800)
+        self.max_glyphs.setToolTip("At most this many frames are drawn (evenly spread)")
+        self.max_glyphs.setPrefix("max ")
+        bar.addWidget(self.max_glyphs)
+        bar.addStretch(1)
+        bar2 = QHBoxLayout()
+        bar2.setContentsMargins(6, 0, 6, 2)
+        bar2.setSpacing(6)
+        self.show_seams = self._check(bar2, "seams", "UV seams (yellow)", True, "#ffd60a")
+        self.show_flips = self._check(bar2, "flips", "Triangles with mirrored UVs (magenta)",
+                                      True, "#ff2dd4")
+        self.show_lights = self._check(bar2, "lights", "Light directions and positions", True)
+        self.show_frustum = self._check(bar2, "frustum", "The render camera's frustum", False)
+        bar2.addStretch(1)
+        self.sync = self._check(bar2, "sync camera",
+                                "Orbiting the preview moves the render camera, and vice versa",
+                                False)
+
+        self.plotter = QtInteractor(self, auto_update=False)
+        self.plotter.setAcceptDrops(False)  # drops go to the main window
+        self.plotter.set_background("#2b2d31", top="#474a52")
+        self.plotter.enable_anti_aliasing("fxaa")
+        self.plotter.add_axes(line_width=2, labels_off=False)
+
+        lay = QVBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.setSpacing(0)
+        lay.addLayout(bar)
+        lay.addLayout(bar2)
+        lay.addWidget(self.plotter.interactor, 1)
+
+        self._rebuild_timer = QTimer(self, singleShot=True, interval=40)
+        self._rebuild_timer.timeout.connect(self.rebuild)
+        self._camera_timer = QTimer(self, singleShot=True, interval=200)
+        self._camera_timer.timeout.connect(self._push_camera)
+        self._orbit_id = 0
+        for w in (self.show_t, self.show_b, self.show_n, self.show_seams, self.show_flips,
+                  self.show_lights, self.show_frustum):
+            w.toggled.connect(self.schedule)
+        self.style_box.currentIndexChanged.connect(self.schedule)
+        self.length.valueChanged.connect(self.schedule)
+        self.max_glyphs.valueChanged.connect(self.schedule)
+        self.sync.toggled.connect(self._sync_toggled)
+        self.plotter.iren.add_observer("InteractionEvent", self._on_interaction)
+        self.plotter.iren.add_observer("EndInteractionEvent", self._on_interaction_end)
+        doc.changed.connect(self._on_doc_changed)
+        self.schedule()
+
+    def _check(self, bar, text, tip, on, colour=None) -> QCheckBox:
+        c = QCheckBox(text)
+        c.setToolTip(tip)
+        c.setChecked(on)
+        if colour:
+            c.setStyleSheet(f"QCheckBox {{ color: {colour}; font-weight: bold; }}")
+        bar.addWidget(c)
+        return c
+
+    # --- document ------------------------------------------------------------------------
+
+    def _on_doc_changed(self, paths) -> None:
+        if paths is None or any(p.split(".")[0].split("[")[0] in GEOMETRY_KEYS for p in paths):
+            self.schedule()
+        if self.sync.isChecked() and not self._applying_camera and (
+            paths is None or any(p.startswith("camera") for p in paths)
+        ):
+            self.apply_scene_camera()
+
+    def schedule(self, *_args) -> None:
+        self._rebuild_timer.start()
+
+    # --- camera --------------------------------------------------------------------------
+
+    def apply_scene_camera(self) -> None:
+        """Point the preview camera where the render camera is."""
+        cam = self.doc.scene.camera
+        c = self.plotter.camera
+        self._applying_camera = True
+        try:
+            c.position = tuple(cam.position)
+            c.focal_point = tuple(cam.target)
+            c.up = tuple(cam.up)
+            c.view_angle = float(cam.fov_y_deg)
+            self.plotter.reset_camera_clipping_range()
+            self.plotter.render()
+        finally:
+            self._applying_camera = False
+
+    def frame_all(self) -> None:
+        """Look from the render camera's direction, pulled back to show lights and all."""
+        self.apply_scene_camera()
+        if not self.sync.isChecked():
+            self.plotter.reset_camera(render=False)
+            self.plotter.camera.zoom(1.1)
+            self.plotter.render()
+
+    def _sync_toggled(self, on: bool) -> None:
+        if on:
+            self.apply_scene_camera()
+
+    def _on_interaction(self, *_args) -> None:
+        if self.sync.isChecked() and not self._applying_camera:
+            if not self._orbit_id:
+                self._orbit_id = new_drag_id()
+            self._camera_timer.start()
+
+    def _on_interaction_end(self, *_args) -> None:
+        if self.sync.isChecked() and self._orbit_id:
+            self._orbit_over = True
+            self._camera_timer.start(60)
+
+    def _push_camera(self) -> None:
+        c = self.plotter.camera
+        value = dict(self.doc.get("camera"))
+        value.update(position=[round(float(x), 5) for x in c.position],
+                     target=[round(float(x), 5) for x in c.focal_point],
+                     up=[round(float(x), 5) for x in c.up])
+        self._applying_camera = True
+        try:
+            self.doc.set("camera", value, self._orbit_id)
+        finally:
+            self._applying_camera = False
+        if getattr(self, "_orbit_over", False):  # the next orbit is a new undo step
+            self._orbit_over = False
+            self._orbit_id = 0
+
+    # --- drawing -------------------------------------------------------------------------
+
+    def _add(self, name: str, mesh, **kw) -> None:
+        self.plotter.add_mesh(mesh, name=name, reset_camera=False, render=False, **kw)
+        self._names.append(name)
+
+    def _world_mesh(self, i: int, obj) -> tuple | None:
+        scene = self.doc.scene
+        spec = obj.mesh.model_dump(mode="json")
+        try:
+            mesh = load_mesh(spec, scene.base_dir)
+        except CrystalStudioError as exc:
+            self.status.emit(f"preview: {exc}")
+            return None
+        t = obj.transform
+        m = model_matrix(t.translate, t.rotate_deg, t.scale_xyz)
+        nm = normal_matrix(m)
+        p = mesh.positions @ m[:3, :3].T + m[:3, 3]
+        return mesh, m, nm, p
+
+    def rebuild(self) -> None:
+        """Redraw everything from the current scene (GUI thread only)."""
+        pl = self.plotter
+        for name in self._names:
+            pl.remove_actor(name, render=False)
+        self._names = []
+        scene = self.doc.scene
+        style = self.style_box.currentText()
+        glyphs = 0
+        approximate = False
+        radius = 1.0
+        for i, obj in enumerate(scene.objects):
+            if not obj.visible:
+                continue
+            got = self._world_mesh(i, obj)
+            if got is None:
+                continue
+            mesh, m, nm, p = got
+            tri = mesh.triangles
+            faces = np.hstack([np.full((len(tri), 1), 3, np.int64), tri]).ravel()
+            poly = pv.PolyData(p.astype(np.float32), faces=faces)
+            lo, hi = p.min(axis=0), p.max(axis=0)
+            radius = max(radius, 0.5 * float(np.linalg.norm(hi - lo)))
+            colour = tuple(min(1.0, c ** (1 / 2.2) * 1.2 + 0.05) for c in obj.material.base_color)
+            if style == "wireframe":
+                self._add(f"mesh{i}", poly, style="wireframe", color="#c8d0e0", line_width=1)
+            else:
+                n = (mesh.normals @ nm.T).astype(np.float32)
+                poly.point_data["Normals"] = n / np.maximum(
+                    np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+                self._add(f"mesh{i}", poly, color=colour, smooth_shading=True,
+                          show_edges=style == "shaded + edges", edge_color="#1c1e22",
+                          specular=0.4, specular_power=30)
+            glyphs += self._add_frames(i, obj, mesh, m, nm, p)
+            if mesh.uvs is not None and self.show_seams.isChecked():
+                seams = uv_seam_edges(mesh)
+                if len(seams):
+                    self._add(f"seams{i}", _segments(p[seams[:, 0]], p[seams[:, 1]]),
+                              color="#ffd60a", line_width=3)
+            if mesh.uvs is not None and self.show_flips.isChecked():
+                flips = flipped_triangles(mesh)
+                if 0 < len(flips) < len(tri):
+                    f = tri[flips]
+                    ff = np.hstack([np.full((len(f), 1), 3, np.int64), f]).ravel()
+                    self._add(f"flips{i}", pv.PolyData(p.astype(np.float32), faces=ff),
+                              color="#ff2dd4", opacity=0.85)
+            frames = self._frames_cache.get(i) if hasattr(self, "_frames_cache") else None
+            if frames is not None and not frames.exact:
+                approximate = True
+        if self.show_lights.isChecked():
+            self._add_lights(scene, radius)
+        if self.show_frustum.isChecked():
+            self._add_frustum(scene)
+        self.glyph_count = glyphs
+        if not self._camera_initialised:
+            self._camera_initialised = True
+            self.frame_all()
+        pl.render()
+        msg = f"preview: {glyphs} frames drawn"
+        if approximate:
+            msg += " (tangents approximate until the tangents module lands)"
+        self.status.emit(msg)
+
+    def _add_frames(self, i, obj, mesh, m, nm, p) -> int:
+        if not hasattr(self, "_frames_cache"):
+            self._frames_cache = {}
+        want = (self.show_t.isChecked(), self.show_b.isChecked(), self.show_n.isChecked())
+        if not any(want):
+            return 0
+        key = (mesh.content_hash, obj.tangents)
+        frames = self._frames_cache.get(i)
+        if frames is None or getattr(frames, "_key", None) != key:
+            frames = tangent_frames(mesh, obj.tangents) if mesh.uvs is not None else None
+            if frames is not None:
+                frames._key = key
+            self._frames_cache[i] = frames
+        n_vert = len(p)
+        cap = self.max_glyphs.value()
+        if n_vert > cap:  # an even random spread (fixed seed: the same frames each redraw)
+            idx = np.sort(np.random.default_rng(0).choice(n_vert, cap, replace=False))
+        else:
+            idx = np.arange(n_vert)
+        start = p[idx]
+        length = self.length.value()
+
+        def world(v, mat):
+            w = v[idx] @ mat.T
+            return w / np.maximum(np.linalg.norm(w, axis=1, keepdims=True), 1e-12)
+
+        normals = world(mesh.normals.astype(np.float64), nm)
+        vectors = [None, None, normals]
+        if frames is not None:
+            vectors[0] = world(frames.tangents.astype(np.float64), m[:3, :3])
+            vectors[1] = world(frames.bitangents.astype(np.float64), m[:3, :3])
+        for k, (on, colour, tag) in enumerate(zip(want, (TANGENT, BITANGENT, NORMAL), "tbn",
+                                                 strict=True)):
+            if on and vectors[k] is not None:
+                self._add(f"glyph_{tag}{i}", _segments(start, start + length * vectors[k]),
+                          color=colour, line_width=2)
+        return len(idx)
+
+    def _add_lights(self, scene, radius: float) -> None:
+        dist = radius * 1.7
+        for j, light in enumerate(scene.lights):
+            colour = tuple(min(1.0, c) for c in light.color)
+            if light.kind == "directional":
+                d = _unit(light.direction)
+                start = -d * dist
+                arrow = pv.Arrow(start=start, direction=d, scale=radius * 0.55,
+                                 tip_length=0.3, tip_radius=0.08, shaft_radius=0.025)
+                self._add(f"light{j}", arrow, color=colour, lighting=False)
+            elif light.kind == "point":
+                self._add(f"light{j}", pv.Sphere(radius=0.06 * radius, center=light.position),
+                          color=colour, lighting=False)
+                towards = _unit(-np.asarray(light.position))
+                self._add(f"lightdir{j}",
+                          _segments(np.asarray([light.position]),
+                                    np.asarray([light.position]) + towards * 0.35 * radius),
+                          color=colour, line_width=2)
+
+    def _add_frustum(self, scene) -> None:
+        cam = scene.camera
+        eye, target = np.asarray(cam.position, float), np.asarray(cam.target, float)
+        f = _unit(target - eye)
+        r = _unit(np.cross(f, cam.up))
+        u = np.cross(r, f)
+        aspect = scene.image.width / scene.image.height
+        d = float(np.linalg.norm(target - eye))
+        if cam.projection == "perspective":
+            hh = d * math.tan(math.radians(cam.fov_y_deg) / 2)
+            apex = [eye] * 4
+        else:
+            hh = cam.ortho_height / 2
+        hw = hh * aspect
+        c = eye + f * d
+        corners = [c + sx * hw * r + sy * hh * u for sx, sy in ((-1, -1), (1, -1), (1, 1),
+                                                               (-1, 1))]
+        if cam.projection != "perspective":
+            apex = [cc - f * d for cc in corners]
+        starts = np.array(apex + corners)
+        ends = np.array(corners + corners[1:] + corners[:1])
+        self._add("frustum", _segments(starts, ends), color="#f5f5f7", line_width=1.5)
+        self._add("frustum_up", _segments(np.array([c + hh * u]), np.array([c + 1.25 * hh * u])),
+                  color="#f5f5f7", line_width=3)
+
+    def close_plotter(self) -> None:
+        """Release the VTK render window (call before the widget goes away)."""
+        self._rebuild_timer.stop()
+        self._camera_timer.stop()
+        self.plotter.close()

@@ -1,0 +1,254 @@
+"""The render panel: the progressive software render with zoom, pan and a pixel readout."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from PySide6.QtCore import QPointF, QRectF, Qt, Signal
+from PySide6.QtGui import QColor, QImage, QPainter, QPen
+from PySide6.QtWidgets import (
+    QHBoxLayout,
+    QLabel,
+    QSizePolicy,
+    QToolButton,
+    QVBoxLayout,
+    QWidget,
+)
+
+from renderer.color import to_srgb8
+
+from .worker import RenderedFrame
+
+
+class ImageView(QWidget):
+    """Shows one QImage; wheel zooms about the cursor, drag pans; fit or 1:1.
+
+    Signals
+    -------
+    hovered(int, int)  image pixel under the cursor (-1, -1 when outside)
+    zoomChanged(float)
+    """
+
+    hovered = Signal(int, int)
+    zoomChanged = Signal(float)
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.setObjectName("renderImageView")
+        self.setMouseTracking(True)
+        self.setMinimumSize(160, 120)
+        self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
+        self.image: QImage | None = None
+        self.zoom = 1.0
+        self.offset = QPointF(0, 0)  # widget position of the image's top-left corner
+        self.fit_mode = True
+        self._drag: QPointF | None = None
+        self.message = ""
+
+    # --- state ---------------------------------------------------------------------------
+
+    def set_image(self, image: QImage) -> None:
+        size_changed = self.image is None or self.image.size() != image.size()
+        self.image = image
+        if self.fit_mode or size_changed:
+            self.fit() if self.fit_mode else self._centre()
+        self.update()
+
+    def fit(self) -> None:
+        self.fit_mode = True
+        if self.image is None or self.image.width() == 0:
+            return
+        self.zoom = min(self.width() / self.image.width(), self.height() / self.image.height())
+        self._centre()
+        self.zoomChanged.emit(self.zoom)
+        self.update()
+
+    def actual_size(self) -> None:
+        self.fit_mode = False
+        self.zoom = 1.0
+        self._centre()
+        self.zoomChanged.emit(self.zoom)
+        self.update()
+
+    def _centre(self) -> None:
+        if self.image is None:
+            return
+        self.offset = QPointF((self.width() - self.image.width() * self.zoom) / 2,
+                              (self.height() - self.image.height() * self.zoom) / 2)
+
+    def image_pixel(self, pos: QPointF) -> tuple[int, int]:
+        if self.image is None:
+            return -1, -1
+        x = (pos.x() - self.offset.x()) / self.zoom
+        y = (pos.y() - self.offset.y()) / self.zoom
+        if 0 <= x < self.image.width() and 0 <= y < self.image.height():
+            return int(x), int(y)
+        return -1, -1
+
+    # --- events --------------------------------------------------------------------------
+
+    def paintEvent(self, event) -> None:  # noqa: N802
+        p = QPainter(self)
+        p.fillRect(self.rect(), QColor(32, 33, 36))
+        # A checker so the image edge is visible on dark backgrounds.
+        if self.image is not None:
+            target = QRectF(self.offset.x(), self.offset.y(), self.image.width() * self.zoom,
+                            self.image.height() * self.zoom)
+            p.setPen(QPen(QColor(70, 72, 78), 1))
+            p.drawRect(target.adjusted(-1, -1, 0, 0))
+            p.setRenderHint(QPainter.RenderHint.SmoothPixmapTransform, self.zoom < 1.0)
+            p.drawImage(target, self.image)
+        if self.message:
+            p.setPen(QColor(220, 220, 225))
+            p.drawText(self.rect().adjusted(12, 12, -12, -12),
+                       Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop, self.message)
+        p.end()
+
+    def resizeEvent(self, event) -> None:  # noqa: N802
+        if self.fit_mode:
+            self.fit()
+        super().resizeEvent(event)
+
+    def wheelEvent(self, event) -> None:  # noqa: N802
+        if self.image is None:
+            return
+        steps = event.angleDelta().y() / 120.0
+        factor = math.pow(1.25, steps)
+        new_zoom = min(max(self.zoom * factor, 0.05), 64.0)
+        pos = event.position()
+        # Keep the image point under the cursor fixed.
+        self.offset = pos - (pos - self.offset) * (new_zoom / self.zoom)
+        self.zoom = new_zoom
+        self.fit_mode = False
+        self.zoomChanged.emit(self.zoom)
+        self.update()
+
+    def mousePressEvent(self, event) -> None:  # noqa: N802
+        if event.button() in (Qt.MouseButton.LeftButton, Qt.MouseButton.MiddleButton):
+            self._drag = event.position()
+            self.setCursor(Qt.CursorShape.ClosedHandCursor)
+
+    def mouseMoveEvent(self, event) -> None:  # noqa: N802
+        if self._drag is not None:
+            self.offset += event.position() - self._drag
+            self._drag = event.position()
+            self.fit_mode = False
+            self.update()
+        self.hovered.emit(*self.image_pixel(event.position()))
+
+    def mouseReleaseEvent(self, event) -> None:  # noqa: N802
+        self._drag = None
+        self.unsetCursor()
+
+    def leaveEvent(self, event) -> None:  # noqa: N802
+        self.hovered.emit(-1, -1)
+
+
+class RenderPanel(QWidget):
+    """The progressive render, its status line and the pixel readout.
+
+    ``show_frame`` takes :class:`~ui.worker.RenderedFrame` objects from the
+    worker; frames of an older generation than the newest requested are dropped.
+    """
+
+    fitRequested = Signal()
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.setObjectName("renderPanel")
+        self.view = ImageView(self)
+        self.frame: RenderedFrame | None = None
+        self.final_frame: RenderedFrame | None = None
+        self.object_names: list[str] = []
+        self.generation = 0
+        self.frames_shown: list[tuple[int, str, int]] = []  # (generation, pass, samples)
+
+        bar = QHBoxLayout()
+        bar.setContentsMargins(6, 2, 6, 2)
+        title = QLabel("<b>Render</b>")
+        bar.addWidget(title)
+        bar.addStretch(1)
+        self.zoom_label = QLabel("fit")
+        self.zoom_label.setMinimumWidth(48)
+        bar.addWidget(self.zoom_label)
+        for text, tip, slot in (("Fit", "Fit the image to the panel (F)", self.view.fit),
+                                ("1:1", "Show actual pixels", self.view.actual_size)):
+            b = QToolButton(self)
+            b.setText(text)
+            b.setToolTip(tip)
+            b.clicked.connect(slot)
+            bar.addWidget(b)
+        self.rerender_button = QToolButton(self)
+        self.rerender_button.setText("Re-render")
+        self.rerender_button.setToolTip("Render the scene again (F5)")
+        bar.addWidget(self.rerender_button)
+
+        self.status = QLabel("waiting for the renderer…")
+        self.status.setObjectName("renderStatus")
+        self.readout = QLabel(" ")
+        self.readout.setObjectName("pixelReadout")
+        self.readout.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        for lbl in (self.status, self.readout):
+            lbl.setContentsMargins(6, 1, 6, 1)
+            f = lbl.font()
+            f.setFamily("monospace")
+            f.setStyleHint(f.StyleHint.Monospace)
+            lbl.setFont(f)
+
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.setSpacing(0)
+        layout.addLayout(bar)
+        layout.addWidget(self.view, 1)
+        layout.addWidget(self.status)
+        layout.addWidget(self.readout)
+
+        self.view.hovered.connect(self._readout)
+        self.view.zoomChanged.connect(lambda z: self.zoom_label.setText(f"{z * 100:.0f} %"))
+
+    # --- frames --------------------------------------------------------------------------
+
+    def set_status(self, text: str) -> None:
+        self.status.setText(text)
+
+    def begin(self, generation: int) -> None:
+        self.generation = generation
+
+    def show_frame(self, f: RenderedFrame) -> None:
+        if f.generation < self.generation:
+            return  # a stale frame of a cancelled render
+        self.frame = f
+        if f.final:
+            self.final_frame = f
+        self.frames_shown.append((f.generation, f.pass_name, f.samples))
+        self.view.message = ""
+        self.view.set_image(f.image)
+        state = "done" if f.final else "rendering…"
+        self.status.setText(
+            f"{f.pass_name:<7} {f.samples:>3}/{f.total_samples} spp  {f.elapsed_ms:7.1f} ms/pass  "
+            f"{f.image.width()}×{f.image.height()}  {state}"
+        )
+
+    # --- readout -------------------------------------------------------------------------
+
+    def _readout(self, x: int, y: int) -> None:
+        f = self.frame
+        if f is None or x < 0:
+            self.readout.setText(" ")
+            return
+        rgb = f.rgb[y, x]
+        s8 = to_srgb8(np.clip(rgb, 0, 1))
+        text = (f"({x:4d},{y:4d})  rgb {rgb[0]:.3f} {rgb[1]:.3f} {rgb[2]:.3f}  "
+                f"#{s8[0]:02x}{s8[1]:02x}{s8[2]:02x}")
+        if f.aovs:
+            depth = float(f.aovs["depth"][y, x])
+            n = f.aovs["normal"][y, x]
+            oid = int(f.aovs["object_id"][y, x])
+            if math.isfinite(depth):
+                name = self.object_names[oid] if 0 <= oid < len(self.object_names) else str(oid)
+                text += (f"  depth {depth:.3f}  n ({n[0]:+.2f},{n[1]:+.2f},{n[2]:+.2f})"
+                         f"  object {name}")
+            else:
+                text += "  background"
+        self.readout.setText(text)
