@@ -28,3 +28,7 @@ if os.environ.get("CRYSTAL_STUDIO_BLOCK_QT") == "1":
     for name in list(sys.modules):
         if name.split(".")[0] in BLOCKED:
             raise RuntimeError(f"{name} was imported before the Qt block was installed")
+
+
+#: The Qt-blocked session never collects the GUI tests.
+collect_ignore = ["ui"] if os.environ.get("CRYSTAL_STUDIO_BLOCK_QT") == "1" else []

@@ -1,0 +1,94 @@
+"""Fixtures for the studio tests (pytest-qt under a real Xvfb through pytest-xvfb).
+
+Every test here fails if it leaves a worker QThread running or a pyvista
+interactor open. Windows use a throw-away QSettings file and preset folder.
+"""
+
+from __future__ import annotations
+
+import gc
+import json
+
+import pytest
+
+from crystal_studio.presets import preset_path
+
+
+@pytest.fixture(autouse=True)
+def _user_dirs(tmp_path, monkeypatch):
+    monkeypatch.setenv("CRYSTAL_STUDIO_USER_PRESETS", str(tmp_path / "user-presets"))
+
+
+@pytest.fixture(autouse=True)
+def no_leaks(qapp):
+    """Fail a test that leaks a running QThread or an open interactor."""
+    from pyvista.plotting.plotter import _ALL_PLOTTERS
+
+    from ui.worker import LIVE_THREADS
+
+    before = set(_ALL_PLOTTERS)
+    yield
+    qapp.processEvents()
+    gc.collect()
+    running = [t for t in list(LIVE_THREADS) if t.isRunning()]
+    open_plotters = [k for k, p in _ALL_PLOTTERS.items()
+                     if k not in before and not getattr(p, "_closed", True)]
+    for t in running:  # do not let one leak break the following tests
+        t.requestInterruption()
+        getattr(t, "stop", lambda: None)()
+        t.wait(5000)
+    assert not running, f"QThreads still running after the test: {running}"
+    assert not open_plotters, f"interactors left open: {open_plotters}"
+
+
+@pytest.fixture
+def settings(tmp_path):
+    from PySide6.QtCore import QSettings
+
+    return QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+
+
+@pytest.fixture
+def small_scene(tmp_path):
+    """The default preset at 96×72 with 2 samples (fast), as a scene file."""
+
+    def make(samples: int = 2, width: int = 96, height: int = 72, name: str = "small.json"):
+        data = json.loads(preset_path("crystal-sphere").read_text(encoding="utf-8"))
+        data["image"]["width"], data["image"]["height"] = width, height
+        data["shading"]["antialiasing"]["samples"] = samples
+        data["objects"][0]["mesh"] = {"primitive": "uv_sphere", "segments": 32, "rings": 16}
+        p = tmp_path / name
+        p.write_text(json.dumps(data), encoding="utf-8")
+        return p
+
+    return make
+
+
+@pytest.fixture
+def studio(qtbot, settings):
+    """``studio(path)`` → a shown MainWindow; closed (threads stopped) at teardown."""
+    from ui.main_window import MainWindow
+
+    windows = []
+
+    def open_window(path=None, size=(1200, 800)):
+        w = MainWindow(None if path is None else str(path), settings=settings,
+                       confirm_close=False)
+        qtbot.addWidget(w, before_close_func=lambda _w: _w.shutdown())
+        w.resize(*size)
+        w.show()
+        qtbot.waitExposed(w)
+        windows.append(w)
+        return w
+
+    yield open_window
+    for w in windows:
+        w.shutdown()
+
+
+def wait_final(qtbot, window, timeout=60000):
+    """Wait for the final frame of the newest render."""
+    qtbot.waitUntil(lambda: window.panel.final_frame is not None
+                    and window.panel.final_frame.generation == window.worker.generation,
+                    timeout=timeout)
+    return window.panel.final_frame
