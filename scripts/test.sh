@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 export NUMBA_CACHE_DIR="${NUMBA_CACHE_DIR:-$PWD/.numba_cache}"
 echo "== ruff" >&2
-.venv/bin/ruff check renderer crystal_studio tests bench
+.venv/bin/ruff check renderer crystal_studio ui tests bench
 echo "== import contracts" >&2
 .venv/bin/lint-imports
 echo "== core tests without Qt" >&2
