@@ -18,6 +18,7 @@ from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import (
     QApplication,
     QFileDialog,
+    QLabel,
     QMainWindow,
     QMessageBox,
     QSplitter,
@@ -45,7 +46,6 @@ from .docks import (
 from .docks.object import ObjectSelection
 from .docks.presets import user_preset_dir
 from .document import QtDocument
-from .preview import PreviewWidget
 from .render_panel import RenderPanel
 from .theme import apply_theme
 from .worker import RenderedFrame, RenderWorker
@@ -85,6 +85,7 @@ class MainWindow(QMainWindow):
         self.setObjectName("CrystalStudioMainWindow")
         self.settings = settings or QSettings("crystal-studio", "Crystal Studio")
         self.confirm_close = confirm_close
+        self._closing = False
         self.last_error: str | None = None
         self._error_box: QMessageBox | None = None
         self.exports: list[ImageExport] = []
@@ -96,11 +97,15 @@ class MainWindow(QMainWindow):
         self.selection = ObjectSelection(self)
 
         # --- central splitter ------------------------------------------------------------
-        self.preview = PreviewWidget(self.doc, self)
+        # The 3D preview (pyvista/VTK: the slow import) is created just after the window
+        # is first shown, so the window appears at once.
+        self.preview = None
+        self._preview_placeholder = QLabel("loading the 3D preview…")
+        self._preview_placeholder.setAlignment(Qt.AlignmentFlag.AlignCenter)
         self.panel = RenderPanel(self)
         self.splitter = QSplitter(Qt.Orientation.Horizontal, self)
         self.splitter.setObjectName("centralSplitter")
-        self.splitter.addWidget(self.preview)
+        self.splitter.addWidget(self._preview_placeholder)
         self.splitter.addWidget(self.panel)
         self.splitter.setStretchFactor(0, 1)
         self.splitter.setStretchFactor(1, 1)
@@ -152,7 +157,6 @@ class MainWindow(QMainWindow):
         self.doc.dirtyChanged.connect(lambda _d: self._update_title())
         self.doc.editFailed.connect(lambda m: self.show_error("Invalid value", m, modal=False))
         self.presets_dock.presetChosen.connect(self.apply_preset)
-        self.preview.status.connect(lambda m: self.statusBar().showMessage(m, 4000))
         self._install_warning_hook()
 
         self._restore_settings()
@@ -173,8 +177,22 @@ class MainWindow(QMainWindow):
                 self._startup_error = str(exc)
         return load_scene(DEFAULT_PRESET), None
 
+    def _create_preview(self) -> None:
+        if self.preview is not None or self._closing:
+            return
+        from .preview import PreviewWidget
+
+        sizes = self.splitter.sizes()
+        self.preview = PreviewWidget(self.doc, self)
+        self.preview.status.connect(lambda m: self.statusBar().showMessage(m, 4000))
+        self.splitter.replaceWidget(0, self.preview)
+        self._preview_placeholder.deleteLater()
+        self.splitter.setSizes(sizes)
+
     def showEvent(self, event) -> None:  # noqa: N802
         super().showEvent(event)
+        if self.preview is None:
+            QTimer.singleShot(0, self._create_preview)
         if self._default_layout:
             self._default_layout = False
             self.resizeDocks([self.object_dock, self.material_dock], [340, 360],
@@ -410,7 +428,8 @@ class MainWindow(QMainWindow):
         self.doc.replace(scene, f"Open {p.name}", path=scene_path if is_scene else ...,
                          undoable=undoable and not is_scene)
         self.selection.set(0)
-        self.preview.apply_scene_camera()
+        if self.preview is not None:
+            self.preview.frame_all()
         self._add_recent(str(p.resolve()))
         self.log.log("info", f"opened {p}")
         return True
@@ -443,7 +462,7 @@ class MainWindow(QMainWindow):
             return
         self.doc.replace(scene, f"Apply preset {path.stem}")
         self.selection.set(0)
-        if self.preview.sync.isChecked():
+        if self.preview is not None and self.preview.sync.isChecked():
             self.preview.apply_scene_camera()
         self.log.log("info", f"applied preset {path.stem}")
 
@@ -620,4 +639,6 @@ class MainWindow(QMainWindow):
         if getattr(self, "_old_showwarning", None) is not None:
             warnings.showwarning = self._old_showwarning
             self._old_showwarning = None
-        self.preview.close_plotter()
+        self._closing = True
+        if self.preview is not None:
+            self.preview.close_plotter()

@@ -78,6 +78,7 @@ def studio(qtbot, settings):
         w.resize(*size)
         w.show()
         qtbot.waitExposed(w)
+        qtbot.waitUntil(lambda: w.preview is not None, timeout=30000)
         windows.append(w)
         return w
 
