@@ -190,3 +190,19 @@ def test_window_screenshot_artifact(qtbot, studio):
     path = ARTIFACTS / "studio-window.png"
     assert shot.save(str(path))
     assert path.stat().st_size > 10000
+
+
+def test_lights_add_remove_and_export_preset(qtbot, studio, small_scene):
+    w = studio(small_scene())
+    n = len(w.doc.scene.lights)
+    w.lights_dock.add_light("point")
+    assert len(w.doc.scene.lights) == n + 1 and w.doc.scene.lights[-1].kind == "point"
+    w.lights_dock.remove_light(0)
+    assert len(w.doc.scene.lights) == n
+    w.doc.undo_stack.undo()
+    w.doc.undo_stack.undo()
+    assert len(w.doc.scene.lights) == n
+    path = w.export_preset("My Ruby", "a test look")
+    assert path is not None and path.name == "my-ruby.json"
+    assert cs.load_scene(path).description == "a test look"
+    assert "user:my-ruby" in w.presets_dock.items
