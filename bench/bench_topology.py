@@ -25,6 +25,17 @@ def _best(fn, repeat: int = 3) -> float:
     return min(times)
 
 
+def _binary_ply(mesh: Mesh) -> bytes:
+    """A little-endian binary PLY of the mesh: float x y z, uchar-counted int triangles."""
+    head = (f"ply\nformat binary_little_endian 1.0\nelement vertex {mesh.vertex_count}\n"
+            "property float x\nproperty float y\nproperty float z\n"
+            f"element face {mesh.triangle_count}\nproperty list uchar int vertex_indices\n"
+            "end_header\n")
+    faces = np.empty(mesh.triangle_count, dtype=[("n", "u1"), ("i", "<i4", (3,))])
+    faces["n"], faces["i"] = 3, mesh.triangles
+    return head.encode() + mesh.positions.astype("<f4").tobytes() + faces.tobytes()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--segments", type=int, default=1024, help="sphere segments (rings = /2)")
@@ -40,17 +51,11 @@ def main() -> None:
     print(f"topology_stats, welded:       {_best(lambda: topology_stats(mesh)):.2f} s")
     print(f"topology_stats, soup (3/tri): {_best(lambda: topology_stats(soup)):.2f} s")
 
-    from plyfile import PlyData, PlyElement
     from stl import mesh as stl_mesh
 
     with tempfile.TemporaryDirectory() as tmp:
         ply, stl = Path(tmp) / "s.ply", Path(tmp) / "s.stl"
-        v = np.empty(mesh.vertex_count, dtype=[("x", "f4"), ("y", "f4"), ("z", "f4")])
-        v["x"], v["y"], v["z"] = mesh.positions.T
-        f = np.empty(mesh.triangle_count, dtype=[("vertex_indices", "i4", (3,))])
-        f["vertex_indices"] = mesh.triangles
-        PlyData([PlyElement.describe(v, "vertex"), PlyElement.describe(f, "face")]).write(
-            str(ply))
+        ply.write_bytes(_binary_ply(mesh))
         data = np.zeros(mesh.triangle_count, dtype=stl_mesh.Mesh.dtype)
         data["vectors"] = mesh.positions[mesh.triangles]
         stl_mesh.Mesh(data).save(str(stl))
