@@ -20,13 +20,20 @@ import numpy as np
 
 from renderer import config as RC
 from renderer.inputs import Camera as RCamera
-from renderer.inputs import RenderInputs, Textures, background_row, default_material, light_row
+from renderer.inputs import (
+    RenderInputs,
+    Texture8,
+    Textures,
+    background_row,
+    default_material,
+    light_row,
+)
 from renderer.transforms import model_matrix, uv_affine
 from renderer.vertex import transform_normals, transform_points, transform_tangents
 
 from .cache import LRUCache
 from .errors import CrystalStudioError, SceneError
-from .images import load_image
+from .images import load_texture
 from .mesh import Mesh, load_mesh
 from .mesh.tangents import tangent_frames
 from .resources import resolve_path
@@ -141,15 +148,17 @@ class _TextureTable:
 
     def add(self, path, colorspace: str, channels: int | None = None) -> int:
         """Index of ``path`` in the atlas; ``channels=1`` keeps only the first channel."""
-        arr = load_image(path, colorspace)
+        tex = load_texture(path, colorspace)
+        arr = tex.texels if isinstance(tex, Texture8) else tex
         if channels is not None and arr.shape[2] > channels:
             arr = np.ascontiguousarray(arr[:, :, :channels])
+            tex = Texture8(arr, tex.lut) if isinstance(tex, Texture8) else arr
         st = os.stat(path)
         key = (str(path), st.st_mtime_ns, st.st_size, colorspace, arr.shape)
         if key in self.keys:
             return self.keys.index(key)
         self.keys.append(key)
-        self.arrays.append(arr)
+        self.arrays.append(tex)
         return len(self.keys) - 1
 
     def pack(self) -> Textures:

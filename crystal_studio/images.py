@@ -14,6 +14,7 @@ import numpy as np
 from PIL import Image, UnidentifiedImageError
 
 from renderer.color import srgb8_to_linear, srgb_to_linear, to_srgb8
+from renderer.inputs import Texture8
 
 from .atomic import atomic_path
 from .cache import LRUCache
@@ -32,7 +33,16 @@ _cache: LRUCache[np.ndarray] = LRUCache(CACHE_SIZE)
 _NORMAL8 = np.clip((np.arange(256) - 128) / 127.0, -1.0, 1.0).astype(np.float32)
 
 
-def _decode(im: Image.Image, colorspace: str) -> np.ndarray:
+def _lut(colorspace: str) -> np.ndarray:
+    """The byte → value table of an 8-bit channel in ``colorspace``."""
+    if colorspace == "normal":
+        return _NORMAL8
+    if colorspace == "srgb":
+        return srgb8_to_linear(np.arange(256, dtype=np.uint8))
+    return (np.arange(256) / np.float32(255.0)).astype(np.float32)
+
+
+def _decode(im: Image.Image, colorspace: str, keep_bytes: bool = False):
     # To float in [0, 1]: 8-bit modes through a LUT, 16-bit and float by scaling.
     if im.mode == "P":
         im = im.convert("RGBA" if "transparency" in im.info else "RGB")
@@ -54,6 +64,8 @@ def _decode(im: Image.Image, colorspace: str) -> np.ndarray:
     a = np.asarray(im)
     if a.dtype != np.uint8:
         a = np.clip(a, 0, 255).astype(np.uint8)
+    if keep_bytes:  # the texture keeps its bytes; a table decodes them
+        return Texture8(a, _lut(colorspace))
     if colorspace == "normal":
         return _NORMAL8[a]
     if colorspace == "srgb":
@@ -90,7 +102,27 @@ def load_image(path: str | os.PathLike, colorspace: str = "srgb") -> np.ndarray:
     return _cache.get(key, lambda: _read(p, colorspace))
 
 
-def _read(p: Path, colorspace: str) -> np.ndarray:
+def load_texture(path: str | os.PathLike, colorspace: str = "srgb"):
+    """Read an image for the renderer: 8-bit images stay bytes with a decoding table.
+
+    Parameters and errors as :func:`load_image`; the decoded values are the same.
+
+    Returns
+    -------
+    renderer.inputs.Texture8 or ndarray
+        :class:`~renderer.inputs.Texture8` (H×W×C uint8 and its table) for 8-bit
+        images, a read-only float32 H×W×C array for 16-bit and float ones.
+    """
+    p = Path(path)
+    try:
+        st = p.stat()
+    except OSError as e:
+        raise ImageError(f"cannot open: {e.strerror or e}", source=p) from None
+    key = (str(p.resolve()), st.st_mtime_ns, st.st_size, colorspace, "texture")
+    return _cache.get(key, lambda: _read(p, colorspace, keep_bytes=True))
+
+
+def _read(p: Path, colorspace: str, keep_bytes: bool = False):
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error", Image.DecompressionBombWarning)
@@ -101,7 +133,7 @@ def _read(p: Path, colorspace: str) -> np.ndarray:
                         f"image is {w}×{h}; expected at most {MAX_PIXELS} pixels", source=p
                     )
                 im.load()
-                arr = _decode(im, colorspace)
+                arr = _decode(im, colorspace, keep_bytes)
     except ImageError:
         raise
     except (
@@ -112,6 +144,8 @@ def _read(p: Path, colorspace: str) -> np.ndarray:
         raise ImageError(f"not a readable image ({e.__class__.__name__})", source=p) from None
     except (OSError, ValueError, SyntaxError, EOFError) as e:
         raise ImageError(f"cannot decode image: {e}", source=p) from None
+    texture = arr if isinstance(arr, Texture8) else None
+    arr = texture.texels if texture is not None else arr
     if arr.ndim == 2:
         arr = arr[:, :, None]
     if colorspace == "normal":
@@ -120,6 +154,10 @@ def _read(p: Path, colorspace: str) -> np.ndarray:
                 f"normal map has {arr.shape[2]} channel(s); expected an RGB image", source=p
             )
         arr = arr[:, :, :3]
+    if texture is not None:
+        arr = np.ascontiguousarray(arr)
+        arr.setflags(write=False)
+        return Texture8(arr, texture.lut)
     if not np.isfinite(arr).all():
         raise ImageError("image contains NaN or infinite values; expected finite pixels", source=p)
     arr = np.ascontiguousarray(arr, dtype=np.float32)

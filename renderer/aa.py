@@ -53,7 +53,7 @@ def _hash(x, y, seed, dim):
     return h / 4294967296.0
 
 
-@njit(**C.JIT)
+@njit(**C.KERNEL)
 def _offsets(counter, width, height, s, seed, out):
     hx = _radical_inverse(s, 2)
     hy = _radical_inverse(s, 3)
@@ -93,7 +93,7 @@ def filter_weight(kind, dx, dy):
     return max(math.exp(-k * r2) - math.exp(-k * C.GAUSSIAN_RADIUS * C.GAUSSIAN_RADIUS), 0.0)
 
 
-@njit(**C.JIT)
+@njit(**C.KERNEL)
 def _accumulate(counter, color, sid, jitter, use_jitter, kind, acc, acc_a, acc_w, cancel):
     height, width = sid.shape
     r = 0 if kind == C.FILTER_BOX else 1
@@ -170,7 +170,7 @@ class Accumulator:
         return rgb, alpha
 
 
-@njit(**C.JIT)
+@njit(**C.KERNEL)
 def _resolve(counter, acc, acc_a, acc_w, rgb, alpha):
     # Normalise the weighted sums: c = Σ w c / Σ w.
     while True:

@@ -13,7 +13,7 @@ from .texture import sample_bilinear
 
 
 @njit(**C.JIT)
-def background_at(bg, tex_data, tex_meta, sx, sy, width, height):
+def background_at(bg, tf, t8, tl, tex_meta, sx, sy, width, height):
     """Background radiance (r, g, b) at pixel position (sx, sy) of a width × height image."""
     mode = int(bg[0])
     if mode == C.BG_GRADIENT:
@@ -43,21 +43,21 @@ def background_at(bg, tex_data, tex_meta, sx, sy, width, height):
             iy = (sy - 0.5 * height) / k + 0.5 * ih
             if fit == C.FIT_FIT and (ix < 0.0 or iy < 0.0 or ix > iw or iy > ih):
                 return bg[1], bg[2], bg[3]
-        r, g, b, _ = sample_bilinear(tex_data, tex_meta, ti, ix / iw, 1.0 - iy / ih, wrap)
+        r, g, b, _ = sample_bilinear(tf, t8, tl, tex_meta, ti, ix / iw, 1.0 - iy / ih, wrap)
         return r, g, b
     return bg[1], bg[2], bg[3]
 
 
-@njit(**C.JIT)
-def _fill(bg, tex_data, tex_meta, width, height, out):
+@njit(**C.KERNEL)
+def _fill(bg, tf, t8, tl, tex_meta, width, height, out):
     for y in range(out.shape[0]):
         for x in range(out.shape[1]):
-            r, g, b = background_at(bg, tex_data, tex_meta, x + 0.5, y + 0.5, width, height)
+            r, g, b = background_at(bg, tf, t8, tl, tex_meta, x + 0.5, y + 0.5, width, height)
             out[y, x, 0], out[y, x, 1], out[y, x, 2] = r, g, b
 
 
 def background_image(bg: np.ndarray, textures, width: int, height: int) -> np.ndarray:
     """The background alone at pixel centres: float32 (height, width, 3)."""
     out = np.empty((height, width, 3), np.float32)
-    _fill(bg, textures.data, textures.meta, float(width), float(height), out)
+    _fill(bg, *textures.texels, textures.meta, float(width), float(height), out)
     return out

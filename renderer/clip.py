@@ -210,7 +210,7 @@ def _setup_one(
     )
 
 
-@njit(**C.JIT)
+@njit(**C.KERNEL)
 def _setup_range(
     start,
     step,

@@ -69,6 +69,11 @@ JIT = dict(nogil=True, cache=True, error_model="numpy")
 INLINE = dict(JIT, inline="always")
 #: Shading kernels may reorder float maths (not nan/inf semantics): same binary, same bits.
 FAST = dict(JIT, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"})
+#: Per-pixel kernels allocate nothing, so they run without Numba's runtime (``_nrt``):
+#: with it, every call of an inlined helper that takes arrays costs atomic reference-count
+#: updates on counters both threads share — measured at about 40% of the shading pass.
+KERNEL = dict(JIT, _nrt=False)
+FAST_KERNEL = dict(FAST, _nrt=False)
 
 # ---------------------------------------------------------------- raster
 #: Tile edge in pixels for binning and parallel rasterization.
@@ -120,6 +125,9 @@ N_SLOTS = 3
 SLOT_STRIDE = 8
 WRAP_REPEAT = 0
 WRAP_CLAMP = 1
+# Texture storage kinds (Textures.meta[:, 4]).
+TEX_F32 = 0
+TEX_U8 = 1
 
 # ---------------------------------------------------------------- lights (float32 rows)
 LIGHT_AMBIENT = 0

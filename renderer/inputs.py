@@ -61,32 +61,79 @@ def _f32(a, shape_tail, name):
     return a
 
 
+#: The table of a linear 8-bit channel, byte / 255 (alpha, specular and data maps).
+LINEAR8 = (np.arange(256) / np.float32(255.0)).astype(np.float32)
+
+
+@dataclass(frozen=True)
+class Texture8:
+    """An 8-bit image and the table that decodes its bytes: value = lut[byte].
+
+    Kept as bytes, a texture takes a quarter of the memory of float32 texels,
+    so more of it stays in cache while the shading pass samples it. A fourth
+    (alpha) channel always decodes linearly, byte / 255.
+    """
+
+    texels: np.ndarray  # (H, W, C) uint8, C in 1..4
+    lut: np.ndarray  # (256,) float32
+
+
 @dataclass(frozen=True)
 class Textures:
-    """All textures packed in one flat float32 array.
+    """All textures packed in two flat arrays: float32 texels and 8-bit ones.
 
-    ``meta[i] = [offset, width, height, channels]`` (int64); texel (x, y, c) of
-    texture i is ``data[offset + (y * width + x) * channels + c]``, row 0 = top.
+    ``meta[i] = [offset, width, height, channels, kind, lut]`` (int64); texel
+    (x, y, c) of texture i is at ``offset + (y * width + x) * channels + c`` of
+    ``data`` (kind TEX_F32) or of ``data8`` (kind TEX_U8, decoded through
+    ``luts[lut]``; alpha through ``luts[0]``, the linear table byte / 255); row 0 = top.
     """
 
     data: np.ndarray = field(default_factory=lambda: np.zeros(1, np.float32))
-    meta: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), np.int64))
+    meta: np.ndarray = field(default_factory=lambda: np.zeros((0, 6), np.int64))
+    data8: np.ndarray = field(default_factory=lambda: np.zeros(1, np.uint8))
+    luts: np.ndarray = field(default_factory=lambda: LINEAR8[None].copy())
+
+    @property
+    def texels(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(data, data8, luts)``: what the kernels take beside ``meta``."""
+        return self.data, self.data8, self.luts
 
     @staticmethod
-    def pack(images: list[np.ndarray]) -> Textures:
-        """Pack H×W×C float32 images (C in 1..4) into one Textures."""
-        meta = np.zeros((len(images), 4), np.int64)
-        parts, off = [], 0
+    def pack(images: list) -> Textures:
+        """Pack images: H×W×C float arrays or :class:`Texture8` (C in 1..4)."""
+        meta = np.zeros((len(images), 6), np.int64)
+        parts, parts8, luts = [], [], [LINEAR8]
+        off = off8 = 0
         for i, im in enumerate(images):
+            if isinstance(im, Texture8):
+                t = np.asarray(im.texels, np.uint8)
+                t = t[:, :, None] if t.ndim == 2 else t
+                lut = np.ascontiguousarray(im.lut, np.float32).reshape(256)
+                for k, known in enumerate(luts):  # share identical tables
+                    if np.array_equal(known, lut):
+                        li = k
+                        break
+                else:
+                    li = len(luts)
+                    luts.append(lut)
+                h, w, c = t.shape
+                meta[i] = (off8, w, h, c, C.TEX_U8, li)
+                parts8.append(t.reshape(-1))
+                off8 += t.size
+                continue
             im = np.asarray(im, dtype=np.float32)
             if im.ndim == 2:
                 im = im[:, :, None]
             h, w, c = im.shape
-            meta[i] = (off, w, h, c)
+            meta[i] = (off, w, h, c, C.TEX_F32, 0)
             parts.append(im.reshape(-1))
             off += im.size
-        data = np.concatenate(parts) if parts else np.zeros(1, np.float32)
-        return Textures(np.ascontiguousarray(data, np.float32), meta)
+        return Textures(
+            np.ascontiguousarray(np.concatenate(parts) if parts else np.zeros(1), np.float32),
+            meta,
+            np.ascontiguousarray(np.concatenate(parts8) if parts8 else np.zeros(1), np.uint8),
+            np.array(luts, np.float32),
+        )
 
 
 @dataclass(frozen=True)

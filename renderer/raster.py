@@ -82,7 +82,7 @@ def _span(a, ia, r, lo, hi):
     return lo, hi
 
 
-@njit(**C.JIT)
+@njit(**C.KERNEL)
 def _raster(
     counter,
     xy,
@@ -116,9 +116,10 @@ def _raster(
         px1 = min(px0 + tile, width) - 1
         py1 = min(py0 + tile, height) - 1
         for y in range(py0, py1 + 1):
-            for x in range(px0, px1 + 1):
-                zbuf[y, x] = np.inf
-                sbuf[y, x] = -1
+            # Row slices: a plain store loop (indexing element by element here compiles to
+            # vector scatters, because the indices might be negative).
+            zbuf[y, px0 : px1 + 1] = np.inf
+            sbuf[y, px0 : px1 + 1] = -1
         for it in range(offsets[k], offsets[k + 1]):
             s = items[it]
             ax, ay, bx, by, cx, cy = xy[s, 0], xy[s, 1], xy[s, 2], xy[s, 3], xy[s, 4], xy[s, 5]

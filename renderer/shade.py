@@ -105,7 +105,7 @@ def _spec_pow(x, s):
     return x**s
 
 
-@njit(**C.FAST)
+@njit(**C.FAST_KERNEL)
 def _shade(
     counter,
     sid,
@@ -124,7 +124,9 @@ def _shade(
     tri_obj,
     mats,
     slots,
-    tex_data,
+    tex_f32,
+    tex_u8,
+    tex_luts,
     tex_meta,
     lights,
     flags,
@@ -164,7 +166,15 @@ def _shade(
                         sx += jitter[y, x, 0]
                         sy += jitter[y, x, 1]
                     r, g, b = background_at(
-                        bg, tex_data, tex_meta, sx * bg_scale_x, sy * bg_scale_y, full_w, full_h
+                        bg,
+                        tex_f32,
+                        tex_u8,
+                        tex_luts,
+                        tex_meta,
+                        sx * bg_scale_x,
+                        sy * bg_scale_y,
+                        full_w,
+                        full_h,
                     )
                     out[y, x, 0], out[y, x, 1], out[y, x, 2] = r, g, b
                 if want_alpha:
@@ -183,7 +193,9 @@ def _shade(
             fp = (0, 0, 0, 0, _0, _0, _0, _0)
             if has_tex:
                 fp = slot_footprint(tex_meta, slots, o, C.SLOT_DIFFUSE, u, v)
-                tr, tg, tb, _ = fetch(tex_data, tex_meta, int(slots[o, C.SLOT_DIFFUSE, 0]), fp)
+                tr, tg, tb, _ = fetch(
+                    tex_f32, tex_u8, tex_luts, tex_meta, int(slots[o, C.SLOT_DIFFUSE, 0]), fp
+                )
                 ar, ag, ab = ar * tr, ag * tg, ab * tb
             if use_nm and slots[o, C.SLOT_NORMAL, 0] >= 0.0:
                 # Normal map, before any lighting; it shares the diffuse footprint when it can.
@@ -191,14 +203,35 @@ def _shade(
                 if not (has_tex and nm_shares[o]):
                     nfp = slot_footprint(tex_meta, slots, o, C.SLOT_NORMAL, u, v)
                 nx, ny, nz = normal_mapped(
-                    nx, ny, nz, fl, b0, b1, b2, i0, i1, i2, o, pos, uv, tan, mats, slots,
-                    tex_data, tex_meta, nfp,
+                    nx,
+                    ny,
+                    nz,
+                    fl,
+                    b0,
+                    b1,
+                    b2,
+                    i0,
+                    i1,
+                    i2,
+                    o,
+                    pos,
+                    uv,
+                    tan,
+                    mats,
+                    slots,
+                    tex_f32,
+                    tex_u8,
+                    tex_luts,
+                    tex_meta,
+                    nfp,
                 )
             ks = mats[o, C.MAT_SPECULAR]
             if use_spec and slots[o, C.SLOT_SPECULAR, 0] >= 0.0:
                 if not (has_tex and spec_shares[o]):  # else the diffuse footprint serves
                     fp = slot_footprint(tex_meta, slots, o, C.SLOT_SPECULAR, u, v)
-                sr, _, _, _ = fetch(tex_data, tex_meta, int(slots[o, C.SLOT_SPECULAR, 0]), fp)
+                sr, _, _, _ = fetch(
+                    tex_f32, tex_u8, tex_luts, tex_meta, int(slots[o, C.SLOT_SPECULAR, 0]), fp
+                )
                 ks *= sr
             ka = mats[o, C.MAT_AMBIENT]
             kd = mats[o, C.MAT_DIFFUSE]
@@ -310,7 +343,7 @@ def shade(
         inputs.tri_object,
         inputs.materials,
         inputs.slots,
-        inputs.textures.data,
+        *inputs.textures.texels,
         inputs.textures.meta,
         inputs.lights,
         inputs.flags,
@@ -331,7 +364,7 @@ def shade(
     )
 
 
-@njit(**C.JIT)
+@njit(**C.KERNEL)
 def _surface_aovs(
     counter,
     sid,
@@ -347,7 +380,9 @@ def _surface_aovs(
     tri_obj,
     mats,
     slots,
-    tex_data,
+    tex_f32,
+    tex_u8,
+    tex_luts,
     tex_meta,
     flags,
     eye,
@@ -382,8 +417,27 @@ def _surface_aovs(
                 v = b0 * uv[i0, 1] + b1 * uv[i1, 1] + b2 * uv[i2, 1]
                 fp = slot_footprint(tex_meta, slots, o, C.SLOT_NORMAL, u, v)
                 nx, ny, nz = normal_mapped(
-                    nx, ny, nz, fl, b0, b1, b2, i0, i1, i2, o, pos, uv, tan, mats, slots,
-                    tex_data, tex_meta, fp,
+                    nx,
+                    ny,
+                    nz,
+                    fl,
+                    b0,
+                    b1,
+                    b2,
+                    i0,
+                    i1,
+                    i2,
+                    o,
+                    pos,
+                    uv,
+                    tan,
+                    mats,
+                    slots,
+                    tex_f32,
+                    tex_u8,
+                    tex_luts,
+                    tex_meta,
+                    fp,
                 )
             normal[y, x, 0], normal[y, x, 1], normal[y, x, 2] = nx, ny, nz
             obj[y, x] = o
@@ -420,7 +474,7 @@ def surface_aovs(vbuf, tris, inputs) -> dict:
         inputs.tri_object,
         inputs.materials,
         inputs.slots,
-        inputs.textures.data,
+        *inputs.textures.texels,
         inputs.textures.meta,
         inputs.flags,
         eye,

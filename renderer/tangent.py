@@ -133,7 +133,27 @@ def perturb(nx, ny, nz, tx, ty, tz, sign, mx, my, mz, strength, green, a, b, d, 
 
 @njit(**C.INLINE)
 def normal_mapped(
-    nx, ny, nz, fl, b0, b1, b2, i0, i1, i2, o, pos, uv, tan, mats, slots, tex_data, tex_meta, fp
+    nx,
+    ny,
+    nz,
+    fl,
+    b0,
+    b1,
+    b2,
+    i0,
+    i1,
+    i2,
+    o,
+    pos,
+    uv,
+    tan,
+    mats,
+    slots,
+    tex_f32,
+    tex_u8,
+    tex_luts,
+    tex_meta,
+    fp,
 ):
     """Apply material o's normal map, filtered over footprint ``fp``, to the shading normal.
 
@@ -142,7 +162,7 @@ def normal_mapped(
     and the result is turned the same way (seen from behind, a bump is a dent).
     """
     k = C.SLOT_NORMAL
-    mx, my, mz, _ = fetch(tex_data, tex_meta, int(slots[o, k, 0]), fp)
+    mx, my, mz, _ = fetch(tex_f32, tex_u8, tex_luts, tex_meta, int(slots[o, k, 0]), fp)
     ox, oy, oz = fl * nx, fl * ny, fl * nz
     if mats[o, C.MAT_TANGENT_MODE] == C.TANGENT_FRAGMENT:
         tx, ty, tz, sg = fragment_tangent(i0, i1, i2, pos, uv, ox, oy, oz)

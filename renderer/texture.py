@@ -32,6 +32,18 @@ def _tap(data, i00, i10, i01, i11, w00, w10, w01, w11, k):
 
 
 @njit(**C.INLINE)
+def _tap8(data8, luts, li, i00, i10, i01, i11, w00, w10, w01, w11, k):
+    # One channel of 8-bit texels: Σ weight · luts[li, byte]; same order of sums as _tap.
+    # (luts is indexed in 2D: a row view per sample would cost reference counting.)
+    return (
+        w00 * luts[li, data8[i00 + k]]
+        + w10 * luts[li, data8[i10 + k]]
+        + w01 * luts[li, data8[i01 + k]]
+        + w11 * luts[li, data8[i11 + k]]
+    )
+
+
+@njit(**C.INLINE)
 def footprint(w, h, u, v, mode):
     """The 2×2 texel footprint of (u, v) in a w × h texture: texel (x, y) pairs and weights.
 
@@ -65,11 +77,11 @@ def footprint(w, h, u, v, mode):
 
 
 @njit(**C.INLINE)
-def fetch(data, meta, ti, fp):
+def fetch(tf, t8, tl, meta, ti, fp):
     """Filter texture ``ti`` over footprint ``fp``; returns (r, g, b, a) as float32.
 
-    A one-channel texture returns its value in r, g and b with a = 1; a
-    three-channel one returns a = 1.
+    (tf, t8, tl) is :attr:`renderer.inputs.Textures.texels`. A one-channel texture
+    returns its value in r, g and b with a = 1; a three-channel one returns a = 1.
     """
     off, w, c = meta[ti, 0], meta[ti, 1], meta[ti, 3]
     x0, x1, y0, y1, w00, w10, w01, w11 = fp
@@ -77,19 +89,30 @@ def fetch(data, meta, ti, fp):
     i10 = off + (y0 * w + x1) * c
     i01 = off + (y1 * w + x0) * c
     i11 = off + (y1 * w + x1) * c
-    r = _tap(data, i00, i10, i01, i11, w00, w10, w01, w11, 0)
+    if meta[ti, 4] == C.TEX_U8:
+        li = meta[ti, 5]
+        r = _tap8(t8, tl, li, i00, i10, i01, i11, w00, w10, w01, w11, 0)
+        if c < 3:
+            return r, r, r, np.float32(1.0)
+        g = _tap8(t8, tl, li, i00, i10, i01, i11, w00, w10, w01, w11, 1)
+        b = _tap8(t8, tl, li, i00, i10, i01, i11, w00, w10, w01, w11, 2)
+        a = np.float32(1.0)
+        if c == 4:
+            a = _tap8(t8, tl, 0, i00, i10, i01, i11, w00, w10, w01, w11, 3)  # linear alpha
+        return r, g, b, a
+    r = _tap(tf, i00, i10, i01, i11, w00, w10, w01, w11, 0)
     if c < 3:
         return r, r, r, np.float32(1.0)
-    g = _tap(data, i00, i10, i01, i11, w00, w10, w01, w11, 1)
-    b = _tap(data, i00, i10, i01, i11, w00, w10, w01, w11, 2)
-    a = _tap(data, i00, i10, i01, i11, w00, w10, w01, w11, 3) if c == 4 else np.float32(1.0)
+    g = _tap(tf, i00, i10, i01, i11, w00, w10, w01, w11, 1)
+    b = _tap(tf, i00, i10, i01, i11, w00, w10, w01, w11, 2)
+    a = _tap(tf, i00, i10, i01, i11, w00, w10, w01, w11, 3) if c == 4 else np.float32(1.0)
     return r, g, b, a
 
 
 @njit(**C.INLINE)
-def sample_bilinear(data, meta, ti, u, v, mode):
+def sample_bilinear(tf, t8, tl, meta, ti, u, v, mode):
     """Bilinear sample of texture ``ti`` at (u, v); returns (r, g, b, a) (see :func:`fetch`)."""
-    return fetch(data, meta, ti, footprint(meta[ti, 1], meta[ti, 2], u, v, mode))
+    return fetch(tf, t8, tl, meta, ti, footprint(meta[ti, 1], meta[ti, 2], u, v, mode))
 
 
 @njit(**C.INLINE)
@@ -121,13 +144,13 @@ def sample_many(textures, ti: int, u, v, wrap: int = C.WRAP_REPEAT) -> np.ndarra
     """Sample texture ``ti`` at many (u, v): returns float32 (N, 4). For tests and tools."""
     u = np.ascontiguousarray(u, np.float64).ravel()
     v = np.ascontiguousarray(v, np.float64).ravel()
-    return _sample_many(textures.data, textures.meta, int(ti), u, v, int(wrap))
+    return _sample_many(*textures.texels, textures.meta, int(ti), u, v, int(wrap))
 
 
-@njit(**C.INLINE)
-def _sample_many(data, meta, ti, u, v, mode):
+@njit(**C.JIT)
+def _sample_many(tf, t8, tl, meta, ti, u, v, mode):
     out = np.empty((u.size, 4), np.float32)
     for i in range(u.size):
-        r, g, b, a = sample_bilinear(data, meta, ti, u[i], v[i], mode)
+        r, g, b, a = sample_bilinear(tf, t8, tl, meta, ti, u[i], v[i], mode)
         out[i, 0], out[i, 1], out[i, 2], out[i, 3] = r, g, b, a
     return out

@@ -28,7 +28,7 @@ def test_stl_round_trip_welds_corners(tmp_path, mode):
     assert mesh.uvs is None and not mesh.normals_from_file
     # Same triangles, corner for corner.
     np.testing.assert_array_equal(mesh.positions[mesh.triangles], cube.positions[cube.triangles])
-    # Smooth area-weighted normals: a welded cube's corners point out between its faces
+    # Smooth angle-weighted normals: a welded cube's corners point out between its faces
     np.testing.assert_allclose(np.linalg.norm(mesh.normals, axis=1), 1, atol=1e-6)
     assert (np.sign(mesh.normals) == np.sign(mesh.positions)).all()
     stats = mesh_stats(load_mesh(path))

@@ -7,7 +7,7 @@ import pytest
 
 from renderer import config as C
 from renderer.color import linear_to_srgb, srgb8_to_linear, srgb_to_linear, to_srgb8
-from renderer.inputs import Textures
+from renderer.inputs import Texture8, Textures
 from renderer.texture import sample_many
 from renderer.transforms import uv_affine
 
@@ -106,3 +106,30 @@ def test_shared_footprint_renders_like_separate_sampling(monkeypatch):
     monkeypatch.setattr(shade_mod, "same_footprint", lambda *a: np.zeros(1, np.int32))
     separate = renderer.render(inputs, 48, 48, 1).rgb
     np.testing.assert_array_equal(shared, separate)
+
+
+@pytest.mark.parametrize("channels", [1, 3, 4])
+@pytest.mark.parametrize("wrap", [C.WRAP_REPEAT, C.WRAP_CLAMP])
+def test_8bit_texels_sample_exactly_like_their_decoded_floats(channels, wrap):
+    rng = np.random.default_rng(channels)
+    texels = rng.integers(0, 256, (9, 13, channels), dtype=np.uint8)
+    lut = np.sort(rng.random(256)).astype(np.float32)  # any table, e.g. sRGB decoding
+    decoded = lut[texels].astype(np.float32)
+    if channels == 4:
+        decoded[..., 3] = texels[..., 3] / np.float32(255.0)  # alpha decodes linearly
+    as_bytes = Textures.pack([np.zeros((2, 2, 3)), Texture8(texels, lut)])
+    as_floats = Textures.pack([np.zeros((2, 2, 3)), decoded])
+    assert as_bytes.data8.nbytes < as_floats.data.nbytes
+    u, v = rng.uniform(-1.5, 2.5, 500), rng.uniform(-1.5, 2.5, 500)
+    a = sample_many(as_bytes, 1, u, v, wrap)
+    b = sample_many(as_floats, 1, u, v, wrap)
+    np.testing.assert_array_equal(a, b)
+
+
+def test_identical_tables_are_stored_once():
+    lut = (np.linspace(0, 1, 256) ** 2).astype(np.float32)
+    t = Texture8(np.zeros((2, 2, 3), np.uint8), lut)
+    packed = Textures.pack([t, Texture8(np.ones((3, 3, 1), np.uint8), lut.copy()), t])
+    # Table 0 is always the linear one (alpha); the shared table comes next.
+    assert len(packed.luts) == 2 and list(packed.meta[:, 5]) == [1, 1, 1]
+    assert list(packed.meta[:, 0]) == [0, 12, 21]
