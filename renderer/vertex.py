@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
+from . import config as C
+from .threads import claim, parallel_items
 from .transforms import normal_matrix
 
 
@@ -39,8 +42,35 @@ def transform_tangents(tangents: np.ndarray, signs: np.ndarray, matrix: np.ndarr
     return np.ascontiguousarray(np.hstack([t, w]), dtype=np.float32)
 
 
+#: Vertices per work item of the vertex stage.
+_CHUNK = 8192
+
+
+@njit(**C.KERNEL)
+def _to_clip(counter, p, view, proj, clip, depth):
+    # v = V · (p, 1); clip = P · (v, 1); depth = -v_z (OpenGL view space looks down -Z).
+    n = p.shape[0]
+    while True:
+        k = claim(counter)
+        start = k * _CHUNK
+        if start >= n:
+            return
+        for i in range(start, min(start + _CHUNK, n)):
+            x, y, z = np.float64(p[i, 0]), np.float64(p[i, 1]), np.float64(p[i, 2])
+            vx = view[0, 0] * x + view[0, 1] * y + view[0, 2] * z + view[0, 3]
+            vy = view[1, 0] * x + view[1, 1] * y + view[1, 2] * z + view[1, 3]
+            vz = view[2, 0] * x + view[2, 1] * y + view[2, 2] * z + view[2, 3]
+            for r in range(4):
+                clip[i, r] = proj[r, 0] * vx + proj[r, 1] * vy + proj[r, 2] * vz + proj[r, 3]
+            depth[i] = -vz
+
+
 def to_clip(world: np.ndarray, view: np.ndarray, proj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """World positions to clip coordinates and eye-space depth.
+
+    A Numba kernel rather than NumPy's matrix product: that hands small products to
+    BLAS threads, which then spin and take the cores from the raster and shading
+    threads.
 
     Returns
     -------
@@ -49,8 +79,13 @@ def to_clip(world: np.ndarray, view: np.ndarray, proj: np.ndarray) -> tuple[np.n
     depth : numpy.ndarray, float64 (N,)
         Distance along the camera's forward axis, -z_view.
     """
-    p = np.asarray(world, np.float64)
-    v = p @ view[:3, :3].T + view[:3, 3]
-    clip = v @ proj[:3, :3].T + proj[:3, 3]
-    w = v @ proj[3, :3] + proj[3, 3]
-    return np.ascontiguousarray(np.column_stack([clip, w])), np.ascontiguousarray(-v[:, 2])
+    p = np.ascontiguousarray(world)
+    if p.dtype not in (np.float32, np.float64):
+        p = p.astype(np.float64)
+    n = len(p)
+    clip = np.empty((n, 4), np.float64)
+    depth = np.empty(n, np.float64)
+    view = np.ascontiguousarray(view, np.float64)
+    proj = np.ascontiguousarray(proj, np.float64)
+    parallel_items(_to_clip, (n + _CHUNK - 1) // _CHUNK, p, view, proj, clip, depth)
+    return clip, depth
