@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import re
 import sys
@@ -17,7 +18,7 @@ from pathlib import Path
 
 from .errors import CrystalStudioError
 
-SUBCOMMANDS = ("render", "mesh", "presets", "schema", "open")
+SUBCOMMANDS = ("render", "mesh", "presets", "schema", "texture", "open")
 AOVS = ("depth", "normal", "shadow", "object_id")
 
 
@@ -68,11 +69,119 @@ def build_parser() -> argparse.ArgumentParser:
     mi = msub.add_parser("inspect", help="print a mesh's statistics")
     mi.add_argument("input", help="mesh file (.obj)")
     mi.add_argument("--json", action="store_true", help="print JSON")
+    t = sub.add_parser("texture", help="generate textures")
+    tsub = t.add_subparsers(dest="texture_command", parser_class=_Parser, required=True)
+    tv = tsub.add_parser(
+        "voronoi", help="write a tileable Voronoi (crystal facet) normal map as a PNG"
+    )
+    tv.add_argument("output", help="output image (.png, .tif)")
+    _add_model_options(tv, _voronoi_model(), VORONOI_OPTIONS)
+    tv.add_argument("--quiet", action="store_true", help="print nothing on success")
     sub.add_parser("presets", help="list the bundled presets")
     sub.add_parser("schema", help="print the scene JSON Schema")
     o = sub.add_parser("open", help="open the studio (default when no command is given)")
     o.add_argument("path", nargs="?", help="scene JSON, preset name or mesh to open")
     return p
+
+
+# --- options generated from a parameter model's fields -------------------------------------
+
+#: Short option names for VoronoiMap fields; every other field is --field-name.
+VORONOI_OPTIONS = {
+    "tilt_deg": "--tilt",
+    "tilt_distribution": "--distribution",
+    "resolution": "--size",
+}
+
+
+def _voronoi_model():
+    from .textures import VoronoiMap
+
+    return VoronoiMap
+
+
+def _option_names(name: str, aliases: dict[str, str]) -> list[str]:
+    long = "--" + name.replace("_", "-")
+    short = aliases.get(name)
+    return [short, long] if short and short != long else [long]
+
+
+def _num(x) -> str:
+    return f"{x:g}" if isinstance(x, float) else str(x)
+
+
+def _expected(info: dict) -> str:
+    """What a field accepts, in words: "an integer 1…512", "one of uniform, cone, fixed"."""
+    if info["choices"]:
+        return "one of " + ", ".join(map(str, info["choices"]))
+    kind = "an integer" if info["type"] == "int" else "a number"
+    lo = info["ge"] if info["ge"] is not None else info["gt"]
+    hi = info["le"] if info["le"] is not None else info["lt"]
+    if lo is not None and hi is not None:
+        return f"{kind} {_num(lo)}…{_num(hi)}"
+    if lo is not None:
+        return f"{kind} {'≥' if info['ge'] is not None else '>'} {_num(lo)}"
+    if hi is not None:
+        return f"{kind} {'≤' if info['le'] is not None else '<'} {_num(hi)}"
+    return kind
+
+
+def _add_model_options(parser, model_cls, aliases: dict[str, str]) -> None:
+    """One ``--option`` per field of ``model_cls`` (values are checked by :func:`_model_values`)."""
+    from .scene import field_info
+
+    for info in field_info(model_cls):
+        unit = f" {info['unit']}" if info["unit"] else ""
+        parser.add_argument(
+            *_option_names(info["name"], aliases),
+            dest=info["name"],
+            metavar="|".join(info["choices"]) if info["choices"] else info["type"].upper(),
+            help=f"{info['description']} ({_expected(info)}{unit}; "
+            f"default {_num(info['default'])})",
+        )
+
+
+def _parse_value(info: dict, text: str):
+    # The option's text as the field's type, or None when it is not one.
+    if info["choices"]:
+        return text if text in info["choices"] else None
+    try:
+        value = float(text)
+    except ValueError:
+        return None
+    if not math.isfinite(value):
+        return None
+    if info["type"] == "int":
+        return int(value) if value.is_integer() else None
+    return value
+
+
+def _in_range(info: dict, value) -> bool:
+    if info["choices"]:
+        return True
+    return not (
+        (info["ge"] is not None and value < info["ge"])
+        or (info["gt"] is not None and value <= info["gt"])
+        or (info["le"] is not None and value > info["le"])
+        or (info["lt"] is not None and value >= info["lt"])
+    )
+
+
+def _model_values(args, model_cls, aliases: dict[str, str]):
+    """Build ``model_cls`` from the options given; a bad one raises naming the option."""
+    from .scene import field_info
+
+    values = {}
+    for info in field_info(model_cls):
+        text = getattr(args, info["name"], None)
+        if text is None:
+            continue
+        value = _parse_value(info, text)
+        if value is None or not _in_range(info, value):
+            option = _option_names(info["name"], aliases)[0]
+            raise CrystalStudioError(f"{option}: expected {_expected(info)}, found {text!r}")
+        values[info["name"]] = value
+    return model_cls(**values)
 
 
 class _Progress:
@@ -186,6 +295,27 @@ def cmd_mesh_inspect(args) -> int:
     return 0
 
 
+def cmd_texture_voronoi(args) -> int:
+    from .textures import NORMAL_MAP_FORMATS, save_voronoi_map
+
+    out = Path(args.output)
+    if out.suffix.lower() not in NORMAL_MAP_FORMATS:
+        raise CrystalStudioError(
+            f"unsupported output format '{out.suffix}'; expected one of "
+            f"{', '.join(sorted(NORMAL_MAP_FORMATS))}",
+            source=out,
+        )
+    params = _model_values(args, _voronoi_model(), VORONOI_OPTIONS)
+    if not out.parent.exists():
+        raise CrystalStudioError("output folder does not exist", source=out.parent)
+    t0 = time.perf_counter()
+    save_voronoi_map(out, params)
+    if not args.quiet:
+        n = params.resolution
+        print(f"wrote {out} ({n}×{n}, {time.perf_counter() - t0:.2f} s)", file=sys.stderr)
+    return 0
+
+
 def cmd_presets(args) -> int:
     from .presets import DEFAULT_PRESET, list_presets, preset_description
 
@@ -240,6 +370,7 @@ def main(argv: list[str] | None = None) -> int:
         "schema": cmd_schema,
         "open": cmd_open,
         "mesh": cmd_mesh_inspect,
+        "texture": cmd_texture_voronoi,
     }
     try:
         with warnings.catch_warnings():
