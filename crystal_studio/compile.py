@@ -12,6 +12,7 @@ does not reload meshes, re-transform geometry or re-decode textures:
 
 from __future__ import annotations
 
+import math
 import os
 import threading
 from dataclasses import dataclass
@@ -19,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from renderer import config as RC
+from renderer.crystal import f0_from_ior
 from renderer.inputs import Camera as RCamera
 from renderer.inputs import (
     RenderInputs,
@@ -33,11 +35,13 @@ from renderer.vertex import transform_normals, transform_points, transform_tange
 
 from .cache import LRUCache
 from .errors import CrystalStudioError, SceneError
-from .images import load_texture
+from .images import NORMAL8, load_texture
 from .mesh import Mesh, load_mesh
 from .mesh.tangents import tangent_frames
 from .resources import resolve_path
 from .scene import Scene
+from .textures.environment import STUDIO_PATH, load_environment
+from .textures.voronoi import bake_voronoi_map, encode_normal_map
 
 _FIT = {"stretch": RC.FIT_STRETCH, "fit": RC.FIT_FIT, "fill": RC.FIT_FILL, "tile": RC.FIT_TILE}
 _WRAP = {"repeat": RC.WRAP_REPEAT, "clamp": RC.WRAP_CLAMP}
@@ -161,6 +165,14 @@ class _TextureTable:
         self.arrays.append(tex)
         return len(self.keys) - 1
 
+    def add_generated(self, key: tuple, make) -> int:
+        """Index of a generated texture (``make()`` builds it once per key)."""
+        if key in self.keys:
+            return self.keys.index(key)
+        self.keys.append(key)
+        self.arrays.append(make())
+        return len(self.keys) - 1
+
     def pack(self) -> Textures:
         def build():
             _count("atlas")
@@ -185,9 +197,34 @@ def _material_rows(obj, mesh: Mesh, scene: Scene, table: _TextureTable, where: s
     row[RC.MAT_TANGENT_MODE] = (
         RC.TANGENT_FRAGMENT if obj.tangents == "per_fragment" else RC.TANGENT_VERTEX
     )
+    cr, fa = mat.crystal, mat.facets
+    row[RC.MAT_CRYSTAL] = cr.enabled
+    row[RC.MAT_F0] = f0_from_ior(cr.ior)
+    row[RC.MAT_REFLECT] = cr.reflection
+    row[RC.MAT_SPARKLE] = cr.sparkle
+    row[RC.MAT_SPARKLE_EXP] = cr.sparkle_sharpness
+    row[RC.MAT_TINT_R : RC.MAT_TINT_B + 1] = cr.tint
+    row[RC.MAT_TRANSPARENCY] = cr.transparency
+    row[RC.MAT_REFRACTION] = cr.refraction
+    row[RC.MAT_FACETS] = fa.enabled
+    row[RC.MAT_INV_CELL] = 1.0 / fa.cell_size
+    row[RC.MAT_TAN_TILT] = math.tan(math.radians(fa.tilt_deg))
+    row[RC.MAT_FACET_SEED] = fa.seed
+    row[RC.MAT_BEVEL] = fa.bevel
+    row[RC.MAT_EDGE_DARK] = fa.edge_darkening
     mtl = mesh.materials[0] if mesh.materials else None
     for field, slot, space, channels, mtl_field in _SLOT_FIELDS:
         ref = getattr(mat, field)
+        if ref is not None and ref.voronoi is not None:
+            # A generated facet map: kept as its 8-bit encoding, decoded like a PNG of it.
+            params = ref.voronoi
+            slots[slot, 0] = table.add_generated(
+                ("voronoi", params.cache_key()),
+                lambda p=params: Texture8(encode_normal_map(bake_voronoi_map(p)), NORMAL8),
+            )
+            slots[slot, 1:7] = uv_affine(ref.scale, ref.offset, ref.rotation_deg)
+            slots[slot, 7] = _WRAP[ref.wrap]
+            continue
         if ref is not None:
             path, extra = ref.path, ()
             affine, wrap = uv_affine(ref.scale, ref.offset, ref.rotation_deg), _WRAP[ref.wrap]
@@ -243,6 +280,40 @@ def _background(scene: Scene, table: _TextureTable) -> np.ndarray:
     return background_row(mode, bg.color, bg.gradient.top, bg.gradient.bottom)
 
 
+def _environment(scene: Scene, table: _TextureTable) -> np.ndarray:
+    """The environment row; the texture is loaded only when some material is a crystal."""
+    env = scene.environment
+    wanted = scene.shading.crystal and any(
+        o.visible and o.material.crystal.enabled for o in scene.objects
+    )
+    if not wanted:
+        return np.float32([-1, 0, 1, 0])
+    try:
+        if env.image is None:
+            path = STUDIO_PATH
+        else:
+            path = resolve_path(env.image, scene.base_dir, what="environment image")
+        st = os.stat(path)
+        index = table.add_generated(
+            ("environment", str(path), st.st_mtime_ns, st.st_size),
+            lambda: load_environment(path),
+        )
+    except CrystalStudioError as e:
+        raise _at(e, scene, "environment.image") from None
+    t = math.radians(env.rotation_deg)
+    return np.float32([index, env.intensity, math.cos(t), math.sin(t)])
+
+
+def _object_xf(scene: Scene) -> np.ndarray:
+    """Per object, the world → object affine map (rows of [A | t]) for solid facets."""
+    rows = []
+    for obj in scene.objects:
+        tr = obj.transform
+        m = model_matrix(tuple(tr.translate), tuple(tr.rotate_deg), tuple(tr.scale_xyz))
+        rows.append(np.linalg.inv(m)[:3].reshape(12))
+    return np.array(rows, np.float32).reshape(-1, 12)
+
+
 def _camera(scene: Scene) -> RCamera:
     c = scene.camera
     return RCamera(
@@ -265,6 +336,8 @@ def _flags(scene: Scene) -> np.ndarray:
     f[RC.FLAG_NORMAL_MAP] = s.normal_mapping
     f[RC.FLAG_SHADOWS] = s.shadows
     f[RC.FLAG_CULL_BACK] = s.backface_culling
+    f[RC.FLAG_CRYSTAL] = s.crystal
+    f[RC.FLAG_SOLID_FACETS] = s.solid_facets
     return f
 
 
@@ -307,6 +380,7 @@ def compile_scene(scene: Scene) -> RenderInputs:
         row, slot = default_material()
         mats, slots = [row], [slot]
     background = _background(scene, table)
+    environment = _environment(scene, table)
     aa = scene.shading.antialiasing
     return RenderInputs(
         positions=positions,
@@ -324,4 +398,6 @@ def compile_scene(scene: Scene) -> RenderInputs:
         aa_filter=RC.FILTERS[aa.filter],
         seed=int(aa.seed),
         tangents=tangents,
+        object_xf=_object_xf(scene) if scene.objects else None,
+        environment=environment,
     )

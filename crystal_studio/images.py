@@ -30,13 +30,13 @@ WRITE_FORMATS = {".png": "PNG", ".tif": "TIFF", ".tiff": "TIFF", ".jpg": "JPEG",
 _cache: LRUCache[np.ndarray] = LRUCache(CACHE_SIZE)
 #: Tangent-space normal-map bytes to components: x = (k - 128) / 127, so the byte 128
 #: is exactly 0 ("no nudge") and 255 is 1; 0 clamps to -1.
-_NORMAL8 = np.clip((np.arange(256) - 128) / 127.0, -1.0, 1.0).astype(np.float32)
+NORMAL8 = np.clip((np.arange(256) - 128) / 127.0, -1.0, 1.0).astype(np.float32)
 
 
 def _lut(colorspace: str) -> np.ndarray:
     """The byte → value table of an 8-bit channel in ``colorspace``."""
     if colorspace == "normal":
-        return _NORMAL8
+        return NORMAL8
     if colorspace == "srgb":
         return srgb8_to_linear(np.arange(256, dtype=np.uint8))
     return (np.arange(256) / np.float32(255.0)).astype(np.float32)
@@ -67,7 +67,7 @@ def _decode(im: Image.Image, colorspace: str, keep_bytes: bool = False):
     if keep_bytes:  # the texture keeps its bytes; a table decodes them
         return Texture8(a, _lut(colorspace))
     if colorspace == "normal":
-        return _NORMAL8[a]
+        return NORMAL8[a]
     if colorspace == "srgb":
         out = srgb8_to_linear(a)
         if out.ndim == 3 and out.shape[2] == 4:  # alpha is linear already

@@ -101,6 +101,8 @@ FLAG_SPECULAR_MAP = 1
 FLAG_NORMAL_MAP = 2
 FLAG_SHADOWS = 3
 FLAG_CULL_BACK = 4
+FLAG_CRYSTAL = 5
+FLAG_SOLID_FACETS = 6
 N_FLAGS = 8
 
 # ---------------------------------------------------------------- materials (float32 rows)
@@ -114,7 +116,24 @@ MAT_NORMAL_GREEN = 8  # +1 OpenGL, -1 DirectX
 MAT_TANGENT_MODE = 9  # where the normal map's frame comes from:
 TANGENT_VERTEX = 0  # the per-vertex tangents (seed, mikktspace or from the file)
 TANGENT_FRAGMENT = 1  # per pixel, from the triangle's position and UV deltas
-MAT_STRIDE = 12
+# Crystal shading (renderer.crystal): on/off, Fresnel F0, reflection, glint intensity and
+# exponent, tint, transparency, refraction offset.
+MAT_CRYSTAL = 10
+MAT_F0 = 11
+MAT_REFLECT = 12
+MAT_SPARKLE = 13
+MAT_SPARKLE_EXP = 14
+MAT_TINT_R, MAT_TINT_G, MAT_TINT_B = 15, 16, 17
+MAT_TRANSPARENCY = 18
+MAT_REFRACTION = 19
+# Solid facets (renderer.facets): on/off, 1 / cell size, tan(tilt), seed, bevel, darkening.
+MAT_FACETS = 20
+MAT_INV_CELL = 21
+MAT_TAN_TILT = 22
+MAT_FACET_SEED = 23
+MAT_BEVEL = 24
+MAT_EDGE_DARK = 25
+MAT_STRIDE = 32
 
 # Texture slots of a material: each row is [tex_index, a, b, c, d, e, f, wrap] where the
 # UV transform is (u', v') = (a u + b v + c, d u + e v + f).
@@ -147,6 +166,12 @@ FIT_FILL = 2
 FIT_TILE = 3
 # [mode, r, g, b, top r, g, b, bottom r, g, b, tex_index, fit]
 BG_STRIDE = 12
+
+# ---------------------------------------------------------------- environment (float32 row)
+# [tex_index (-1 = none), intensity, cos θ, sin θ] with θ the turn about +Y.
+ENV_STRIDE = 4
+#: How far (in image heights) the refraction look shifts the background at refraction = 1.
+REFRACTION_SHIFT = 0.15
 
 # ---------------------------------------------------------------- AA filters
 FILTER_BOX = 0

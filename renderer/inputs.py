@@ -163,6 +163,11 @@ class RenderInputs:
     #: (V, 4) float32 world-space unit tangent and handedness sign (±1) per vertex,
     #: for normal mapping; None = zeros (the frame then comes from the normal).
     tangents: np.ndarray | None = None
+    #: (n_obj, 12) float32: each object's world → object affine map, rows of [A | t]
+    #: (solid facets live in object space); None = identity.
+    object_xf: np.ndarray | None = None
+    #: (ENV_STRIDE,) float32 environment row; None = no environment.
+    environment: np.ndarray | None = None
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -192,6 +197,16 @@ class RenderInputs:
         set_(self, "tangents", _f32(tan, (4,), "tangents"))
         if len(self.tangents) != n_v:
             raise ValueError("tangents must have one row per vertex")
+        n_obj = len(self.materials)
+        xf = self.object_xf
+        if xf is None:
+            xf = np.tile(np.float32([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0]), (n_obj, 1))
+        set_(self, "object_xf", _f32(xf, (12,), "object_xf"))
+        if len(self.object_xf) != n_obj:
+            raise ValueError("object_xf must have one row per material")
+        env = self.environment
+        env = np.float32([-1, 0, 1, 0]) if env is None else env
+        set_(self, "environment", np.ascontiguousarray(env, np.float32).reshape(C.ENV_STRIDE))
         if len(self.normals) != n_v or len(self.uvs) != n_v:
             raise ValueError("positions, normals and uvs must have the same length")
         if len(self.tri_object) != n_t:

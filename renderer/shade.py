@@ -25,6 +25,8 @@ from . import buffers
 from . import config as C
 from .aa import NO_JITTER
 from .background import background_at
+from .crystal import environment, schlick
+from .facets import solid_facet
 from .frame import cancel_flag
 from .tangent import normal_mapped
 from .texture import fetch, same_footprint, slot_footprint
@@ -137,9 +139,14 @@ def _shade(
     full_w,
     full_h,
     spec_cut,
+    glint_cut,
     spec_shares,
     nm_shares,
     tan,
+    xf,
+    env,
+    right,
+    up,
     out,
     want_alpha,
     alpha,
@@ -149,7 +156,10 @@ def _shade(
     use_tex = flags[C.FLAG_TEXTURE] != 0
     use_spec = flags[C.FLAG_SPECULAR_MAP] != 0
     use_nm = flags[C.FLAG_NORMAL_MAP] != 0
+    use_crystal = flags[C.FLAG_CRYSTAL] != 0
+    use_facets = flags[C.FLAG_SOLID_FACETS] != 0
     bg_mode = int(bg[0])
+    shift = C.REFRACTION_SHIFT * full_h
     while True:
         y = claim(counter)
         if y >= height or cancel[0]:
@@ -225,6 +235,26 @@ def _shade(
                     tex_meta,
                     nfp,
                 )
+            glint = _1  # per-facet glint strength
+            if use_facets and mats[o, C.MAT_FACETS] != 0.0:
+                nx, ny, nz, cell, edge = solid_facet(
+                    px,
+                    py,
+                    pz,
+                    nx,
+                    ny,
+                    nz,
+                    xf,
+                    o,
+                    mats[o, C.MAT_INV_CELL],
+                    mats[o, C.MAT_TAN_TILT],
+                    int(mats[o, C.MAT_FACET_SEED]),
+                    mats[o, C.MAT_BEVEL],
+                    mats[o, C.MAT_EDGE_DARK],
+                )
+                ar, ag, ab = ar * edge, ag * edge, ab * edge
+                glint = np.float32(3.0) * cell * cell * cell  # a few facets glint brightly
+            crystal = use_crystal and mats[o, C.MAT_CRYSTAL] != 0.0
             ks = mats[o, C.MAT_SPECULAR]
             if use_spec and slots[o, C.SLOT_SPECULAR, 0] >= 0.0:
                 if not (has_tex and spec_shares[o]):  # else the diffuse footprint serves
@@ -264,18 +294,51 @@ def _shade(
                 ndh = nx * hx + ny * hy + nz * hz
                 # (n·h)^shininess, skipped where it is below SPEC_CUTOFF (invisible).
                 spec = ks * _spec_pow(ndh, shin) if (ks > 0.0 and ndh > spec_cut[o]) else _0
+                if crystal and ndh > glint_cut[o]:
+                    # A glint: a very sharp lobe per facet on top of the highlight.
+                    spec += mats[o, C.MAT_SPARKLE] * glint * ndh ** mats[o, C.MAT_SPARKLE_EXP]
                 dif = kd * ndl
                 cr += att * lr * (dif * ar + spec)
                 cg += att * lg * (dif * ag + spec)
                 cb += att * lb * (dif * ab + spec)
+            if crystal:
+                # Fresnel-weighted environment reflection over the background seen through
+                # the crystal, shifted by the normal (see renderer.crystal).
+                ndv = nx * vx + ny * vy + nz * vz
+                f = schlick(mats[o, C.MAT_F0], ndv)
+                er, eg, eb = environment(
+                    env,
+                    tex_f32,
+                    tex_u8,
+                    tex_luts,
+                    tex_meta,
+                    2 * ndv * nx - vx,
+                    2 * ndv * ny - vy,
+                    2 * ndv * nz - vz,
+                )
+                k = mats[o, C.MAT_REFRACTION] * shift
+                sx = (x + 0.5 + (jitter[y, x, 0] if use_jitter else _0)) * bg_scale_x
+                sy = (y + 0.5 + (jitter[y, x, 1] if use_jitter else _0)) * bg_scale_y
+                sx += k * (nx * right[0] + ny * right[1] + nz * right[2])
+                sy -= k * (nx * up[0] + ny * up[1] + nz * up[2])
+                br, bgc, bb = background_at(
+                    bg, tex_f32, tex_u8, tex_luts, tex_meta, sx, sy, full_w, full_h
+                )
+                tt = mats[o, C.MAT_TRANSPARENCY]
+                through = tt * (_1 - f)
+                refl = f * mats[o, C.MAT_REFLECT]
+                tr_, tg_, tb_ = mats[o, C.MAT_TINT_R], mats[o, C.MAT_TINT_G], mats[o, C.MAT_TINT_B]
+                cr = (_1 - tt) * cr + tr_ * (through * br + refl * er)
+                cg = (_1 - tt) * cg + tg_ * (through * bgc + refl * eg)
+                cb = (_1 - tt) * cb + tb_ * (through * bb + refl * eb)
             out[y, x, 0], out[y, x, 1], out[y, x, 2] = cr, cg, cb
             if want_alpha:
                 alpha[y, x] = 1.0
 
 
-def _spec_cutoffs(materials: np.ndarray) -> np.ndarray:
+def _spec_cutoffs(materials: np.ndarray, column: int = C.MAT_SHININESS) -> np.ndarray:
     # n·h below c gives (n·h)^s < SPEC_CUTOFF: c = SPEC_CUTOFF^(1/s).
-    shin = np.maximum(materials[:, C.MAT_SHININESS].astype(np.float64), 1e-6)
+    shin = np.maximum(materials[:, column].astype(np.float64), 1e-6)
     return np.ascontiguousarray(C.SPEC_CUTOFF ** (1.0 / shin), dtype=np.float32)
 
 
@@ -286,6 +349,12 @@ def _view(camera):
     eye = np.asarray(camera.position, np.float64)
     fwd = np.asarray(camera.target, np.float64) - eye
     return eye.astype(np.float32), (fwd / np.linalg.norm(fwd)).astype(np.float32)
+
+
+def _screen_axes(camera):
+    # World directions of the image's +x (right) and +y (up) axes: the view matrix's rows.
+    view = camera.view()
+    return view[0, :3].astype(np.float32), view[1, :3].astype(np.float32)
 
 
 def shade(
@@ -323,6 +392,7 @@ def shade(
     h, w = vbuf.sid.shape
     fw, fh = full_size if full_size is not None else (w, h)
     eye, fwd = _view(inputs.camera)
+    right, up = _screen_axes(inputs.camera)
     flag = cancel_flag(cancel)
     parallel_items(
         _shade,
@@ -354,9 +424,14 @@ def shade(
         float(fw),
         float(fh),
         _spec_cutoffs(inputs.materials),
+        _spec_cutoffs(inputs.materials, C.MAT_SPARKLE_EXP),
         same_footprint(inputs.slots, inputs.textures.meta, C.SLOT_DIFFUSE, C.SLOT_SPECULAR),
         same_footprint(inputs.slots, inputs.textures.meta, C.SLOT_DIFFUSE, C.SLOT_NORMAL),
         inputs.tangents,
+        inputs.object_xf,
+        inputs.environment,
+        right,
+        up,
         out,
         alpha is not None,
         _DUMMYF if alpha is None else alpha,
@@ -385,6 +460,7 @@ def _surface_aovs(
     tex_luts,
     tex_meta,
     flags,
+    xf,
     eye,
     fwd,
     ortho,
@@ -393,6 +469,7 @@ def _surface_aovs(
     shadow,
 ):
     use_nm = flags[C.FLAG_NORMAL_MAP] != 0
+    use_facets = flags[C.FLAG_SOLID_FACETS] != 0
     while True:
         y = claim(counter)
         if y >= sid.shape[0]:
@@ -439,6 +516,25 @@ def _surface_aovs(
                     tex_meta,
                     fp,
                 )
+            if use_facets and mats[o, C.MAT_FACETS] != 0.0:  # as in _shade
+                px, py, pz, _, _, _, _, _, _, _ = surface(
+                    b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho
+                )
+                nx, ny, nz, _, _ = solid_facet(
+                    px,
+                    py,
+                    pz,
+                    nx,
+                    ny,
+                    nz,
+                    xf,
+                    o,
+                    mats[o, C.MAT_INV_CELL],
+                    mats[o, C.MAT_TAN_TILT],
+                    int(mats[o, C.MAT_FACET_SEED]),
+                    mats[o, C.MAT_BEVEL],
+                    mats[o, C.MAT_EDGE_DARK],
+                )
             normal[y, x, 0], normal[y, x, 1], normal[y, x, 2] = nx, ny, nz
             obj[y, x] = o
             shadow[y, x] = 1.0  # until shadow maps: every covered sample is lit
@@ -477,6 +573,7 @@ def surface_aovs(vbuf, tris, inputs) -> dict:
         *inputs.textures.texels,
         inputs.textures.meta,
         inputs.flags,
+        inputs.object_xf,
         eye,
         fwd,
         bool(inputs.camera.orthographic),

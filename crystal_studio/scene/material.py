@@ -4,12 +4,13 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BeforeValidator, model_serializer
+from pydantic import BeforeValidator, Field, model_serializer, model_validator
 from pydantic_core import PydanticCustomError
 
-from .base import RGB, Number, SceneModel, Vec2, fld
+from ..textures.voronoi import VoronoiMap
+from .base import RGB, Flag, Integer, Number, SceneModel, Vec2, fld
 
-__all__ = ["TextureMap", "Material", "TextureRef"]
+__all__ = ["Crystal", "Material", "SolidFacets", "TextureMap", "TextureRef"]
 
 
 class TextureMap(SceneModel):
@@ -20,11 +21,14 @@ class TextureMap(SceneModel):
     than ``path`` differs from its default.
     """
 
-    path: str = fld(
-        ...,
+    path: str | None = fld(
+        None,
         "Image file; relative paths resolve against the scene's folder.",
         min_length=1,
         widget="file",
+    )
+    voronoi: VoronoiMap | None = fld(
+        None, "A generated tileable Voronoi facet normal map instead of a file."
     )
     scale: Vec2 = fld((1.0, 1.0), "UV repeat count (su, sv).", step=0.1, widget="vector2")
     offset: Vec2 = fld(
@@ -39,6 +43,14 @@ class TextureMap(SceneModel):
     )
     wrap: Literal["repeat", "clamp"] = fld("repeat", "What lies outside UVs 0..1.")
 
+    @model_validator(mode="after")
+    def _one_source(self):
+        if (self.path is None) == (self.voronoi is None):
+            raise PydanticCustomError(
+                "texture_source", "expected exactly one of 'path' or 'voronoi'"
+            )
+        return self
+
     @model_serializer(mode="wrap")
     def _compact(self, handler, info) -> Any:
         data = handler(self)
@@ -48,8 +60,11 @@ class TextureMap(SceneModel):
         defaults = {
             name: f.get_default(call_default_factory=True)
             for name, f in type(self).model_fields.items()
-            if name != "path"
+            if name not in ("path", "voronoi")
         }
+        if self.voronoi is not None:
+            data.pop("path", None)
+            return data
         if all(getattr(self, name) == value for name, value in defaults.items()):
             return data["path"]
         return data
@@ -65,7 +80,7 @@ def _texture_input(value: Any) -> Any:
     if hasattr(value, "__fspath__"):
         return {"path": str(value)}
     raise PydanticCustomError(
-        "texture_type", "expected null, a path string or an object with a 'path'"
+        "texture_type", "expected null, a path string or an object with a 'path' or 'voronoi'"
     )
 
 
@@ -74,6 +89,63 @@ TextureRef = Annotated[
     TextureMap | None,
     BeforeValidator(_texture_input, json_schema_input_type=str | TextureMap | None),
 ]
+
+
+class Crystal(SceneModel):
+    """Crystal shading: environment reflection with Fresnel, glints and a refraction look.
+
+    c = (1 - t) c_phong + t (1 - F) tint · bg(x + k n_view) + F r tint · env(reflect(v, n))
+        + Σ_lights glint,  F = F0 + (1 - F0)(1 - n·v)^5,  F0 = ((ior - 1)/(ior + 1))²
+    """
+
+    enabled: Flag = fld(False, "Shade this material as a crystal.")
+    ior: Number = fld(
+        1.55, "Index of refraction; sets the Fresnel reflectance at normal incidence.",
+        ge=1.0, le=3.0, step=0.01, widget="slider",
+    )
+    reflection: Number = fld(
+        1.0, "Strength of the environment reflection.", ge=0, le=2, step=0.01, widget="slider"
+    )
+    sparkle: Number = fld(
+        1.0, "Intensity of the sharp glints the lights make on facets.",
+        ge=0, le=8, step=0.05, widget="slider",
+    )
+    sparkle_sharpness: Number = fld(
+        2000.0, "Exponent of the glint lobe: higher is a smaller, sharper glint.",
+        ge=16, le=100000, step=10.0, widget="slider",
+    )
+    tint: RGB = fld(
+        (1.0, 1.0, 1.0), "Linear RGB colour of light passing through or reflected by the crystal."
+    )
+    transparency: Number = fld(
+        0.6, "How much of the background shows through the crystal.",
+        ge=0, le=1, step=0.01, widget="slider",
+    )
+    refraction: Number = fld(
+        0.3, "How far the surface normal shifts the background seen through the crystal.",
+        ge=0, le=1, step=0.01, widget="slider",
+    )
+
+
+class SolidFacets(SceneModel):
+    """3D Voronoi facets in object space: any mesh, no UVs, no seams, no pole pinching."""
+
+    enabled: Flag = fld(False, "Cut the surface into facets by 3D Voronoi cells.")
+    cell_size: Number = fld(
+        0.3, "Facet size in object units.", ge=0.005, le=100, step=0.01, unit="object units"
+    )
+    tilt_deg: Number = fld(
+        16.0, "Largest angle a facet leans away from the surface.",
+        ge=0, le=60, step=0.5, unit="deg", widget="slider",
+    )
+    seed: Integer = fld(0, "Random seed of the cells and tilts.", ge=0, le=2**31 - 1, widget="spin")
+    bevel: Number = fld(
+        0.08, "Width of the rounded edge between facets, in cell units.",
+        ge=0, le=0.5, step=0.01, widget="slider",
+    )
+    edge_darkening: Number = fld(
+        0.35, "How much the edges between facets darken.", ge=0, le=1, step=0.01, widget="slider"
+    )
 
 
 class Material(SceneModel):
@@ -110,4 +182,8 @@ class Material(SceneModel):
     )
     normal_map_convention: Literal["opengl", "directx"] = fld(
         "opengl", "Green channel convention of the normal map (DirectX flips green)."
+    )
+    crystal: Crystal = Field(default_factory=Crystal, description="Crystal shading.")
+    facets: SolidFacets = Field(
+        default_factory=SolidFacets, description="3D Voronoi facets in object space."
     )

@@ -148,6 +148,24 @@ class Camera(SceneModel):
         return self
 
 
+class Environment(SceneModel):
+    """The surroundings crystals reflect: an equirectangular (latitude-longitude) image."""
+
+    image: str | None = fld(
+        None,
+        "Equirectangular image (PNG, JPEG, EXR, PFM, …); null = the bundled studio.",
+        min_length=1,
+        widget="file",
+    )
+    intensity: Number = fld(
+        1.0, "Multiplies the environment's radiance.", ge=0, le=100, step=0.05, widget="slider"
+    )
+    rotation_deg: Number = fld(
+        0.0, "Turns the environment about the world's up axis (+Y).",
+        unit="deg", step=1.0, widget="slider",
+    )
+
+
 class Scene(SceneModel):
     """A whole scene, as read from and written to scene JSON.
 
@@ -174,6 +192,9 @@ class Scene(SceneModel):
     )
     objects: list[SceneObject] = Field(default_factory=list, description="The objects.")
     shading: Shading = Field(default_factory=Shading, description="Shading switches and AA.")
+    environment: Environment = Field(
+        default_factory=Environment, description="What crystals reflect."
+    )
 
     _base_dir: Path | None = PrivateAttr(default=None)
     _source: str | None = PrivateAttr(default=None)

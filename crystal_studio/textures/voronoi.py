@@ -24,7 +24,6 @@ from renderer.voronoi import bake_voronoi_normals, decode_normals, encode_normal
 
 from ..cache import LRUCache
 from ..scene.base import Integer, Number, SceneModel, fld
-from ..scene.errors_format import scene_error_from_validation
 from .export import save_normal_map
 
 __all__ = [
@@ -88,6 +87,9 @@ class VoronoiMap(SceneModel):
         try:
             super().__init__(**data)
         except ValidationError as exc:
+            # Imported here: the scene model imports this module (generated normal maps).
+            from ..scene.errors_format import scene_error_from_validation
+
             raise scene_error_from_validation(exc) from None
 
     def cache_key(self) -> tuple:

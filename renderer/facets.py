@@ -1,0 +1,158 @@
+"""Solid (3D) Voronoi facets in object space, evaluated per sample.
+
+Space is cut into unit cells (object coordinates divided by the cell size);
+cell c holds one feature point f_c = c + 0.5 + 0.8 (h_c - 0.5) with h_c a hash
+in [0, 1)³. A sample at q belongs to the cell of its nearest feature point a
+(distance F1); b is the second nearest. Its distance to the facet edge is the
+distance to the bisector plane of a and b:
+
+    e = ((a + b)/2 - q) · (b - a) / |b - a|
+
+Each cell has a random direction d_c (uniform in the unit ball). The facet
+normal leans the shading normal toward d_c's part tangent to the surface:
+n' = normalize(n + tan(tilt) (d - (d·n) n)), with d taken to world space by the
+normal matrix, so facets stick to the object when it moves. Within the bevel
+band (e < w) the normal rounds toward the neighbouring facet's.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from . import config as C
+
+_0 = np.float32(0.0)
+_1 = np.float32(1.0)
+#: How far a feature point may sit from its cell's centre (per axis, times 0.5).
+JITTER = 0.8
+
+
+@njit(**C.INLINE)
+def _hash(x, y, z, seed, k):
+    # 32-bit integer mix of a cell, a seed and a channel k → [0, 1).
+    h = (x * 73856093) ^ (y * 19349663) ^ (z * 83492791) ^ (seed * 2654435761) ^ (k * 40503)
+    h &= 0xFFFFFFFF
+    h ^= h >> 16
+    h = (h * 0x7FEB352D) & 0xFFFFFFFF
+    h ^= h >> 15
+    h = (h * 0x846CA68B) & 0xFFFFFFFF
+    h ^= h >> 16
+    return np.float32(h * (1.0 / 4294967296.0))
+
+
+@njit(**C.INLINE)
+def _point(x, y, z, seed):
+    j = np.float32(JITTER)
+    h = np.float32(0.5)
+    return (
+        x + h + j * (_hash(x, y, z, seed, 0) - h),
+        y + h + j * (_hash(x, y, z, seed, 1) - h),
+        z + h + j * (_hash(x, y, z, seed, 2) - h),
+    )
+
+
+@njit(**C.INLINE)
+def cell_direction(x, y, z, seed):
+    """The random direction of cell (x, y, z): uniform in the unit ball (by rejection)."""
+    for k in range(8):
+        dx = 2 * _hash(x, y, z, seed, 3 + 3 * k) - _1
+        dy = 2 * _hash(x, y, z, seed, 4 + 3 * k) - _1
+        dz = 2 * _hash(x, y, z, seed, 5 + 3 * k) - _1
+        if dx * dx + dy * dy + dz * dz <= _1:
+            return dx, dy, dz
+    return _0, _0, _0
+
+
+@njit(**C.INLINE)
+def worley(qx, qy, qz, seed):
+    """Nearest cell (ix, iy, iz), second nearest cell, and the distance e to their bisector.
+
+    Searches the 3×3×3 block around q's cell, skipping cells whose feature
+    points cannot beat the current second distance.
+    """
+    cx, cy, cz = int(math.floor(qx)), int(math.floor(qy)), int(math.floor(qz))
+    big = np.float32(1e30)
+    d1 = big
+    d2 = big
+    a = (0, 0, 0)
+    b = (0, 0, 0)
+    ax = ay = az = bx = by = bz = _0
+    lo = np.float32(0.5 - 0.5 * JITTER)  # feature points lie in [lo, 1 - lo] of their cell
+    fx, fy, fz = qx - cx, qy - cy, qz - cz
+    for k in range(-1, 2):
+        # Smallest possible squared distance along z to a point of layer k.
+        gz = _0 if k == 0 else (fz - (_1 - lo) if k < 0 else (_1 + lo) - fz)
+        gz = max(gz, _0)
+        for j in range(-1, 2):
+            gy = _0 if j == 0 else (fy - (_1 - lo) if j < 0 else (_1 + lo) - fy)
+            gy = max(gy, _0)
+            for i in range(-1, 2):
+                gx = _0 if i == 0 else (fx - (_1 - lo) if i < 0 else (_1 + lo) - fx)
+                gx = max(gx, _0)
+                if gx * gx + gy * gy + gz * gz >= d2:
+                    continue
+                px, py, pz = _point(cx + i, cy + j, cz + k, seed)
+                dd = (px - qx) ** 2 + (py - qy) ** 2 + (pz - qz) ** 2
+                if dd < d1:
+                    d2, b, bx, by, bz = d1, a, ax, ay, az
+                    d1, a, ax, ay, az = dd, (cx + i, cy + j, cz + k), px, py, pz
+                elif dd < d2:
+                    d2, b, bx, by, bz = dd, (cx + i, cy + j, cz + k), px, py, pz
+    # Distance from q to the bisector plane of a and b.
+    ux, uy, uz = bx - ax, by - ay, bz - az
+    ul = math.sqrt(ux * ux + uy * uy + uz * uz)
+    e = _0
+    if ul > 0:
+        mx, my, mz = 0.5 * (ax + bx) - qx, 0.5 * (ay + by) - qy, 0.5 * (az + bz) - qz
+        e = np.float32((mx * ux + my * uy + mz * uz) / ul)
+    return a, b, e
+
+
+@njit(**C.INLINE)
+def _lean(nx, ny, nz, dx, dy, dz, k):
+    # n + k (d - (d·n) n), normalised.
+    dn = dx * nx + dy * ny + dz * nz
+    rx = nx + k * (dx - dn * nx)
+    ry = ny + k * (dy - dn * ny)
+    rz = nz + k * (dz - dn * nz)
+    s = _1 / math.sqrt(rx * rx + ry * ry + rz * rz)
+    return rx * s, ry * s, rz * s
+
+
+@njit(**C.INLINE)
+def solid_facet(px, py, pz, nx, ny, nz, xf, o, inv_cell, tan_tilt, seed, bevel, darkening):
+    """Facet the unit normal n at world point p of object o.
+
+    ``xf[o]`` is the world → object affine map as 12 numbers (rows of [A | t]).
+    Returns (n', cell id hash in [0, 1), brightness factor for edge darkening).
+    """
+    # Object-space point in cell units.
+    qx = (xf[o, 0] * px + xf[o, 1] * py + xf[o, 2] * pz + xf[o, 3]) * inv_cell
+    qy = (xf[o, 4] * px + xf[o, 5] * py + xf[o, 6] * pz + xf[o, 7]) * inv_cell
+    qz = (xf[o, 8] * px + xf[o, 9] * py + xf[o, 10] * pz + xf[o, 11]) * inv_cell
+    a, b, e = worley(qx, qy, qz, seed)
+    # Directions to world space with the normal matrix Aᵀ (A = world → object).
+    ox, oy, oz = cell_direction(a[0], a[1], a[2], seed)
+    dx = xf[o, 0] * ox + xf[o, 4] * oy + xf[o, 8] * oz
+    dy = xf[o, 1] * ox + xf[o, 5] * oy + xf[o, 9] * oz
+    dz = xf[o, 2] * ox + xf[o, 6] * oy + xf[o, 10] * oz
+    rx, ry, rz = _lean(nx, ny, nz, dx, dy, dz, tan_tilt)
+    shade = _1
+    if bevel > 0 and e < bevel:
+        # Round toward the halfway normal between this facet and its neighbour.
+        ox, oy, oz = cell_direction(b[0], b[1], b[2], seed)
+        ex = xf[o, 0] * ox + xf[o, 4] * oy + xf[o, 8] * oz
+        ey = xf[o, 1] * ox + xf[o, 5] * oy + xf[o, 9] * oz
+        ez = xf[o, 2] * ox + xf[o, 6] * oy + xf[o, 10] * oz
+        sx, sy, sz = _lean(nx, ny, nz, ex, ey, ez, tan_tilt)
+        t = np.float32(0.5) * (_1 - e / bevel)  # 0 at the band's inner side, 1/2 on the edge
+        t = t * t * (3 - 2 * t) if t > 0 else _0
+        hx, hy, hz = rx + t * (sx - rx), ry + t * (sy - ry), rz + t * (sz - rz)
+        hl = math.sqrt(hx * hx + hy * hy + hz * hz)
+        if hl > 0:
+            rx, ry, rz = hx / hl, hy / hl, hz / hl
+        shade = _1 - darkening * (_1 - e / bevel) ** 2
+    return rx, ry, rz, _hash(a[0], a[1], a[2], seed, 99), shade
