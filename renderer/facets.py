@@ -32,7 +32,7 @@ JITTER = 0.8
 
 @njit(**C.INLINE)
 def _hash(x, y, z, seed, k):
-    # 32-bit integer mix of a cell, a seed and a channel k → [0, 1).
+    # 32-bit integer mix of a cell, a seed and a channel k.
     h = (x * 73856093) ^ (y * 19349663) ^ (z * 83492791) ^ (seed * 2654435761) ^ (k * 40503)
     h &= 0xFFFFFFFF
     h ^= h >> 16
@@ -40,38 +40,58 @@ def _hash(x, y, z, seed, k):
     h ^= h >> 15
     h = (h * 0x846CA68B) & 0xFFFFFFFF
     h ^= h >> 16
-    return np.float32(h * (1.0 / 4294967296.0))
+    return h
+
+
+@njit(**C.INLINE)
+def _unit3(h):
+    # Three 10-bit fractions of one 32-bit hash, each in [0, 1).
+    k = np.float32(1.0 / 1024.0)
+    return (
+        np.float32(h & 1023) * k,
+        np.float32((h >> 10) & 1023) * k,
+        np.float32((h >> 20) & 1023) * k,
+    )
 
 
 @njit(**C.INLINE)
 def _point(x, y, z, seed):
     j = np.float32(JITTER)
     h = np.float32(0.5)
-    return (
-        x + h + j * (_hash(x, y, z, seed, 0) - h),
-        y + h + j * (_hash(x, y, z, seed, 1) - h),
-        z + h + j * (_hash(x, y, z, seed, 2) - h),
-    )
+    ux, uy, uz = _unit3(_hash(x, y, z, seed, 0))
+    return x + h + j * (ux - h), y + h + j * (uy - h), z + h + j * (uz - h)
 
 
 @njit(**C.INLINE)
 def cell_direction(x, y, z, seed):
-    """The random direction of cell (x, y, z): uniform in the unit ball (by rejection)."""
-    for k in range(8):
-        dx = 2 * _hash(x, y, z, seed, 3 + 3 * k) - _1
-        dy = 2 * _hash(x, y, z, seed, 4 + 3 * k) - _1
-        dz = 2 * _hash(x, y, z, seed, 5 + 3 * k) - _1
-        if dx * dx + dy * dy + dz * dz <= _1:
-            return dx, dy, dz
-    return _0, _0, _0
+    """The random direction of cell (x, y, z), in the unit ball (cube points pulled inside)."""
+    ux, uy, uz = _unit3(_hash(x, y, z, seed, 1))
+    dx, dy, dz = 2 * ux - _1, 2 * uy - _1, 2 * uz - _1
+    d2 = dx * dx + dy * dy + dz * dz
+    if d2 > _1:
+        k = _1 / math.sqrt(d2)
+        dx, dy, dz = dx * k, dy * k, dz * k
+    return dx, dy, dz
+
+
+#: The 3×3×3 neighbourhood, nearest first: the cell itself, 6 faces, 12 edges, 8 corners.
+#: Searched in this order the second-nearest distance tightens early, so most of the
+#: far cells are skipped by the bound test.
+_ORDER = np.array(
+    sorted(
+        ((i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)),
+        key=lambda c: abs(c[0]) + abs(c[1]) + abs(c[2]),
+    ),
+    dtype=np.int64,
+)
 
 
 @njit(**C.INLINE)
 def worley(qx, qy, qz, seed):
     """Nearest cell (ix, iy, iz), second nearest cell, and the distance e to their bisector.
 
-    Searches the 3×3×3 block around q's cell, skipping cells whose feature
-    points cannot beat the current second distance.
+    Searches the 3×3×3 block around q's cell, nearest cells first, skipping cells
+    whose feature points cannot beat the current second distance.
     """
     cx, cy, cz = int(math.floor(qx)), int(math.floor(qy)), int(math.floor(qz))
     big = np.float32(1e30)
@@ -82,25 +102,23 @@ def worley(qx, qy, qz, seed):
     ax = ay = az = bx = by = bz = _0
     lo = np.float32(0.5 - 0.5 * JITTER)  # feature points lie in [lo, 1 - lo] of their cell
     fx, fy, fz = qx - cx, qy - cy, qz - cz
-    for k in range(-1, 2):
-        # Smallest possible squared distance along z to a point of layer k.
-        gz = _0 if k == 0 else (fz - (_1 - lo) if k < 0 else (_1 + lo) - fz)
-        gz = max(gz, _0)
-        for j in range(-1, 2):
-            gy = _0 if j == 0 else (fy - (_1 - lo) if j < 0 else (_1 + lo) - fy)
-            gy = max(gy, _0)
-            for i in range(-1, 2):
-                gx = _0 if i == 0 else (fx - (_1 - lo) if i < 0 else (_1 + lo) - fx)
-                gx = max(gx, _0)
-                if gx * gx + gy * gy + gz * gz >= d2:
-                    continue
-                px, py, pz = _point(cx + i, cy + j, cz + k, seed)
-                dd = (px - qx) ** 2 + (py - qy) ** 2 + (pz - qz) ** 2
-                if dd < d1:
-                    d2, b, bx, by, bz = d1, a, ax, ay, az
-                    d1, a, ax, ay, az = dd, (cx + i, cy + j, cz + k), px, py, pz
-                elif dd < d2:
-                    d2, b, bx, by, bz = dd, (cx + i, cy + j, cz + k), px, py, pz
+    for n in range(27):
+        i, j, k = _ORDER[n, 0], _ORDER[n, 1], _ORDER[n, 2]
+        # Lower bound of the distance to any point of cell (i, j, k), per axis: the
+        # cell below has its points at most at 1 - lo, i.e. f + lo away; above, 1 + lo - f.
+        gx = _0 if i == 0 else (fx + lo if i < 0 else _1 + lo - fx)
+        gy = _0 if j == 0 else (fy + lo if j < 0 else _1 + lo - fy)
+        gz = _0 if k == 0 else (fz + lo if k < 0 else _1 + lo - fz)
+        if gx * gx + gy * gy + gz * gz >= d2:
+            continue
+        px, py, pz = _point(cx + i, cy + j, cz + k, seed)
+        ex, ey, ez = px - qx, py - qy, pz - qz
+        dd = ex * ex + ey * ey + ez * ez
+        if dd < d1:
+            d2, b, bx, by, bz = d1, a, ax, ay, az
+            d1, a, ax, ay, az = dd, (cx + i, cy + j, cz + k), px, py, pz
+        elif dd < d2:
+            d2, b, bx, by, bz = dd, (cx + i, cy + j, cz + k), px, py, pz
     # Distance from q to the bisector plane of a and b.
     ux, uy, uz = bx - ax, by - ay, bz - az
     ul = math.sqrt(ux * ux + uy * uy + uz * uz)
@@ -154,5 +172,6 @@ def solid_facet(px, py, pz, nx, ny, nz, xf, o, inv_cell, tan_tilt, seed, bevel, 
         hl = math.sqrt(hx * hx + hy * hy + hz * hz)
         if hl > 0:
             rx, ry, rz = hx / hl, hy / hl, hz / hl
-        shade = _1 - darkening * (_1 - e / bevel) ** 2
-    return rx, ry, rz, _hash(a[0], a[1], a[2], seed, 99), shade
+        m = _1 - e / bevel
+        shade = _1 - darkening * m * m
+    return rx, ry, rz, _unit3(_hash(a[0], a[1], a[2], seed, 2))[0], shade
