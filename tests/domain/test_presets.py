@@ -28,3 +28,24 @@ def test_preset_renders_without_warnings(name):
     # Something is lit: the brightest covered pixel is well above the darkest.
     lum = frame.rgb[covered].mean(-1)
     assert lum.max() > 4 * max(lum.min(), 1e-3)
+
+
+@pytest.mark.parametrize("name", list_presets())
+def test_every_preset_has_a_thumbnail(name):
+    from PIL import Image
+
+    from crystal_studio.resources import PRESETS_DIR
+
+    path = PRESETS_DIR / "thumbnails" / f"{name}.png"
+    assert path.is_file(), "run scripts/make_preset_thumbnails.py"
+    with Image.open(path) as im:
+        assert im.size == (160, 160)
+
+
+def test_there_are_crystal_looks_with_both_kinds_of_facets():
+    scenes = [cs.load_scene(n) for n in list_presets()]
+    mats = [o.material for s in scenes for o in s.objects]
+    assert len(scenes) >= 5
+    assert sum(m.crystal.enabled for m in mats) >= 5
+    assert any(m.facets.enabled for m in mats)
+    assert any(m.normal_map is not None and m.normal_map.voronoi is not None for m in mats)
