@@ -182,3 +182,24 @@ def test_a_generated_voronoi_normal_map_renders_and_zero_tilt_is_flat():
     np.testing.assert_array_equal(with_map, without)
     bumpy = {"normal_map": {"voronoi": {"cells": 8, "tilt_deg": 20, "resolution": 64}}}
     assert np.abs(cs.render(_scene(bumpy, lights=lit), samples=1).rgb - without).max() > 0.05
+
+
+def test_solid_facets_work_on_a_mesh_without_uvs(tmp_path):
+    # An STL has no UVs: the object-space facets and the crystal look still apply.
+    from .test_stl import Mode, _cube_stl
+
+    _cube_stl(tmp_path / "cube.stl", Mode.BINARY)
+    assert cs.load_mesh(str(tmp_path / "cube.stl")).uvs is None
+    mat = {"facets": {"enabled": True, "cell_size": 0.3, "tilt_deg": 20, "bevel": 0.0},
+           "crystal": {"enabled": True}}
+    scene = cs.load_scene({
+        "image": {"width": 64, "height": 64},
+        "camera": {"position": [0, 0, 5], "target": [0, 0, 0], "fov_y_deg": 30},
+        "lights": [{"kind": "directional", "direction": [0, 0, -1]}],
+        "objects": [{"mesh": {"path": str(tmp_path / "cube.stl")}, "material": mat}],
+    })
+    n = cs.render(scene, samples=1).aovs["normal"][24:40, 24:40].reshape(-1, 3)
+    plain = cs.render(scene.copy_with("shading.solid_facets", False), samples=1)
+    m = plain.aovs["normal"][24:40, 24:40].reshape(-1, 3)
+    lean = np.degrees(np.arccos(np.clip(np.sum(n * m, axis=1), -1, 1)))
+    assert lean.max() <= 20 + 1e-2 and np.percentile(lean, 90) > 2  # facets lean, ≤ tilt
