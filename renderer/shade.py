@@ -91,6 +91,96 @@ def surface(b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho):
     return px, py, pz, nx, ny, nz, vx, vy, vz, fl
 
 
+_NO_FP = (0, 0, 0, 0, _0, _0, _0, _0)
+
+
+@njit(**C.INLINE)
+def detail_normal(
+    nx,
+    ny,
+    nz,
+    fl,
+    px,
+    py,
+    pz,
+    b0,
+    b1,
+    b2,
+    i0,
+    i1,
+    i2,
+    o,
+    u,
+    v,
+    fp,
+    fp_shared,
+    pos,
+    uv,
+    tan,
+    mats,
+    slots,
+    tex_f32,
+    tex_u8,
+    tex_luts,
+    tex_meta,
+    xf,
+    use_nm,
+    use_facets,
+):
+    """The shading and AOV passes' detail on top of the surface normal n.
+
+    Material o's normal map (filtered over ``fp`` when ``fp_shared``, the diffuse
+    footprint, else over its own), then its solid facets. Returns the new normal,
+    the glint strength (1; with facets 3 h³ for the facet's random h in [0, 1), so a
+    few facets glint brightly) and the edge brightness.
+    """
+    if use_nm and slots[o, C.SLOT_NORMAL, 0] >= 0.0:
+        nfp = fp if fp_shared else slot_footprint(tex_meta, slots, o, C.SLOT_NORMAL, u, v)
+        nx, ny, nz = normal_mapped(
+            nx,
+            ny,
+            nz,
+            fl,
+            b0,
+            b1,
+            b2,
+            i0,
+            i1,
+            i2,
+            o,
+            pos,
+            uv,
+            tan,
+            mats,
+            slots,
+            tex_f32,
+            tex_u8,
+            tex_luts,
+            tex_meta,
+            nfp,
+        )
+    glint = _1
+    edge = _1
+    if use_facets and mats[o, C.MAT_FACETS] != 0.0:
+        nx, ny, nz, cell, edge = solid_facet(
+            px,
+            py,
+            pz,
+            nx,
+            ny,
+            nz,
+            xf,
+            o,
+            mats[o, C.MAT_INV_CELL],
+            mats[o, C.MAT_TAN_TILT],
+            int(mats[o, C.MAT_FACET_SEED]),
+            mats[o, C.MAT_BEVEL],
+            mats[o, C.MAT_EDGE_DARK],
+        )
+        glint = np.float32(3.0) * cell * cell * cell
+    return nx, ny, nz, glint, edge
+
+
 @njit(**C.INLINE)
 def _spec_pow(x, s):
     # x^s: whole exponents up to 1024 by binary exponentiation (several times faster
@@ -207,53 +297,40 @@ def _shade(
                     tex_f32, tex_u8, tex_luts, tex_meta, int(slots[o, C.SLOT_DIFFUSE, 0]), fp
                 )
                 ar, ag, ab = ar * tr, ag * tg, ab * tb
-            if use_nm and slots[o, C.SLOT_NORMAL, 0] >= 0.0:
-                # Normal map, before any lighting; it shares the diffuse footprint when it can.
-                nfp = fp
-                if not (has_tex and nm_shares[o]):
-                    nfp = slot_footprint(tex_meta, slots, o, C.SLOT_NORMAL, u, v)
-                nx, ny, nz = normal_mapped(
-                    nx,
-                    ny,
-                    nz,
-                    fl,
-                    b0,
-                    b1,
-                    b2,
-                    i0,
-                    i1,
-                    i2,
-                    o,
-                    pos,
-                    uv,
-                    tan,
-                    mats,
-                    slots,
-                    tex_f32,
-                    tex_u8,
-                    tex_luts,
-                    tex_meta,
-                    nfp,
-                )
-            glint = _1  # per-facet glint strength
-            if use_facets and mats[o, C.MAT_FACETS] != 0.0:
-                nx, ny, nz, cell, edge = solid_facet(
-                    px,
-                    py,
-                    pz,
-                    nx,
-                    ny,
-                    nz,
-                    xf,
-                    o,
-                    mats[o, C.MAT_INV_CELL],
-                    mats[o, C.MAT_TAN_TILT],
-                    int(mats[o, C.MAT_FACET_SEED]),
-                    mats[o, C.MAT_BEVEL],
-                    mats[o, C.MAT_EDGE_DARK],
-                )
-                ar, ag, ab = ar * edge, ag * edge, ab * edge
-                glint = np.float32(3.0) * cell * cell * cell  # a few facets glint brightly
+            # Normal map, then solid facets: before any lighting.
+            nx, ny, nz, glint, edge = detail_normal(
+                nx,
+                ny,
+                nz,
+                fl,
+                px,
+                py,
+                pz,
+                b0,
+                b1,
+                b2,
+                i0,
+                i1,
+                i2,
+                o,
+                u,
+                v,
+                fp,
+                has_tex and nm_shares[o],
+                pos,
+                uv,
+                tan,
+                mats,
+                slots,
+                tex_f32,
+                tex_u8,
+                tex_luts,
+                tex_meta,
+                xf,
+                use_nm,
+                use_facets,
+            )
+            ar, ag, ab = ar * edge, ag * edge, ab * edge
             crystal = use_crystal and mats[o, C.MAT_CRYSTAL] != 0.0
             ks = mats[o, C.MAT_SPECULAR]
             if use_spec and slots[o, C.SLOT_SPECULAR, 0] >= 0.0:
@@ -489,15 +566,22 @@ def _surface_aovs(
                 b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho
             )
             o = tri_obj[t]
-            if use_nm and slots[o, C.SLOT_NORMAL, 0] >= 0.0:  # as in _shade
+            if (use_nm and slots[o, C.SLOT_NORMAL, 0] >= 0.0) or (
+                use_facets and mats[o, C.MAT_FACETS] != 0.0
+            ):
+                px, py, pz, _, _, _, _, _, _, _ = surface(
+                    b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho
+                )
                 u = b0 * uv[i0, 0] + b1 * uv[i1, 0] + b2 * uv[i2, 0]
                 v = b0 * uv[i0, 1] + b1 * uv[i1, 1] + b2 * uv[i2, 1]
-                fp = slot_footprint(tex_meta, slots, o, C.SLOT_NORMAL, u, v)
-                nx, ny, nz = normal_mapped(
+                nx, ny, nz, _, _ = detail_normal(
                     nx,
                     ny,
                     nz,
                     fl,
+                    px,
+                    py,
+                    pz,
                     b0,
                     b1,
                     b2,
@@ -505,6 +589,10 @@ def _surface_aovs(
                     i1,
                     i2,
                     o,
+                    u,
+                    v,
+                    _NO_FP,
+                    False,
                     pos,
                     uv,
                     tan,
@@ -514,26 +602,9 @@ def _surface_aovs(
                     tex_u8,
                     tex_luts,
                     tex_meta,
-                    fp,
-                )
-            if use_facets and mats[o, C.MAT_FACETS] != 0.0:  # as in _shade
-                px, py, pz, _, _, _, _, _, _, _ = surface(
-                    b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho
-                )
-                nx, ny, nz, _, _ = solid_facet(
-                    px,
-                    py,
-                    pz,
-                    nx,
-                    ny,
-                    nz,
                     xf,
-                    o,
-                    mats[o, C.MAT_INV_CELL],
-                    mats[o, C.MAT_TAN_TILT],
-                    int(mats[o, C.MAT_FACET_SEED]),
-                    mats[o, C.MAT_BEVEL],
-                    mats[o, C.MAT_EDGE_DARK],
+                    use_nm,
+                    use_facets,
                 )
             normal[y, x, 0], normal[y, x, 1], normal[y, x, 2] = nx, ny, nz
             obj[y, x] = o
