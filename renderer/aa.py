@@ -135,6 +135,41 @@ def _accumulate(counter, color, sid, jitter, use_jitter, kind, acc, acc_a, acc_w
             acc_w[y, x] += sw
 
 
+@njit(**C.KERNEL)
+def _splat_tent(counter, phase, color, sid, jitter, use_jitter, acc, acc_a, acc_w, cancel):
+    # The tent filter from the samples' side: a sample at (x + jx, y + jy), |j| < 1/2,
+    # reaches only its own pixel and the neighbour toward its jitter, with weights
+    # (1 - |jx|, |jx|) × (1 - |jy|, |jy|): 4 updates instead of gathering 9 neighbours.
+    # Rows y ≡ phase (mod 3) run together, so no two threads write the same row.
+    height, width = sid.shape
+    n = (height - phase + 2) // 3
+    while True:
+        k = claim(counter)
+        if k >= n or cancel[0]:
+            return
+        y = phase + 3 * k
+        for x in range(width):
+            jx = jitter[y, x, 0] if use_jitter else 0.0
+            jy = jitter[y, x, 1] if use_jitter else 0.0
+            ax, ay = abs(jx), abs(jy)
+            x1 = x + (1 if jx > 0.0 else -1)
+            y1 = y + (1 if jy > 0.0 else -1)
+            r, g, b = color[y, x, 0], color[y, x, 1], color[y, x, 2]
+            a = 1.0 if sid[y, x] >= 0 else 0.0
+            for yy, wy in ((y, 1.0 - ay), (y1, ay)):
+                if wy == 0.0 or yy < 0 or yy >= height:
+                    continue
+                for xx, wx in ((x, 1.0 - ax), (x1, ax)):
+                    if wx == 0.0 or xx < 0 or xx >= width:
+                        continue
+                    w = wx * wy
+                    acc[yy, xx, 0] += w * r
+                    acc[yy, xx, 1] += w * g
+                    acc[yy, xx, 2] += w * b
+                    acc_a[yy, xx] += w * a
+                    acc_w[yy, xx] += w
+
+
 class Accumulator:
     """Running weighted sums of samples per pixel (float64)."""
 
@@ -147,6 +182,22 @@ class Accumulator:
     def add(self, color, sid, jitter=None, cancel=None) -> None:
         """Add one sample per pixel (``color`` float32 H×W×3, ``sid`` its visibility)."""
         flag = cancel_flag(cancel)
+        if self.kind == C.FILTER_TENT:
+            for phase in range(3):
+                parallel_items(
+                    _splat_tent,
+                    (color.shape[0] - phase + 2) // 3,
+                    phase,
+                    color,
+                    sid,
+                    NO_JITTER if jitter is None else jitter,
+                    jitter is not None,
+                    self.rgb,
+                    self.alpha,
+                    self.weight,
+                    flag,
+                )
+            return
         parallel_items(
             _accumulate,
             color.shape[0],

@@ -193,3 +193,37 @@ def test_bad_arguments_are_rejected(scene, bad):
     wave = args.pop("wave_seconds", 0.1)
     with pytest.raises(ValueError):
         list(renderer.render_progressive(scene, wave_seconds=wave, **args))
+
+
+def test_tent_splatting_equals_the_gather_of_the_filter():
+    # The tent accumulates by splatting each sample onto 2×2 pixels; the general gather
+    # over 3×3 neighbours with filter_weight is the reference.
+    from renderer.aa import Accumulator, _accumulate
+    from renderer.frame import cancel_flag
+    from renderer.threads import parallel_items
+
+    rng = np.random.default_rng(7)
+    h, w = 17, 23
+    color = rng.random((h, w, 3), np.float32)
+    sid = np.where(rng.random((h, w)) < 0.6, 1, -1).astype(np.int32)
+    jitter = (rng.integers(-128, 128, (h, w, 2)) / 256).astype(np.float32)
+    jitter[0, 0] = 0.0  # exactly on the centre: only the own pixel
+    acc = Accumulator(h, w, C.FILTER_TENT)
+    acc.add(color, sid, jitter)
+    ref = Accumulator(h, w, C.FILTER_TENT)
+    parallel_items(
+        _accumulate,
+        h,
+        color,
+        sid,
+        jitter,
+        True,
+        C.FILTER_TENT,
+        ref.rgb,
+        ref.alpha,
+        ref.weight,
+        cancel_flag(None),
+    )
+    np.testing.assert_allclose(acc.rgb, ref.rgb, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(acc.alpha, ref.alpha, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(acc.weight, ref.weight, rtol=1e-12, atol=1e-12)
