@@ -1,8 +1,10 @@
 """The 3D preview: a pyvistaqt QtInteractor showing the scene's geometry and frames.
 
 Shaded or wireframe meshes; tangent (red), bitangent (green) and normal (blue)
-glyphs with a length and a density limit; UV seams (yellow) and triangles with
-mirrored UVs (magenta); light directions as arrows; the render camera's
+glyphs of the object's own tangent mode (``crystal_studio.mesh.tangents``, see
+:mod:`ui.tbn`), in object space transformed like the mesh, with a length and a
+density limit; UV seams (yellow) and left-handed triangles (tangent sign -1,
+mirrored UVs; magenta); light directions as arrows; the render camera's
 frustum. With "sync camera" on, orbiting here moves the render camera
 (debounced, one undo step per orbit) and editing the render camera moves this
 view. Every VTK call happens on the GUI thread.
@@ -21,6 +23,7 @@ from PySide6.QtWidgets import (
     QDoubleSpinBox,
     QHBoxLayout,
     QLabel,
+    QSizePolicy,
     QSpinBox,
     QVBoxLayout,
     QWidget,
@@ -31,8 +34,8 @@ from crystal_studio.errors import CrystalStudioError
 from crystal_studio.mesh import load_mesh
 from renderer.transforms import model_matrix, normal_matrix
 
+from . import tbn
 from .document import QtDocument, new_drag_id
-from .tbn import flipped_triangles, tangent_frames, uv_seam_edges
 
 #: Paths whose change alters what the preview draws.
 GEOMETRY_KEYS = ("objects", "lights", "camera", "image")
@@ -62,7 +65,7 @@ class PreviewWidget(QWidget):
 
     Signals
     -------
-    status(str)  a short message (glyph count, approximate tangents) for the status bar
+    status(str)  a short message (frames drawn, their mode) for the status bar
     """
 
     status = Signal(str)
@@ -74,8 +77,12 @@ class PreviewWidget(QWidget):
         self._names: list[str] = []
         self._applying_camera = False
         self._camera_initialised = False
-        self._mesh_cache: dict = {}
+        self._frames_cache: dict = {}
         self.glyph_count = 0
+        #: Per object index: (Glyphs in object space, drawn indices, world (o, T, B, N)).
+        self.drawn_glyphs: dict[int, tuple] = {}
+        #: Per object index: the handedness-flipped triangles drawn.
+        self.drawn_flips: dict[int, np.ndarray] = {}
 
         bar = QHBoxLayout()
         bar.setContentsMargins(6, 2, 6, 2)
@@ -103,6 +110,17 @@ class PreviewWidget(QWidget):
         self.max_glyphs.setToolTip("At most this many frames are drawn (evenly spread)")
         self.max_glyphs.setPrefix("max ")
         bar.addWidget(self.max_glyphs)
+        self.placement = QComboBox()
+        self.placement.setObjectName("glyphPlacement")
+        self.placement.setSizeAdjustPolicy(
+            QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+        self.placement.setMinimumContentsLength(8)
+        self.placement.addItem("per-fragment: face frames", "centroids")
+        self.placement.addItem("per-fragment: seed vertices", "vertices")
+        self.placement.setToolTip(
+            "Objects in per_fragment mode get their frame per pixel from the triangle's "
+            "dP/du, dP/dv: show that per-face frame at each triangle's centroid, or the "
+            "seed vertex frames (what a mesh JSON export of this mode stores)")
         bar.addStretch(1)
         bar2 = QHBoxLayout()
         bar2.setContentsMargins(6, 0, 6, 2)
@@ -112,7 +130,13 @@ class PreviewWidget(QWidget):
                                       True, "#ff2dd4")
         self.show_lights = self._check(bar2, "lights", "Light directions and positions", True)
         self.show_frustum = self._check(bar2, "frustum", "The render camera's frustum", False)
-        bar2.addStretch(1)
+        self.frames_label = QLabel("")
+        self.frames_label.setObjectName("framesLabel")
+        self.frames_label.setToolTip("Which tangent frames the glyphs show, per object")
+        self.frames_label.setStyleSheet("color: #aab;")
+        self.frames_label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+        bar2.addWidget(self.placement)
+        bar2.addWidget(self.frames_label, 1)
         self.sync = self._check(bar2, "sync camera",
                                 "Orbiting the preview moves the render camera, and vice versa",
                                 False)
@@ -141,6 +165,7 @@ class PreviewWidget(QWidget):
         self.style_box.currentIndexChanged.connect(self.schedule)
         self.length.valueChanged.connect(self.schedule)
         self.max_glyphs.valueChanged.connect(self.schedule)
+        self.placement.currentIndexChanged.connect(self.schedule)
         self.sync.toggled.connect(self._sync_toggled)
         self.plotter.iren.add_observer("InteractionEvent", self._on_interaction)
         self.plotter.iren.add_observer("EndInteractionEvent", self._on_interaction_end)
@@ -253,14 +278,18 @@ class PreviewWidget(QWidget):
         scene = self.doc.scene
         style = self.style_box.currentText()
         glyphs = 0
-        approximate = False
         radius = 1.0
+        described: list[str] = []
+        short: list[str] = []
+        self.drawn_glyphs, self.drawn_flips = {}, {}
+        live = set()
         for i, obj in enumerate(scene.objects):
             if not obj.visible:
                 continue
             got = self._world_mesh(i, obj)
             if got is None:
                 continue
+            live.add(i)
             mesh, m, nm, p = got
             tri = mesh.triangles
             faces = np.hstack([np.full((len(tri), 1), 3, np.int64), tri]).ravel()
@@ -277,71 +306,65 @@ class PreviewWidget(QWidget):
                 self._add(f"mesh{i}", poly, color=colour, smooth_shading=True,
                           show_edges=style == "shaded + edges", edge_color="#1c1e22",
                           specular=0.4, specular_power=30)
-            glyphs += self._add_frames(i, obj, mesh, m, nm, p)
+            frames, g = self._frames(i, obj, mesh)
+            glyphs += self._add_frames(i, g, m, nm)
+            described.append(f"{obj.name}: {g.describe()}" if len(scene.objects) > 1
+                             else g.describe())
+            short.append(g.short())
             if mesh.uvs is not None and self.show_seams.isChecked():
-                seams = uv_seam_edges(mesh)
+                seams = tbn.uv_seam_edges(mesh)
                 if len(seams):
                     self._add(f"seams{i}", _segments(p[seams[:, 0]], p[seams[:, 1]]),
                               color="#ffd60a", line_width=3)
             if mesh.uvs is not None and self.show_flips.isChecked():
-                flips = flipped_triangles(mesh)
-                if 0 < len(flips) < len(tri):
+                flips = tbn.flipped_triangles(frames)
+                self.drawn_flips[i] = flips
+                if len(flips):
                     f = tri[flips]
                     ff = np.hstack([np.full((len(f), 1), 3, np.int64), f]).ravel()
                     self._add(f"flips{i}", pv.PolyData(p.astype(np.float32), faces=ff),
                               color="#ff2dd4", opacity=0.85)
-            frames = self._frames_cache.get(i) if hasattr(self, "_frames_cache") else None
-            if frames is not None and not frames.exact:
-                approximate = True
+        for k in set(self._frames_cache) - live:
+            del self._frames_cache[k]
         if self.show_lights.isChecked():
             self._add_lights(scene, radius)
         if self.show_frustum.isChecked():
             self._add_frustum(scene)
         self.glyph_count = glyphs
+        self.frames_label.setText(" · ".join(short))
+        self.frames_label.setToolTip("<br>".join(described))
+        self.placement.setEnabled(any(o.tangents == "per_fragment" for o in scene.objects))
         if not self._camera_initialised:
             self._camera_initialised = True
             self.frame_all()
         pl.render()
-        msg = f"preview: {glyphs} frames drawn"
-        if approximate:
-            msg += " (tangents approximate until the tangents module lands)"
-        self.status.emit(msg)
+        self.status.emit(f"preview: {glyphs} frames drawn ({'; '.join(described)})")
 
-    def _add_frames(self, i, obj, mesh, m, nm, p) -> int:
-        if not hasattr(self, "_frames_cache"):
-            self._frames_cache = {}
+    def _frames(self, i, obj, mesh):
+        """(TangentFrames, Glyphs) of object i, cached by mesh content, mode and placement."""
+        at = self.placement.currentData()
+        key = (mesh.content_hash, obj.tangents, at)
+        hit = self._frames_cache.get(i)
+        if hit is None or hit[0] != key:
+            frames = tbn.frames_of(mesh, obj.tangents)
+            hit = (key, frames, tbn.glyphs(mesh, obj.tangents, at))
+            self._frames_cache[i] = hit
+        return hit[1], hit[2]
+
+    def _add_frames(self, i, g: tbn.Glyphs, m, nm) -> int:
         want = (self.show_t.isChecked(), self.show_b.isChecked(), self.show_n.isChecked())
-        if not any(want):
+        if not any(want) or len(g) == 0:
             return 0
-        key = (mesh.content_hash, obj.tangents)
-        frames = self._frames_cache.get(i)
-        if frames is None or getattr(frames, "_key", None) != key:
-            frames = tangent_frames(mesh, obj.tangents) if mesh.uvs is not None else None
-            if frames is not None:
-                frames._key = key
-            self._frames_cache[i] = frames
-        n_vert = len(p)
-        cap = self.max_glyphs.value()
-        if n_vert > cap:  # an even random spread (fixed seed: the same frames each redraw)
-            idx = np.sort(np.random.default_rng(0).choice(n_vert, cap, replace=False))
-        else:
-            idx = np.arange(n_vert)
-        start = p[idx]
+        idx = tbn.sample(len(g), self.max_glyphs.value())
+        sub = tbn.Glyphs(g.origins[idx], g.tangents[idx], g.bitangents[idx], g.normals[idx],
+                         g.signs[idx], g.mode, g.placement, g.fallback_count)
+        start, t, b, n = tbn.to_world(sub, m, nm)
+        self.drawn_glyphs[i] = (g, idx, (start, t, b, n))
         length = self.length.value()
-
-        def world(v, mat):
-            w = v[idx] @ mat.T
-            return w / np.maximum(np.linalg.norm(w, axis=1, keepdims=True), 1e-12)
-
-        normals = world(mesh.normals.astype(np.float64), nm)
-        vectors = [None, None, normals]
-        if frames is not None:
-            vectors[0] = world(frames.tangents.astype(np.float64), m[:3, :3])
-            vectors[1] = world(frames.bitangents.astype(np.float64), m[:3, :3])
-        for k, (on, colour, tag) in enumerate(zip(want, (TANGENT, BITANGENT, NORMAL), "tbn",
-                                                 strict=True)):
-            if on and vectors[k] is not None:
-                self._add(f"glyph_{tag}{i}", _segments(start, start + length * vectors[k]),
+        for on, colour, tag, v in zip(want, (TANGENT, BITANGENT, NORMAL), "tbn", (t, b, n),
+                                      strict=True):
+            if on:
+                self._add(f"glyph_{tag}{i}", _segments(start, start + length * v),
                           color=colour, line_width=2)
         return len(idx)
 

@@ -1,9 +1,20 @@
-"""Tangent frames, seams and handedness flips of a mesh, for the preview's overlays.
+"""What the preview and the UV view draw of a mesh's tangent frames, seams and flips.
 
-Uses ``crystal_studio.mesh.tangents.tangent_frames`` when it exists. Until
-that lands on this branch, :func:`_fallback_frames` computes simple per-vertex
-frames from UV gradients — a TEMPORARY FALLBACK, to be deleted once the real
-module is merged (the adapter switches over by itself).
+Everything here comes from the domain: :func:`crystal_studio.mesh.tangents.tangent_frames`
+(the frames the renderer uses, in the object's chosen mode) and the position-space
+topology of :mod:`crystal_studio.mesh.topology` (so the seams drawn are the seams
+``crystal-studio mesh inspect`` counts). No Qt or VTK here: plain arrays.
+
+Where glyphs sit:
+
+``seed`` / ``mikktspace`` / ``file``
+    One frame per vertex of ``frames.mesh`` (MikkTSpace may split vertices: a
+    split vertex shows one frame per split).
+``per_fragment``
+    The renderer builds the frame per pixel from the triangle's dP/du, dP/dv and the
+    interpolated normal. ``at="centroids"`` shows that frame at each triangle's
+    centroid (the normal interpolated there); ``at="vertices"`` shows the seed
+    vertex frames, which is what a mesh JSON export of this mode stores.
 """
 
 from __future__ import annotations
@@ -13,99 +24,201 @@ from dataclasses import dataclass
 import numpy as np
 
 from crystal_studio.mesh import Mesh
+from crystal_studio.mesh.tangents import (
+    TangentFrames,
+    face_tangents,
+    fallback_tangents,
+    tangent_frames,
+)
+from crystal_studio.mesh.topology import position_classes
+
+#: Where per_fragment glyphs are placed (see the module docstring).
+PLACEMENTS = ("centroids", "vertices")
 
 
-@dataclass
-class Frames:
-    tangents: np.ndarray  # (N, 3)
-    bitangents: np.ndarray  # (N, 3)
-    normals: np.ndarray  # (N, 3)
-    signs: np.ndarray  # (N,) +1 / -1 handedness
+@dataclass(frozen=True)
+class Glyphs:
+    """Frames to draw, in object space.
+
+    ``origins`` (K, 3), ``tangents`` / ``bitangents`` / ``normals`` (K, 3) unit-ish
+    float64, ``signs`` (K,) ±1. ``mode`` is the frames' mode (``"file"`` for stored
+    frames) and ``placement`` says where they sit: ``"vertices"`` or
+    ``"centroids"``. ``fallback_count``: vertices (or triangles, at centroids)
+    whose frame came from the normal alone.
+    """
+
+    origins: np.ndarray
+    tangents: np.ndarray
+    bitangents: np.ndarray
+    normals: np.ndarray
+    signs: np.ndarray
     mode: str
+    placement: str
     fallback_count: int
-    exact: bool  # False when the temporary fallback computed them
+
+    def __len__(self) -> int:
+        return len(self.origins)
+
+    def short(self) -> str:
+        """A few words for a toolbar: the mode and where the frames sit."""
+        if self.mode == "per_fragment":
+            return "per-face frames" if self.placement == "centroids" else "seed vertex frames"
+        return "stored frames" if self.mode == "file" else f"{self.mode} frames"
+
+    def describe(self) -> str:
+        """One line for the UI: which frames these are and where they sit."""
+        if self.mode == "file":
+            what = "frames stored in the mesh file, at vertices"
+        elif self.mode == "per_fragment" and self.placement == "centroids":
+            what = "per_fragment: per-face frames (dP/du) at triangle centroids"
+        elif self.mode == "per_fragment":
+            what = "per_fragment: seed vertex frames (what export stores)"
+        else:
+            what = f"{self.mode} frames at vertices"
+        if self.fallback_count:
+            what += f" · {self.fallback_count} from the normal alone"
+        return what
 
 
-def tangent_frames(mesh: Mesh, mode: str = "mikktspace") -> Frames | None:
-    """Per-vertex T, B, N and handedness signs (None for a mesh without UVs)."""
-    if mesh.uvs is None:
-        return None
-    try:
-        from crystal_studio.mesh.tangents import tangent_frames as real
-    except ImportError:
-        real = None
-    if real is not None:
-        tf = real(mesh, mode)
-        return Frames(np.asarray(tf.tangents, np.float32), np.asarray(tf.bitangents, np.float32),
-                      np.asarray(mesh.normals, np.float32), np.asarray(tf.signs, np.float32),
-                      tf.mode, int(tf.fallback_count), True)
-    return _fallback_frames(mesh, mode)
+def _unit_rows(v: np.ndarray) -> np.ndarray:
+    v = np.asarray(v, np.float64)
+    n = np.linalg.norm(v, axis=1, keepdims=True)
+    return np.divide(v, n, out=np.zeros_like(v), where=n > 0)
 
 
-def _fallback_frames(mesh: Mesh, mode: str) -> Frames:
-    # TEMPORARY FALLBACK (until crystal_studio.mesh.tangents is merged): per-face tangent
-    # from UV gradients, T = (dv2·e1 − dv1·e2)/det, summed per vertex, Gram-Schmidt against N,
-    # sign = sign((N × T) · B_face).
-    p = mesh.positions.astype(np.float64)
-    uv = mesh.uvs.astype(np.float64)
-    n = mesh.normals.astype(np.float64)
+def frames_of(mesh: Mesh, mode: str) -> TangentFrames:
+    """The frames the renderer uses for an object in ``mode`` (stored ones win)."""
+    return tangent_frames(mesh, mode)
+
+
+def centroid_frames(mesh: Mesh) -> tuple[np.ndarray, ...]:
+    """Per-triangle per-fragment frames at the centroids, in object space.
+
+    N = the normalised mean of the corner normals (the interpolated normal at the
+    centroid); T = dP/du Gram-Schmidt against N; sign = sign((N × T) · dP/dv);
+    B = sign · N × T, as :func:`renderer.tangent.fragment_tangent` and ``perturb``
+    compute them. Degenerate UV triangles get the renderer's fallback (a tangent
+    from the normal alone, sign +1).
+
+    Returns
+    -------
+    origins, tangents, bitangents, normals, signs, degenerate
+    """
     tri = mesh.triangles
-    e1, e2 = p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]]
-    d1, d2 = uv[tri[:, 1]] - uv[tri[:, 0]], uv[tri[:, 2]] - uv[tri[:, 0]]
-    det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
-    ok = np.abs(det) > 1e-20
-    r = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)[:, None]
-    ft = (e1 * d2[:, 1:2] - e2 * d1[:, 1:2]) * r
-    fb = (e2 * d1[:, 0:1] - e1 * d2[:, 0:1]) * r
-    t = np.zeros_like(p)
-    b = np.zeros_like(p)
-    for k in range(3):
-        np.add.at(t, tri[:, k], ft)
-        np.add.at(b, tri[:, k], fb)
-    t -= n * np.sum(n * t, axis=1, keepdims=True)
-    length = np.linalg.norm(t, axis=1, keepdims=True)
-    bad = length[:, 0] < 1e-12
-    # Any unit vector perpendicular to N where the UVs give nothing.
-    alt = np.cross(n, np.where(np.abs(n[:, :1]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]]))
-    t = np.where(bad[:, None], alt, t)
-    t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-12)
-    sign = np.where(np.sum(np.cross(n, t) * b, axis=1) < 0.0, -1.0, 1.0)
-    bt = sign[:, None] * np.cross(n, t)
-    return Frames(t.astype(np.float32), bt.astype(np.float32), n.astype(np.float32),
-                  sign.astype(np.float32), f"{mode} (approximate)", int(bad.sum()), False)
+    p = mesh.positions.astype(np.float64)
+    origins = p[tri].mean(axis=1)
+    n = _unit_rows(mesh.normals.astype(np.float64)[tri].sum(axis=1))
+    dpdu, dpdv, degenerate = face_tangents(mesh)
+    dpdu = dpdu.astype(np.float64)
+    dpdv = dpdv.astype(np.float64)
+    t = dpdu - n * np.einsum("ij,ij->i", n, dpdu)[:, None]
+    t = _unit_rows(t)
+    bad = degenerate | (np.linalg.norm(t, axis=1) == 0)
+    if bad.any():
+        t[bad] = fallback_tangents(n[bad])
+    signs = np.where(np.einsum("ij,ij->i", np.cross(n, t), dpdv) >= 0, 1.0, -1.0)
+    signs[bad] = 1.0
+    b = signs[:, None] * np.cross(n, t)
+    return origins, t, b, n, signs, bad
+
+
+def glyphs(mesh: Mesh, mode: str, at: str = "centroids") -> Glyphs:
+    """The frames to draw for an object whose tangent mode is ``mode``.
+
+    ``at`` only matters for ``per_fragment`` (see the module docstring).
+    """
+    frames = frames_of(mesh, mode)
+    if frames.mode == "per_fragment" and at == "centroids" and mesh.triangle_count:
+        o, t, b, n, s, bad = centroid_frames(mesh)
+        return Glyphs(o, t, b, n, s, "per_fragment", "centroids", int(np.count_nonzero(bad)))
+    fm = frames.mesh
+    return Glyphs(fm.positions.astype(np.float64), frames.tangents.astype(np.float64),
+                  frames.bitangents.astype(np.float64), _unit_rows(fm.normals),
+                  frames.signs.astype(np.float64), frames.mode, "vertices",
+                  int(frames.fallback_count))
+
+
+def to_world(g: Glyphs, model: np.ndarray, normal_matrix: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Origins, T, B, N transformed like the mesh: points and surface directions (T, B)
+    by the model matrix, normals by the normal matrix; directions renormalised."""
+    m = np.asarray(model, np.float64)
+    nm = np.asarray(normal_matrix, np.float64)
+    origins = g.origins @ m[:3, :3].T + m[:3, 3]
+    return (origins, _unit_rows(g.tangents @ m[:3, :3].T), _unit_rows(g.bitangents @ m[:3, :3].T),
+            _unit_rows(g.normals @ nm[:3, :3].T))
+
+
+def sample(count: int, cap: int) -> np.ndarray:
+    """At most ``cap`` indices of ``count``, evenly spread and the same every call."""
+    if count <= cap:
+        return np.arange(count)
+    return np.sort(np.random.default_rng(0).choice(count, cap, replace=False))
+
+
+# --- seams and flips ---------------------------------------------------------------------
+
+
+def seam_half_edges(mesh: Mesh) -> np.ndarray:
+    """(M, 3) bool: corner k → k+1 of each triangle lies on a UV seam.
+
+    A seam is a position edge (vertices grouped by exact position, as in
+    :func:`crystal_studio.mesh.topology.topology_stats`) shared by two or more
+    triangles whose corners at its ends carry different uvs. Both sides of a seam
+    are marked, so in UV space each seam shows as two edges.
+    """
+    m = mesh.triangle_count
+    if mesh.uvs is None or m == 0:
+        return np.zeros((m, 3), dtype=bool)
+    pid, _ = position_classes(mesh.positions)
+    tri = mesh.triangles.astype(np.int64)
+    va = tri.ravel()
+    vb = tri[:, [1, 2, 0]].ravel()
+    a, b = pid[va], pid[vb]
+    real = a != b
+    forward = a < b
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    key = lo * (int(pid.max(initial=0)) + 1) + hi
+    key = np.where(real, key, -1 - np.arange(len(key)))  # collapsed edges: each alone
+    uv = mesh.uvs
+    v_lo, v_hi = np.where(forward, va, vb), np.where(forward, vb, va)
+    ends = np.concatenate([uv[v_lo], uv[v_hi]], axis=1)
+    order = np.argsort(key, kind="stable")
+    k = key[order]
+    n = len(k)
+    starts = np.flatnonzero(np.concatenate([[True], k[1:] != k[:-1]]))
+    counts = np.diff(np.append(starts, n))
+    first = np.repeat(starts, counts)
+    differs = np.any(ends[order] != ends[order][first], axis=1)
+    split = np.logical_or.reduceat(differs, starts) & (counts >= 2)
+    out = np.zeros(n, dtype=bool)
+    out[order] = np.repeat(split, counts)
+    return (out & real).reshape(m, 3)
 
 
 def uv_seam_edges(mesh: Mesh) -> np.ndarray:
-    """(K, 2) vertex index pairs of UV seam edges.
+    """(K, 2) vertex index pairs, one per seam position edge (for drawing in 3D).
 
-    A seam edge is open in the mesh's own (UV-split) topology but shared by two
-    triangles once vertices at the same position are welded.
+    ``len`` equals ``topology_stats(mesh)["uv_seam_edges"]``.
     """
-    tri = mesh.triangles.astype(np.int64)
-    if len(tri) == 0:
+    half = seam_half_edges(mesh)
+    if not half.any():
         return np.zeros((0, 2), np.int64)
-    _, weld = np.unique(np.round(mesh.positions.astype(np.float64), 6), axis=0,
-                        return_inverse=True)
-    weld = weld.reshape(-1)
-    edges = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
-    own = np.sort(edges, axis=1)
-    welded = np.sort(weld[edges], axis=1)
-    _, own_inv, own_count = np.unique(own, axis=0, return_inverse=True, return_counts=True)
-    _, w_inv, w_count = np.unique(welded, axis=0, return_inverse=True, return_counts=True)
-    open_own = own_count[own_inv.reshape(-1)] == 1
-    shared_welded = w_count[w_inv.reshape(-1)] >= 2
-    not_degenerate = welded[:, 0] != welded[:, 1]
-    return edges[open_own & shared_welded & not_degenerate]
+    tri = mesh.triangles.astype(np.int64)
+    f, c = np.nonzero(half)
+    pairs = np.stack([tri[f, c], tri[f, (c + 1) % 3]], axis=1)
+    pid, _ = position_classes(mesh.positions)
+    keys = np.sort(pid[pairs], axis=1)
+    _, keep = np.unique(keys, axis=0, return_index=True)
+    return pairs[np.sort(keep)]
 
 
-def flipped_triangles(mesh: Mesh) -> np.ndarray:
-    """Indices of triangles whose UV winding is mirrored relative to most of the mesh."""
-    if mesh.uvs is None or len(mesh.triangles) == 0:
+def flipped_triangles(frames: TangentFrames) -> np.ndarray:
+    """Indices of left-handed triangles: most of their corner signs are -1 (mirrored UVs).
+
+    The count equals ``tangent_stats(...)["handedness_flips"]``; the triangle order of
+    ``frames.mesh`` is the input mesh's.
+    """
+    tri = frames.mesh.triangles
+    if len(tri) == 0:
         return np.zeros(0, np.int64)
-    uv = mesh.uvs.astype(np.float64)
-    tri = mesh.triangles
-    d1, d2 = uv[tri[:, 1]] - uv[tri[:, 0]], uv[tri[:, 2]] - uv[tri[:, 0]]
-    det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
-    pos, neg = np.count_nonzero(det > 0), np.count_nonzero(det < 0)
-    minority = det < 0 if pos >= neg else det > 0
-    return np.flatnonzero(minority)
+    return np.flatnonzero(frames.signs[tri].sum(axis=1) < 0)
