@@ -204,3 +204,69 @@ class FunctionThread(QThread):
             return
         self.elapsed = time.perf_counter() - t0
         self.done.emit(result)
+
+
+class LatestWorker(QThread):
+    """One thread running submitted callables, newest first: a job not yet started
+    is dropped when a newer one arrives (the running one finishes).
+
+    Signals
+    -------
+    done(object, object)   (key, result) of a finished job
+    error(object, str)     (key, message) of a failed one
+    """
+
+    done = Signal(object, object)
+    error = Signal(object, str)
+
+    def __init__(self, name: str, parent=None):
+        super().__init__(parent)
+        self.setObjectName(name)
+        self._cond = threading.Condition()
+        self._pending = None
+        self._stop = False
+        LIVE_THREADS.add(self)
+
+    def submit(self, key, fn) -> None:
+        """Run ``fn()`` off the GUI thread; ``done(key, result)`` when it returns."""
+        with self._cond:
+            self._pending = (key, fn)
+            self._cond.notify_all()
+        if not self.isRunning() and not self._stop:
+            self.start()
+
+    @property
+    def busy(self) -> bool:
+        with self._cond:
+            return self._pending is not None or getattr(self, "_running", False)
+
+    def stop(self, timeout_ms: int = 10000) -> bool:
+        with self._cond:
+            self._stop = True
+            self._pending = None
+            self._cond.notify_all()
+        if self.isRunning():
+            return self.wait(timeout_ms)
+        return True
+
+    def run(self) -> None:
+        while True:
+            with self._cond:
+                while self._pending is None and not self._stop:
+                    self._cond.wait()
+                if self._stop:
+                    return
+                (key, fn), self._pending = self._pending, None
+                self._running = True
+            try:
+                result = fn()
+            except CrystalStudioError as exc:
+                self.error.emit(key, str(exc))
+            except Exception as exc:  # a bug: report it instead of killing the thread
+                traceback.print_exc()
+                self.error.emit(key, f"internal error: {type(exc).__name__}: {exc}")
+            else:
+                self.done.emit(key, result)
+            finally:
+                with self._cond:
+                    self._running = False
