@@ -10,6 +10,7 @@ last good scene stays on screen.
 from __future__ import annotations
 
 import json
+import re
 import warnings
 from pathlib import Path
 
@@ -26,12 +27,14 @@ from PySide6.QtWidgets import (
 
 from crystal_studio.api import load_scene
 from crystal_studio.compile import compile_scene
-from crystal_studio.errors import CrystalStudioError, MeshError, SceneError
+from crystal_studio.errors import CrystalStudioError
 from crystal_studio.mesh import load_mesh
+from crystal_studio.mesh.meshjson import FORMAT as MESH_JSON_FORMAT
+from crystal_studio.mesh.meshjson import save_mesh_json
 from crystal_studio.presets import DEFAULT_PRESET
 from crystal_studio.scene import Scene, save_scene
 
-from .dialogs import ExportPresetDialog, ImageExport, SaveImageDialog
+from .dialogs import ExportMeshDialog, ExportPresetDialog, ImageExport, SaveImageDialog
 from .dialogs.export_preset import slug
 from .docks import (
     CameraDock,
@@ -50,18 +53,33 @@ from .render_panel import RenderPanel
 from .theme import apply_theme
 from .worker import RenderedFrame, RenderWorker
 
-SCENE_FILTER = "Scenes and meshes (*.json *.obj);;Scene JSON (*.json);;OBJ meshes (*.obj)"
-MESH_SUFFIXES = (".obj",)
+SCENE_FILTER = ("Scenes and meshes (*.json *.obj *.ply *.stl);;Scene JSON (*.json);;"
+                "Meshes (*.obj *.ply *.stl *.json);;All files (*)")
+#: Mesh files opened into the current scene (a .json is a mesh when it says so).
+MESH_SUFFIXES = (".obj", ".ply", ".stl")
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tga", ".tif", ".tiff", ".bmp")
 MAX_RECENT = 10
 
 
-def _looks_like_mesh_json(path: Path) -> bool:
+_FORMAT_KEY = re.compile(r'"format"\s*:\s*"' + re.escape(MESH_JSON_FORMAT) + '"')
+
+
+def is_mesh_json(path: Path) -> bool:
+    """True for a mesh JSON file: a top-level ``"format": "crystal-studio-mesh"``.
+
+    Our writer puts the key first, so the first KiB usually tells; otherwise the
+    document is parsed (scene files are small). Unreadable or invalid JSON counts
+    as a scene, whose loader then reports the problem.
+    """
     try:
+        with open(path, "rb") as f:
+            head = f.read(1024).decode("utf-8", "replace")
+        if _FORMAT_KEY.search(head):
+            return True
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return False
-    return isinstance(data, dict) and "positions" in data and "objects" not in data
+    return isinstance(data, dict) and data.get("format") == MESH_JSON_FORMAT
 
 
 class MainWindow(QMainWindow):
@@ -119,7 +137,7 @@ class MainWindow(QMainWindow):
         self.material_dock = MaterialDock(self.doc, self.selection, self)
         self.shading_dock = ShadingDock(self.doc, self)
         self.presets_dock = PresetsDock(self)
-        self.inspector_dock = InspectorDock(self.doc, self)
+        self.inspector_dock = InspectorDock(self.doc, self.selection, self)
         left = Qt.DockWidgetArea.LeftDockWidgetArea
         right = Qt.DockWidgetArea.RightDockWidgetArea
         bottom = Qt.DockWidgetArea.BottomDockWidgetArea
@@ -197,8 +215,8 @@ class MainWindow(QMainWindow):
             self._default_layout = False
             self.resizeDocks([self.object_dock, self.material_dock], [340, 360],
                              Qt.Orientation.Horizontal)
-            self.resizeDocks([self.presets_dock], [175], Qt.Orientation.Vertical)
-            self.resizeDocks([self.presets_dock, self.inspector_dock], [700, 500],
+            self.resizeDocks([self.presets_dock], [330], Qt.Orientation.Vertical)
+            self.resizeDocks([self.presets_dock, self.inspector_dock], [260, 1000],
                              Qt.Orientation.Horizontal)
         if self._startup_error:
             msg, self._startup_error = self._startup_error, None
@@ -381,7 +399,7 @@ class MainWindow(QMainWindow):
         name = str(path)
         suffix = path.suffix.lower()
         if suffix in MESH_SUFFIXES or (suffix == ".json" and path.is_file()
-                                       and _looks_like_mesh_json(path)):
+                                       and is_mesh_json(path)):
             mesh = load_mesh(path.resolve())
             scene = base if base is not None else load_scene(DEFAULT_PRESET)
             return self._with_mesh(scene, path.resolve(), mesh), None
@@ -591,24 +609,60 @@ class MainWindow(QMainWindow):
                 return
         self.export_preset(d.name.text() or "preset", d.description.text(), path)
 
-    def export_mesh_dialog(self) -> None:
-        try:
-            from crystal_studio.mesh import save_mesh_json  # lands with the mesh JSON format
-        except ImportError:
-            self.show_error("Export Mesh", "Mesh JSON export needs the mesh JSON format "
-                            "(crystal_studio.mesh.save_mesh_json), which is not merged yet.")
-            return
-        i = self.selection.index
-        obj = self.doc.scene.objects[i]
-        name, _ = QFileDialog.getSaveFileName(self, "Export mesh", f"{obj.name}.json",
-                                              "Mesh JSON (*.json)")
-        if not name:
-            return
+    def export_mesh(self, path, mode: str | None = None, index: int | None = None) -> Path | None:
+        """Write object ``index``'s mesh (default: the selected one) as mesh JSON with its
+        tangent frames in ``mode`` (default: the object's; ``"file"``: the stored ones),
+        atomically. Errors are shown and logged; returns the path or None."""
+        from crystal_studio.mesh.tangents import tangent_frames
+
+        objs = self.doc.scene.objects
+        i = self.selection.index if index is None else index
+        if not 0 <= i < len(objs):
+            self.show_error("Cannot export mesh", "the scene has no object to export")
+            return None
+        obj = objs[i]
+        target = Path(path)
+        QApplication.setOverrideCursor(Qt.CursorShape.WaitCursor)
         try:
             mesh = load_mesh(obj.mesh.model_dump(mode="json"), self.doc.scene.base_dir)
-            save_mesh_json(mesh, name, tangents=obj.tangents)
-        except (CrystalStudioError, MeshError, SceneError) as exc:
+            if mode == "file" and not mesh.has_tangents:
+                raise CrystalStudioError("the mesh has no stored tangent frames; choose a "
+                                         "mode", source=target)
+            use = obj.tangents if mode in (None, "file") else mode
+            frames = tangent_frames(mesh, use, use_stored=mode in (None, "file"))
+            if not target.parent.is_dir():
+                raise CrystalStudioError("the folder does not exist", source=target.parent)
+            save_mesh_json(target, mesh, frames)
+        except CrystalStudioError as exc:
             self.show_error("Cannot export mesh", str(exc))
+            return None
+        except OSError as exc:
+            self.show_error("Cannot export mesh", f"{target}: {exc.strerror or exc}")
+            return None
+        finally:
+            QApplication.restoreOverrideCursor()
+        fm = frames.mesh
+        msg = (f"exported {target} ({fm.vertex_count} vertices, {fm.triangle_count} triangles, "
+               f"tangents {frames.mode})")
+        self.log.log("info", msg)
+        self.statusBar().showMessage(msg, 6000)
+        return target
+
+    def export_mesh_dialog(self) -> None:
+        objs = self.doc.scene.objects
+        if not objs:
+            self.show_error("Cannot export mesh", "the scene has no object to export")
+            return
+        obj = objs[self.selection.index]
+        try:
+            mesh = load_mesh(obj.mesh.model_dump(mode="json"), self.doc.scene.base_dir)
+        except CrystalStudioError as exc:
+            self.show_error("Cannot export mesh", str(exc))
+            return
+        d = ExportMeshDialog(obj.name, obj.tangents, mesh.has_tangents, self._last_dir(), self)
+        if d.exec():
+            path, mode = d.values()
+            self.export_mesh(path, mode)
 
     # --- closing -------------------------------------------------------------------------
 
@@ -632,6 +686,7 @@ class MainWindow(QMainWindow):
         self._render_timer.stop()
         self.worker.stop()
         self.presets_dock.stop()
+        self.inspector_dock.stop()
         for job in list(self.exports):
             job.stop()
         if self._error_box is not None:
