@@ -3,15 +3,21 @@ transform (XYZ rotation sliders with spin boxes) and tangent mode."""
 
 from __future__ import annotations
 
+import math
+from pathlib import Path
+
 from PySide6.QtCore import QObject, QSignalBlocker, Signal
 from PySide6.QtWidgets import (
+    QCheckBox,
     QComboBox,
+    QDoubleSpinBox,
     QFileDialog,
     QFormLayout,
     QGroupBox,
     QHBoxLayout,
     QLabel,
     QPushButton,
+    QSizePolicy,
     QSpinBox,
     QVBoxLayout,
     QWidget,
@@ -23,7 +29,7 @@ from crystal_studio.scene import SceneObject, Transform, field_info
 from ..fields import Form, label_text
 from .base import SceneDock
 
-MESH_FILTER = "Meshes (*.obj *.json);;All files (*)"
+MESH_FILTER = "Meshes (*.obj *.ply *.stl *.json);;All files (*)"
 
 
 class ObjectSelection(QObject):
@@ -42,31 +48,115 @@ class ObjectSelection(QObject):
 
 
 class PrimitiveParam(QWidget):
-    """One integer parameter of a primitive (stored beside ``primitive`` in the mesh spec)."""
+    """One typed parameter of a primitive, stored beside ``primitive`` in the mesh spec.
+
+    ``spec`` is the parameter's entry of :func:`list_primitives`: an ``int`` gets a
+    spin box, a ``float`` a decimal spin box with its range and unit (exclusive bounds
+    nudged in by a step), a ``bool`` a check box and a ``profile`` a choice of the
+    bundled profiles (a profile given as points shows as "custom" and stays).
+    """
 
     def __init__(self, doc, path: str, spec: dict, parent=None):
         super().__init__(parent)
         self.doc, self.path, self.spec = doc, path, spec
-        self.spin = QSpinBox()
-        self.spin.setRange(spec["min"], spec["max"])
-        self.spin.setKeyboardTracking(False)
-        self.spin.setToolTip(f"{spec['description']}<br>{spec['min']}…{spec['max']}"
-                             f"<br><i>{path}</i>")
+        self.mesh_path, self.name = path.rsplit(".", 1)
+        kind = spec["type"]
+        self.kind = kind
         lay = QHBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
-        lay.addWidget(self.spin)
-        lay.addStretch(1)
+        tip = [spec.get("description", "")]
+        if kind == "int":
+            w = QSpinBox()
+            w.setRange(int(spec["min"]), int(spec["max"]))
+            w.setKeyboardTracking(False)
+            w.valueChanged.connect(lambda v: self._set(int(v)))
+            tip.append(f"{spec['min']}…{spec['max']}")
+        elif kind == "float":
+            w = QDoubleSpinBox()
+            lo, hi = float(spec["min"]), float(spec["max"])
+            step = 10 ** (math.floor(math.log10(max(hi - lo, 1e-9))) - 3)
+            w.setDecimals(max(0, min(6, -int(math.floor(math.log10(step))))))
+            w.setSingleStep(step * 10)
+            w.setRange(lo + (step if spec.get("exclusive_min") else 0.0),
+                       hi - (step if spec.get("exclusive_max") else 0.0))
+            w.setKeyboardTracking(False)
+            unit = spec.get("unit")
+            if unit == "deg":
+                w.setSuffix(" °")
+            elif unit and unit != "world":
+                w.setSuffix(f" {unit}")
+            w.valueChanged.connect(lambda v: self._set(float(v)))
+            left = "(" if spec.get("exclusive_min") else "["
+            right = ")" if spec.get("exclusive_max") else "]"
+            tip.append(f"{left}{lo:g}, {hi:g}{right}" + (f" {unit}" if unit else ""))
+        elif kind == "bool":
+            w = QCheckBox()
+            w.toggled.connect(lambda b: self._set(bool(b)))
+        elif kind == "profile":
+            w = QComboBox()
+            for name in spec.get("presets") or ():
+                w.addItem(name, name)
+            w.activated.connect(lambda k: self._profile(w.itemData(k)))
+            tip.append("bundled profiles: " + ", ".join(spec.get("presets") or ()))
+        else:  # a parameter type this dock does not know: show it, read-only
+            w = QLabel()
+        w.setToolTip("<br>".join(t for t in tip if t) + f"<br><i>{path}</i>")
+        self.editor = w
+        lay.addWidget(w)
+        if kind != "float":
+            lay.addStretch(1)
         self.refresh()
-        self.spin.valueChanged.connect(lambda v: self.doc.set(self.path, int(v)))
-        doc.changed.connect(lambda _p: self.refresh())
+        doc.changed.connect(self._changed)
+
+    def _set(self, value) -> None:
+        """Edit the parameter as one undoable change of the whole mesh spec (a parameter
+        left at its default is not in the spec, so it has no path of its own yet)."""
+        spec = dict(self.doc.get(self.mesh_path))
+        spec[self.name] = value
+        self.doc.set(self.mesh_path, spec)
+
+    def _profile(self, value) -> None:
+        if value is not None:
+            self._set(value)
+
+    def _changed(self, paths) -> None:
+        try:
+            self.refresh()
+        except RuntimeError:  # the widget is being deleted (the dock is rebuilding)
+            pass
+
+    def value(self):
+        try:
+            spec = self.doc.get(self.mesh_path)
+        except Exception:  # the object went away before this widget
+            return self.spec["default"]
+        return spec.get(self.name, self.spec["default"]) if isinstance(spec, dict) else (
+            self.spec["default"])
 
     def refresh(self) -> None:
-        try:
-            v = self.doc.get(self.path)
-        except Exception:
-            v = self.spec["default"]
-        with QSignalBlocker(self.spin):
-            self.spin.setValue(int(v))
+        v = self.value()
+        w = self.editor
+        with QSignalBlocker(w):
+            if self.kind == "int":
+                w.setValue(int(v))
+            elif self.kind == "float":
+                w.setValue(float(v))
+            elif self.kind == "bool":
+                w.setChecked(bool(v))
+            elif self.kind == "profile":
+                k = w.findData(v) if isinstance(v, str) else -1
+                custom = w.findData(None)
+                if k < 0:
+                    if custom < 0:
+                        w.addItem(f"custom ({len(v)} points)", None)
+                        custom = w.count() - 1
+                    w.setCurrentIndex(custom)
+                else:
+                    if custom >= 0:
+                        w.removeItem(custom)
+                    w.setCurrentIndex(k)
+            else:
+                w.setText(str(v))
 
 
 class ObjectDock(SceneDock):
@@ -127,14 +217,20 @@ class ObjectDock(SceneDock):
         source.setToolTip(tip)
         source.activated.connect(lambda k: self._set_source(prefix, source.itemData(k)))
         form.addRow("Source", source)
+        self.params: dict[str, PrimitiveParam] = {}
         if current in prims:
             for pname, spec in prims[current]["parameters"].items():
-                form.addRow(label_text(pname),
-                            PrimitiveParam(self.doc, f"{prefix}.mesh.{pname}", spec))
+                ed = PrimitiveParam(self.doc, f"{prefix}.mesh.{pname}", spec)
+                self.params[pname] = ed
+                lbl = QLabel(label_text(pname))
+                lbl.setToolTip(ed.editor.toolTip())
+                form.addRow(lbl, ed)
         else:
             row = QHBoxLayout()
-            path = QLabel(mesh.get("path", ""))
+            path = QLabel(Path(mesh.get("path", "")).name)
+            path.setToolTip(mesh.get("path", ""))
             path.setWordWrap(True)
+            path.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
             browse = QPushButton("Browse…")
             browse.clicked.connect(lambda: self._browse(prefix))
             row.addWidget(path, 1)
