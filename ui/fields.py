@@ -11,6 +11,7 @@ without UI code.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 from PySide6.QtCore import QSignalBlocker, Qt, Signal
@@ -27,6 +28,7 @@ from PySide6.QtWidgets import (
     QLabel,
     QLineEdit,
     QPushButton,
+    QSizePolicy,
     QSlider,
     QSpinBox,
     QToolButton,
@@ -119,6 +121,15 @@ def _decimals(step: float | None) -> int:
     return max(0, min(6, int(math.ceil(-math.log10(step))) + 1))
 
 
+def nice_ceil(x: float) -> float:
+    """The smallest of 1, 2, 5 × 10^k that is ≥ x (x > 0)."""
+    k = math.floor(math.log10(x))
+    for m in (1.0, 2.0, 5.0, 10.0):
+        if m * 10.0 ** k >= x * (1 - 1e-12):
+            return m * 10.0 ** k
+    return 10.0 ** (k + 1)
+
+
 def make_spin(info: dict, lo=None, hi=None) -> QDoubleSpinBox:
     s = QDoubleSpinBox()
     blo, bhi = _bounds(info)
@@ -137,9 +148,11 @@ def make_spin(info: dict, lo=None, hi=None) -> QDoubleSpinBox:
 class FloatEditor(FieldEditor):
     """A spin box, with a slider beside it when the field asks for one.
 
-    Fields with a slider but no upper bound get a soft slider range (the spin
-    box still accepts any valid value); a range spanning three decades or more
-    maps the slider logarithmically.
+    Fields with a slider but no upper (or lower) bound get a soft slider range
+    (the spin box still accepts any valid value). The soft range grows to a round
+    number past a value beyond it (typed, undone, loaded), and doubles when a drag
+    is released at its end, so the slider never sits pinned. A range spanning three
+    decades or more maps the slider logarithmically.
     """
 
     def __init__(self, doc, path, info, parent=None, soft_range=None):
@@ -157,6 +170,10 @@ class FloatEditor(FieldEditor):
                 hi = max(4.0 * abs(d), 10.0 * (info.get("step") or 0.1), lo + 1)
             if lo <= -BIG:
                 lo = -hi
+            hard_lo, hard_hi = _bounds(info)
+            self._soft_lo = hard_lo < lo  # the slider may grow past its ends
+            self._soft_hi = hard_hi > hi
+            self._hard_lo, self._hard_hi = hard_lo, hard_hi
             self._lo, self._hi = lo, hi
             self._log = lo > 0 and hi / lo >= 1000
             self.slider = QSlider(Qt.Orientation.Horizontal)
@@ -193,6 +210,28 @@ class FloatEditor(FieldEditor):
 
     def _release(self) -> None:
         self._drag_id = 0
+        if self.slider is not None and self.slider.value() >= SLIDER_STEPS and self._soft_hi:
+            self._grow(self._hi + (self._hi - self._lo), margin=1.0)
+        elif self.slider is not None and self.slider.value() <= 0 and self._soft_lo:
+            self._grow(self._lo - (self._hi - self._lo), margin=1.0)
+        self.refresh()
+
+    @property
+    def slider_range(self) -> tuple[float, float]:
+        """The slider's current (soft) range."""
+        return self._lo, self._hi
+
+    def _grow(self, v: float, margin: float = 1.25) -> None:
+        """Widen the soft range past ``v`` (to a round number, within the hard bounds)."""
+        if v > self._hi and self._soft_hi:
+            span = nice_ceil(max(v - min(self._lo, 0.0), 1e-9) * margin)
+            self._hi = min(self._hard_hi, min(self._lo, 0.0) + span)
+            self._soft_hi = self._hard_hi > self._hi
+        if v < self._lo and self._soft_lo:
+            span = nice_ceil(max(max(self._hi, 0.0) - v, 1e-9) * margin)
+            self._lo = max(self._hard_lo, max(self._hi, 0.0) - span)
+            self._soft_lo = self._hard_lo < self._lo
+        self._log = self._lo > 0 and self._hi / self._lo >= 1000
 
     def _slid(self, i: int) -> None:
         v = self._from_slider(i)
@@ -207,6 +246,8 @@ class FloatEditor(FieldEditor):
         with QSignalBlocker(self.spin):
             self.spin.setValue(float(v))
         if self.slider is not None and not self.slider.isSliderDown():
+            if not self._lo <= v <= self._hi:
+                self._grow(float(v))
             with QSignalBlocker(self.slider):
                 self.slider.setValue(self._to_slider(float(v)))
 
@@ -426,6 +467,21 @@ class ScaleEditor(FieldEditor):
             self.uniform.setValue(float(v[0]) if per else float(v or 1.0))
 
 
+def _pil_pixmap(path) -> QPixmap | None:
+    import numpy as np
+    from PIL import Image
+    from PySide6.QtGui import QImage
+
+    try:
+        with Image.open(path) as im:
+            im.thumbnail((256, 256))
+            rgb = np.ascontiguousarray(np.asarray(im.convert("RGB")))
+    except (OSError, ValueError):
+        return None
+    h, w, _ = rgb.shape
+    return QPixmap.fromImage(QImage(rgb.data, w, h, 3 * w, QImage.Format.Format_RGB888).copy())
+
+
 def thumbnail(path: str | None, base_dir=None, size: int = 48) -> QPixmap | None:
     """A small pixmap of an image file (None if it cannot be read)."""
     if not path:
@@ -438,7 +494,9 @@ def thumbnail(path: str | None, base_dir=None, size: int = 48) -> QPixmap | None
     except CrystalStudioError:
         return None
     pm = QPixmap(str(p))
-    if pm.isNull():
+    if pm.isNull():  # formats Qt lacks a plugin for (TGA variants …): through Pillow
+        pm = _pil_pixmap(p)
+    if pm is None or pm.isNull():
         return None
     return pm.scaled(size, size, Qt.AspectRatioMode.KeepAspectRatio,
                      Qt.TransformationMode.SmoothTransformation)
@@ -457,6 +515,8 @@ class TextureSlotEditor(FieldEditor):
         self.thumb.setStyleSheet("border: 1px solid #555; background: #222; color: #888;")
         self.name = QLabel("none")
         self.name.setWordWrap(True)
+        # a long path must not widen the dock: the file name here, the path in the tooltip
+        self.name.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
         browse = QToolButton()
         browse.setText("…")
         browse.setToolTip("Choose an image")
@@ -509,7 +569,8 @@ class TextureSlotEditor(FieldEditor):
         if has:
             for ed in self.sub_editors:
                 ed.refresh()
-            self.name.setText(v["path"])
+            self.name.setText(Path(v["path"]).name)
+            self.name.setToolTip(v["path"])
             pm = thumbnail(v["path"], self.doc.scene.base_dir)
             if pm is not None:
                 self.thumb.setPixmap(pm)
