@@ -206,9 +206,9 @@ def uv_seam_edges(mesh: Mesh) -> np.ndarray:
     tri = mesh.triangles.astype(np.int64)
     f, c = np.nonzero(half)
     pairs = np.stack([tri[f, c], tri[f, (c + 1) % 3]], axis=1)
-    pid, _ = position_classes(mesh.positions)
-    keys = np.sort(pid[pairs], axis=1)
-    _, keep = np.unique(keys, axis=0, return_index=True)
+    pid, count = position_classes(mesh.positions)
+    ends = np.sort(pid[pairs], axis=1)
+    _, keep = np.unique(ends[:, 0] * count + ends[:, 1], return_index=True)
     return pairs[np.sort(keep)]
 
 

@@ -120,7 +120,10 @@ def uv_layout(mesh: Mesh, frames=None) -> UVLayout | None:
     q[:, 1] = 1.0 - q[:, 1]
     tri = mesh.triangles.astype(np.int64)
     e = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
-    e = np.unique(np.sort(e, axis=1), axis=0) if len(e) else np.zeros((0, 2), np.int64)
+    e = np.sort(e, axis=1)
+    n = max(len(q), 1)
+    e = np.unique(e[:, 0] * n + e[:, 1])
+    e = np.stack([e // n, e % n], axis=1)
     half = tbn.seam_half_edges(mesh)
     f, c = np.nonzero(half)
     seams = np.stack([q[tri[f, c]], q[tri[f, (c + 1) % 3]]], axis=1)
@@ -136,6 +139,16 @@ def uv_layout(mesh: Mesh, frames=None) -> UVLayout | None:
     return UVLayout(np.stack([q[e[:, 0]], q[e[:, 1]]], axis=1), seams, corners[flip],
                     corners[~flip], bounds, int(len(tri)), int(len(tbn.uv_seam_edges(mesh))),
                     int(flip.sum()))
+
+
+def layout_paths(layout: UVLayout) -> dict[str, QPainterPath]:
+    """The painter paths of a layout's layers (plain values: any thread may build them)."""
+    return {
+        "wire": segments_path(layout.edges[:, 0], layout.edges[:, 1]),
+        "seams": segments_path(layout.seams[:, 0], layout.seams[:, 1]),
+        "flips": triangles_path(layout.flipped),
+        "fill": triangles_path(layout.regular),
+    }
 
 
 def load_background(path: str | Path) -> QImage | None:
@@ -199,17 +212,15 @@ class UVView(QWidget):
 
     # --- data ----------------------------------------------------------------------------
 
-    def set_layout(self, layout: UVLayout | None, message: str = "", fit: bool = True) -> None:
+    def set_layout(self, layout: UVLayout | None, message: str = "", fit: bool = True,
+                   paths: dict | None = None) -> None:
+        """Show ``layout``; ``paths`` from :func:`layout_paths` when built elsewhere (a
+        worker thread), else they are built here."""
         self.layout_data = layout
         self.message = message
         self._paths = {}
         if layout is not None:
-            self._paths = {
-                "wire": segments_path(layout.edges[:, 0], layout.edges[:, 1]),
-                "seams": segments_path(layout.seams[:, 0], layout.seams[:, 1]),
-                "flips": triangles_path(layout.flipped),
-                "fill": triangles_path(layout.regular),
-            }
+            self._paths = paths if paths is not None else layout_paths(layout)
         self._cache = None
         if fit:
             self.fit()

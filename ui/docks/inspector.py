@@ -33,7 +33,7 @@ from crystal_studio.mesh import load_mesh, mesh_stats
 from crystal_studio.mesh.tangents import tangent_stats
 
 from .. import tbn
-from ..uv_view import UVView, map_placement, uv_layout
+from ..uv_view import UVView, layout_paths, map_placement, uv_layout
 from ..worker import LatestWorker
 
 #: The groups the inspector shows, in order: (title, [(key, label, tooltip)]).
@@ -136,6 +136,7 @@ def analyse(spec: dict, base_dir, mode: str, maps: dict) -> dict:
         except (OSError, ValueError):
             backgrounds[which] = None
     return {"stats": stats, "normals": normals_source(spec, mesh), "layout": layout,
+            "paths": None if layout is None else layout_paths(layout),
             "backgrounds": backgrounds, "mode": mode, "frames_mode": frames.mode}
 
 
@@ -331,7 +332,8 @@ class InspectorDock(QDockWidget):
         self.state.setText("")
         lay = result["layout"]
         self.uv.set_layout(lay, "" if lay is not None else "this mesh has no UVs",
-                           fit=getattr(self, "_fitted_key", None) != key[:3])
+                           fit=getattr(self, "_fitted_key", None) != key[:3],
+                           paths=result["paths"])
         self._fitted_key = key[:3]
         self._show_background()
         if lay is not None:
