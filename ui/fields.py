@@ -14,8 +14,9 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from PySide6.QtCore import QSignalBlocker, Qt, Signal
-from PySide6.QtGui import QColor, QIcon, QPixmap
+from PySide6.QtGui import QColor, QIcon, QImage, QPixmap
 from PySide6.QtWidgets import (
     QCheckBox,
     QColorDialog,
@@ -482,6 +483,21 @@ def _pil_pixmap(path) -> QPixmap | None:
     return QPixmap.fromImage(QImage(rgb.data, w, h, 3 * w, QImage.Format.Format_RGB888).copy())
 
 
+def voronoi_thumbnail(params: dict, size: int = 48) -> QPixmap | None:
+    """A small bake of a generated Voronoi normal map, as its PNG would look."""
+    from crystal_studio.errors import CrystalStudioError
+    from crystal_studio.textures import VoronoiMap, bake_voronoi_map, encode_normal_map
+
+    try:
+        small = VoronoiMap(**{**params, "resolution": max(16, size)})
+        rgb = np.ascontiguousarray(encode_normal_map(bake_voronoi_map(small)))
+    except (CrystalStudioError, TypeError, ValueError):
+        return None
+    h, w, _ = rgb.shape
+    img = QImage(rgb.data, w, h, 3 * w, QImage.Format.Format_RGB888).copy()
+    return QPixmap.fromImage(img).scaled(size, size)
+
+
 def thumbnail(path: str | None, base_dir=None, size: int = 48) -> QPixmap | None:
     """A small pixmap of an image file (None if it cannot be read)."""
     if not path:
@@ -569,9 +585,15 @@ class TextureSlotEditor(FieldEditor):
         if has:
             for ed in self.sub_editors:
                 ed.refresh()
-            self.name.setText(Path(v["path"]).name)
-            self.name.setToolTip(v["path"])
-            pm = thumbnail(v["path"], self.doc.scene.base_dir)
+            if v.get("path") is None:  # a generated Voronoi facet map
+                self.name.setText("Voronoi (generated)")
+                params = v.get("voronoi") or {}
+                self.name.setToolTip(", ".join(f"{k} {x}" for k, x in params.items()))
+                pm = voronoi_thumbnail(params)
+            else:
+                self.name.setText(Path(v["path"]).name)
+                self.name.setToolTip(v["path"])
+                pm = thumbnail(v["path"], self.doc.scene.base_dir)
             if pm is not None:
                 self.thumb.setPixmap(pm)
             else:

@@ -62,7 +62,7 @@ def test_clicking_a_preset_applies_it_at_once(qtbot, studio, small_scene):
     w = studio(small_scene())
     assert w.doc.scene.image.width == 96
     lst = w.presets_dock.list
-    item = lst.item(0)
+    item = next(lst.item(k) for k in range(lst.count()) if lst.item(k).text() == "crystal-sphere")
     rect = lst.visualItemRect(item)
     qtbot.mouseClick(lst.viewport(), Qt.MouseButton.LeftButton, pos=rect.center())
     assert w.doc.scene == cs.load_scene("crystal-sphere")
@@ -86,6 +86,7 @@ def test_undo_redo_restore_values_and_a_drag_is_one_step(qtbot, studio, small_sc
     assert w.doc.scene.objects[0].material.shininess == 100.0
 
     specular = next(e for e in form.editors if e.path.endswith(".specular"))
+    spec_before = w.doc.scene.objects[0].material.specular
     count = w.doc.undo_stack.count()
     specular.slider.setSliderDown(True)  # emits sliderPressed
     for v in (100, 300, 500, 700):
@@ -94,7 +95,7 @@ def test_undo_redo_restore_values_and_a_drag_is_one_step(qtbot, studio, small_sc
     assert w.doc.undo_stack.count() == count + 1
     assert w.doc.scene.objects[0].material.specular == pytest.approx(0.7)
     w.doc.undo_stack.undo()
-    assert w.doc.scene.objects[0].material.specular == 1.0
+    assert w.doc.scene.objects[0].material.specular == spec_before
 
 
 def test_save_image_at_1600_from_a_small_window(qtbot, studio, small_scene, tmp_path):

@@ -265,7 +265,7 @@ class InspectorDock(QDockWidget):
         for which in ("normal_map", "texture"):
             ref = getattr(obj.material, which)
             path = None
-            if ref is not None:
+            if ref is not None and ref.path is not None:  # (a generated map has no file)
                 try:
                     path = str(resolve_path(ref.path, self.doc.scene.base_dir, what="texture"))
                 except CrystalStudioError:

@@ -6,12 +6,13 @@ import os
 from pathlib import Path
 
 from PySide6.QtCore import QSize, QStandardPaths, Qt, QThread, Signal
-from PySide6.QtGui import QColor, QIcon, QPixmap
+from PySide6.QtGui import QColor, QIcon, QImage, QPixmap
 from PySide6.QtWidgets import QDockWidget, QListWidget, QListWidgetItem, QVBoxLayout, QWidget
 
 from crystal_studio.api import load_scene, render
 from crystal_studio.errors import CrystalStudioError
 from crystal_studio.presets import list_presets, preset_description, preset_path
+from crystal_studio.resources import PRESETS_DIR
 from renderer import CancelToken
 
 from ..worker import LIVE_THREADS, rgb_to_qimage
@@ -53,12 +54,14 @@ class ThumbnailThread(QThread):
         for key, path in self.items:
             if self.token.cancelled:
                 return
+            bundled = PRESETS_DIR / "thumbnails" / f"{Path(path).stem}.png"
+            if key.startswith("bundled:") and bundled.is_file():
+                self.ready.emit(key, QImage(str(bundled)))  # shipped with the preset
+                continue
             try:
                 scene = load_scene(path)
                 png = cache / f"{scene.content_hash()}_{THUMB}.png"
                 if png.exists():
-                    from PySide6.QtGui import QImage
-
                     self.ready.emit(key, QImage(str(png)))
                     continue
                 frame = render(scene, THUMB, THUMB, 1, cancel=self.token)
