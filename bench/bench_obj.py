@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _common import best_of
 
 from crystal_studio.mesh import read_obj
 from crystal_studio.resources import PROJECT_ROOT
@@ -87,15 +88,6 @@ def write_sphere_obj(path: Path, segments: int, rings: int, quads: bool = False)
             fh.write(lines(f))
         fh.write(lines(faces[1]))
     return 2 * s * (r - 1)
-
-
-def best_of(fn, repeat: int) -> tuple[float, object]:
-    best, out = float("inf"), None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def main() -> None:

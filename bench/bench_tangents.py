@@ -9,18 +9,10 @@ from __future__ import annotations
 import argparse
 import time
 
+from _common import best_of
+
 from crystal_studio.mesh import make_primitive
 from crystal_studio.mesh.tangents import MODES, clear_tangent_cache, face_tangents, tangent_frames
-
-
-def best_of(fn, repeat: int) -> tuple[float, object]:
-    best, out = float("inf"), None
-    for _ in range(repeat):
-        clear_tangent_cache()  # time the computation, not the cache
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def main() -> None:
@@ -39,10 +31,12 @@ def main() -> None:
         tangent_frames(small, mode)
     face_tangents(small)
     print(f"warm-up (kernel compile or cache load): {time.perf_counter() - t0:.2f} s")
-    t, _ = best_of(lambda: face_tangents(mesh), args.repeat)
+    t, _ = best_of(lambda: face_tangents(mesh), args.repeat, clear_tangent_cache)
     print(f"  face_tangents  {t:6.3f} s best of {args.repeat}")
     for mode in MODES:
-        t, frames = best_of(lambda m=mode: tangent_frames(mesh, m), args.repeat)
+        t, frames = best_of(
+            lambda m=mode: tangent_frames(mesh, m), args.repeat, clear_tangent_cache
+        )
         print(f"  {mode:13s}  {t:6.3f} s best of {args.repeat}  "
               f"({frames.mesh.vertex_count:,} vertices, fallback {frames.fallback_count})")
 

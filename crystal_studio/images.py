@@ -173,15 +173,33 @@ def save_image(path: str | os.PathLike, rgb: np.ndarray) -> Path:
     ImageError
         For an unknown suffix or a failed write (the old file is left intact).
     """
+    return write_rgb8(path, to_srgb8(rgb), WRITE_FORMATS, "image")
+
+
+def write_rgb8(path: str | os.PathLike, rgb8: np.ndarray, formats: dict, what: str) -> Path:
+    """Write H×W×3 uint8 bytes as they are, atomically, in a format chosen by suffix.
+
+    Parameters
+    ----------
+    formats : dict
+        Pillow format names by lower-case suffix (e.g. :data:`WRITE_FORMATS`).
+    what : str
+        What the file is, for the error message ("image", "normal-map").
+
+    Raises
+    ------
+    ImageError
+        For a suffix not in ``formats`` or a failed write (the old file is left intact).
+    """
     p = Path(path)
-    fmt = WRITE_FORMATS.get(p.suffix.lower())
+    fmt = formats.get(p.suffix.lower())
     if fmt is None:
         raise ImageError(
-            f"unsupported image format '{p.suffix}'; expected one of "
-            f"{', '.join(sorted(WRITE_FORMATS))}",
+            f"unsupported {what} format '{p.suffix}'; expected one of "
+            f"{', '.join(sorted(formats))}",
             source=p,
         )
-    im = Image.fromarray(to_srgb8(rgb), "RGB")
+    im = Image.fromarray(np.ascontiguousarray(rgb8, np.uint8), "RGB")
     return _write(p, lambda tmp: im.save(tmp, format=fmt))
 
 

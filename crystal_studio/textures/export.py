@@ -6,12 +6,10 @@ import os
 from pathlib import Path
 
 import numpy as np
-from PIL import Image
 
 from renderer.voronoi import encode_normals
 
-from ..atomic import atomic_path
-from ..errors import ImageError
+from ..images import write_rgb8
 
 __all__ = ["NORMAL_MAP_FORMATS", "save_normal_map"]
 
@@ -34,22 +32,8 @@ def save_normal_map(path: str | os.PathLike, normals: np.ndarray) -> Path:
     ImageError
         For an unsupported suffix or a failed write (the old file is left intact).
     """
-    p = Path(path)
-    fmt = NORMAL_MAP_FORMATS.get(p.suffix.lower())
-    if fmt is None:
-        raise ImageError(
-            f"unsupported normal-map format '{p.suffix}'; expected one of "
-            f"{', '.join(sorted(NORMAL_MAP_FORMATS))}",
-            source=p,
-        )
     arr = np.asarray(normals)
     if arr.ndim != 3 or arr.shape[2] != 3:
         raise ValueError(f"expected an H×W×3 array, found shape {arr.shape}")
     rgb8 = arr if arr.dtype == np.uint8 else encode_normals(arr)
-    im = Image.fromarray(np.ascontiguousarray(rgb8), "RGB")
-    try:
-        with atomic_path(p) as tmp:
-            im.save(tmp, format=fmt)
-    except OSError as e:
-        raise ImageError(f"cannot write: {e.strerror or e}", source=p) from None
-    return p
+    return write_rgb8(path, rgb8, NORMAL_MAP_FORMATS, "normal-map")
