@@ -249,6 +249,9 @@ def cmd_render(args) -> int:
         )
     if not out.parent.exists():
         raise CrystalStudioError("output folder does not exist", source=out.parent)
+    import renderer.warm
+
+    renderer.warm.start()  # on a cold cache, compile the shading kernels meanwhile
     scene = load_scene(args.scene)
     w, h = args.size if args.size else (None, None)
     _warm_up(args.quiet)

@@ -332,14 +332,15 @@ def setup_triangles(
     n = len(triangles)
     counts = np.zeros(n, np.int64)
     offsets = np.zeros(n, np.int64)
-    parallel_for(_setup_range, n, *args, False, counts, offsets, *_empty(0))
+    parallel_for(_setup_range, n, *args, False, counts, offsets, *empty_triangles(0))
     np.cumsum(counts[:-1], out=offsets[1:])
-    out = _empty(int(counts.sum()))
+    out = empty_triangles(int(counts.sum()))
     parallel_for(_setup_range, n, *args, True, counts, offsets, *out)
     return ScreenTriangles(*out, width, height)
 
 
-def _empty(n):
+def empty_triangles(n: int) -> tuple:
+    """The arrays of :class:`ScreenTriangles` (xy … box) for ``n`` triangles, uninitialised."""
     return (
         np.empty((n, 6)),
         np.empty((n, 3), np.float32),

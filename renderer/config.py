@@ -41,7 +41,7 @@ def _cache_dir(base: str, stamp: str) -> str:
 # NUMBA_CACHE_DIR is read when numba is first imported; set it before that import.
 _STAMP = _sources_stamp()
 os.environ["NUMBA_CACHE_DIR"] = _cache_dir(
-    os.environ.get("NUMBA_CACHE_DIR") or _default_cache_dir(), _STAMP
+    os.path.abspath(os.environ.get("NUMBA_CACHE_DIR") or _default_cache_dir()), _STAMP
 )
 try:
     os.makedirs(os.environ["NUMBA_CACHE_DIR"], exist_ok=True)
@@ -52,6 +52,39 @@ except OSError:  # read-only home: fall back to a temp folder
         tempfile.gettempdir(), "crystal-studio-numba", _STAMP
     )
     os.makedirs(os.environ["NUMBA_CACHE_DIR"], exist_ok=True)
+
+#: Cache folders of other source versions unused for this long are removed.
+CACHE_KEEP_DAYS = 30
+
+
+def prune_cache(folder: str, keep_days: float = CACHE_KEEP_DAYS) -> list[str]:
+    """Mark ``folder`` (this version's cache) as used; remove stale sibling versions.
+
+    A version folder counts as used when its mtime is recent (each start touches
+    its own), so caches of other installed versions in use survive. Returns the
+    removed folders.
+    """
+    import shutil
+    import time
+
+    removed = []
+    try:
+        os.utime(folder)
+        parent = os.path.dirname(os.path.normpath(folder))
+        cutoff = time.time() - keep_days * 86400.0
+        for entry in os.scandir(parent):
+            name = entry.name
+            stale = len(name) == 12 and all(c in "0123456789abcdef" for c in name)
+            if stale and entry.path != os.path.normpath(folder) and entry.is_dir():
+                if entry.stat().st_mtime < cutoff:
+                    shutil.rmtree(entry.path, ignore_errors=True)
+                    removed.append(entry.path)
+    except OSError:  # a read-only or vanished cache: nothing to tidy
+        pass
+    return removed
+
+
+prune_cache(os.environ["NUMBA_CACHE_DIR"])
 
 import numba  # noqa: E402
 

@@ -1,9 +1,5 @@
 """Shading pass: each visible sample shaded exactly once (Blinn-Phong).
 
-For a sample with screen triangle s and barycentrics (λ0, λ1, λ2) the original
-triangle's barycentrics are b = Σ_k λ_k B_k, where B_k are the original
-barycentrics of the screen triangle's vertices (identity unless clipped).
-
 Radiance, with albedo a (base colour × texture), light radiance L, unit
 normal n, unit light direction l (toward the light), view v and h = (l+v)/|l+v|:
 
@@ -25,70 +21,19 @@ from . import buffers
 from . import config as C
 from .aa import NO_JITTER
 from .background import background_at
-from .crystal import environment, schlick
+from .crystal import composite, uses_crystal, view_of
 from .facets import solid_facet
 from .frame import cancel_flag
+from .surface import norm3, original_barycentrics, surface
 from .tangent import normal_mapped
 from .texture import fetch, same_footprint, slot_footprint
 from .threads import claim, parallel_items
+from .warm import wait as _wait_for_warm_up
 
 # Shading runs in float32 (the arrays' type): its divisions and square roots are about
 # a third cheaper than float64's. Constants are float32 too, or they would promote.
 _0 = np.float32(0.0)
 _1 = np.float32(1.0)
-
-
-@njit(**C.INLINE)
-def _norm3(x, y, z):
-    n2 = x * x + y * y + z * z
-    if n2 == _0:
-        return _0, _0, _0
-    k = _1 / math.sqrt(n2)
-    return x * k, y * k, z * k
-
-
-@njit(**C.INLINE)
-def _original_barycentrics(s, m1, m2, st_tri, st_bary):
-    # b = Σ_k λ_k B_k: the screen triangle's barycentrics mapped to the original's.
-    m0 = _1 - m1 - m2
-    b0 = m0 * st_bary[s, 0] + m1 * st_bary[s, 3] + m2 * st_bary[s, 6]
-    b1 = m0 * st_bary[s, 1] + m1 * st_bary[s, 4] + m2 * st_bary[s, 7]
-    b2 = m0 * st_bary[s, 2] + m1 * st_bary[s, 5] + m2 * st_bary[s, 8]
-    return st_tri[s], b0, b1, b2
-
-
-@njit(**C.INLINE)
-def surface(b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho):
-    """Position p, unit shading normal n, unit view vector v and the turn fl = ±1.
-
-    n is turned to face the viewer (two-sided lighting): the geometric normal
-    g = (p1 - p0) × (p2 - p0) is flipped toward v, then n into g's hemisphere;
-    fl = -1 when n is the interpolated normal reversed.
-    """
-    px = b0 * pos[i0, 0] + b1 * pos[i1, 0] + b2 * pos[i2, 0]
-    py = b0 * pos[i0, 1] + b1 * pos[i1, 1] + b2 * pos[i2, 1]
-    pz = b0 * pos[i0, 2] + b1 * pos[i1, 2] + b2 * pos[i2, 2]
-    nx, ny, nz = _norm3(
-        b0 * nrm[i0, 0] + b1 * nrm[i1, 0] + b2 * nrm[i2, 0],
-        b0 * nrm[i0, 1] + b1 * nrm[i1, 1] + b2 * nrm[i2, 1],
-        b0 * nrm[i0, 2] + b1 * nrm[i1, 2] + b2 * nrm[i2, 2],
-    )
-    e1x, e1y, e1z = pos[i1, 0] - pos[i0, 0], pos[i1, 1] - pos[i0, 1], pos[i1, 2] - pos[i0, 2]
-    e2x, e2y, e2z = pos[i2, 0] - pos[i0, 0], pos[i2, 1] - pos[i0, 1], pos[i2, 2] - pos[i0, 2]
-    gx, gy, gz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
-    if ortho:
-        vx, vy, vz = -fwd[0], -fwd[1], -fwd[2]
-    else:
-        vx, vy, vz = _norm3(eye[0] - px, eye[1] - py, eye[2] - pz)
-    if gx * vx + gy * vy + gz * vz < 0.0:
-        gx, gy, gz = -gx, -gy, -gz
-    fl = _1
-    if nx * gx + ny * gy + nz * gz < 0.0:
-        nx, ny, nz = -nx, -ny, -nz
-        fl = -_1
-    if nx == 0.0 and ny == 0.0 and nz == 0.0:
-        nx, ny, nz = _norm3(gx, gy, gz)
-    return px, py, pz, nx, ny, nz, vx, vy, vz, fl
 
 
 _NO_FP = (0, 0, 0, 0, _0, _0, _0, _0)
@@ -234,9 +179,7 @@ def _shade(
     nm_shares,
     tan,
     xf,
-    env,
-    right,
-    up,
+    nbuf,
     out,
     want_alpha,
     alpha,
@@ -249,7 +192,6 @@ def _shade(
     use_crystal = flags[C.FLAG_CRYSTAL] != 0
     use_facets = flags[C.FLAG_SOLID_FACETS] != 0
     bg_mode = int(bg[0])
-    shift = C.REFRACTION_SHIFT * full_h
     while True:
         y = claim(counter)
         if y >= height or cancel[0]:
@@ -280,7 +222,7 @@ def _shade(
                 if want_alpha:
                     alpha[y, x] = 0.0
                 continue
-            t, b0, b1, b2 = _original_barycentrics(s, l1buf[y, x], l2buf[y, x], st_tri, st_bary)
+            t, b0, b1, b2 = original_barycentrics(s, l1buf[y, x], l2buf[y, x], st_tri, st_bary)
             i0, i1, i2 = tris[t, 0], tris[t, 1], tris[t, 2]
             px, py, pz, nx, ny, nz, vx, vy, vz, fl = surface(
                 b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho
@@ -362,12 +304,12 @@ def _shade(
                     d2 = dx * dx + dy * dy + dz * dz
                     if d2 == 0.0:
                         continue
-                    lx, ly, lz = _norm3(dx, dy, dz)
+                    lx, ly, lz = norm3(dx, dy, dz)
                     att = _1 / d2 if lights[li, 7] != 0.0 else _1
                 ndl = nx * lx + ny * ly + nz * lz
                 if ndl <= 0.0:
                     continue
-                hx, hy, hz = _norm3(lx + vx, ly + vy, lz + vz)
+                hx, hy, hz = norm3(lx + vx, ly + vy, lz + vz)
                 ndh = nx * hx + ny * hy + nz * hz
                 # (n·h)^shininess, skipped where it is below SPEC_CUTOFF (invisible).
                 spec = ks * _spec_pow(ndh, shin) if (ks > 0.0 and ndh > spec_cut[o]) else _0
@@ -378,36 +320,8 @@ def _shade(
                 cr += att * lr * (dif * ar + spec)
                 cg += att * lg * (dif * ag + spec)
                 cb += att * lb * (dif * ab + spec)
-            if crystal:
-                # Fresnel-weighted environment reflection over the background seen through
-                # the crystal, shifted by the normal (see renderer.crystal).
-                ndv = nx * vx + ny * vy + nz * vz
-                f = schlick(mats[o, C.MAT_F0], ndv)
-                er, eg, eb = environment(
-                    env,
-                    tex_f32,
-                    tex_u8,
-                    tex_luts,
-                    tex_meta,
-                    2 * ndv * nx - vx,
-                    2 * ndv * ny - vy,
-                    2 * ndv * nz - vz,
-                )
-                k = mats[o, C.MAT_REFRACTION] * shift
-                sx = (x + 0.5 + (jitter[y, x, 0] if use_jitter else _0)) * bg_scale_x
-                sy = (y + 0.5 + (jitter[y, x, 1] if use_jitter else _0)) * bg_scale_y
-                sx += k * (nx * right[0] + ny * right[1] + nz * right[2])
-                sy -= k * (nx * up[0] + ny * up[1] + nz * up[2])
-                br, bgc, bb = background_at(
-                    bg, tex_f32, tex_u8, tex_luts, tex_meta, sx, sy, full_w, full_h
-                )
-                tt = mats[o, C.MAT_TRANSPARENCY]
-                through = tt * (_1 - f)
-                refl = f * mats[o, C.MAT_REFLECT]
-                tr_, tg_, tb_ = mats[o, C.MAT_TINT_R], mats[o, C.MAT_TINT_G], mats[o, C.MAT_TINT_B]
-                cr = (_1 - tt) * cr + tr_ * (through * br + refl * er)
-                cg = (_1 - tt) * cg + tg_ * (through * bgc + refl * eg)
-                cb = (_1 - tt) * cb + tb_ * (through * bb + refl * eb)
+            if crystal:  # the composite pass (renderer.crystal) reads this normal
+                nbuf[y, x, 0], nbuf[y, x, 1], nbuf[y, x, 2] = nx, ny, nz
             out[y, x, 0], out[y, x, 1], out[y, x, 2] = cr, cg, cb
             if want_alpha:
                 alpha[y, x] = 1.0
@@ -420,18 +334,7 @@ def _spec_cutoffs(materials: np.ndarray, column: int = C.MAT_SHININESS) -> np.nd
 
 
 _DUMMYF = np.zeros((1, 1), np.float32)
-
-
-def _view(camera):
-    eye = np.asarray(camera.position, np.float64)
-    fwd = np.asarray(camera.target, np.float64) - eye
-    return eye.astype(np.float32), (fwd / np.linalg.norm(fwd)).astype(np.float32)
-
-
-def _screen_axes(camera):
-    # World directions of the image's +x (right) and +y (up) axes: the view matrix's rows.
-    view = camera.view()
-    return view[0, :3].astype(np.float32), view[1, :3].astype(np.float32)
+_DUMMY3 = np.zeros((1, 1, 3), np.float32)
 
 
 def shade(
@@ -466,11 +369,13 @@ def shade(
     cancel : uint8 (1,), optional
         Cancel flag polled per row.
     """
+    _wait_for_warm_up("shade")  # on a cold cache it may be compiling in a second process
     h, w = vbuf.sid.shape
     fw, fh = full_size if full_size is not None else (w, h)
-    eye, fwd = _view(inputs.camera)
-    right, up = _screen_axes(inputs.camera)
+    eye, fwd = view_of(inputs.camera)
     flag = cancel_flag(cancel)
+    crystal = uses_crystal(inputs)
+    nbuf = buffers.empty((h, w, 3), np.float32) if crystal else _DUMMY3
     parallel_items(
         _shade,
         h,
@@ -506,14 +411,15 @@ def shade(
         same_footprint(inputs.slots, inputs.textures.meta, C.SLOT_DIFFUSE, C.SLOT_NORMAL),
         inputs.tangents,
         inputs.object_xf,
-        inputs.environment,
-        right,
-        up,
+        nbuf,
         out,
         alpha is not None,
         _DUMMYF if alpha is None else alpha,
         flag,
     )
+    if crystal and not flag[0]:
+        composite(vbuf, tris, inputs, nbuf, out, jitter=jitter, bg_scale=bg_scale,
+                  full_size=(fw, fh), cancel=flag)
 
 
 @njit(**C.KERNEL)
@@ -560,7 +466,7 @@ def _surface_aovs(
                 obj[y, x] = -1
                 shadow[y, x] = np.nan
                 continue
-            t, b0, b1, b2 = _original_barycentrics(s, l1buf[y, x], l2buf[y, x], st_tri, st_bary)
+            t, b0, b1, b2 = original_barycentrics(s, l1buf[y, x], l2buf[y, x], st_tri, st_bary)
             i0, i1, i2 = tris[t, 0], tris[t, 1], tris[t, 2]
             _, _, _, nx, ny, nz, _, _, _, fl = surface(
                 b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho
@@ -618,8 +524,9 @@ def surface_aovs(vbuf, tris, inputs) -> dict:
     background), ``object_id`` the object index (-1 on background) and
     ``shadow`` the light visibility (1 = lit, NaN on background).
     """
+    _wait_for_warm_up("aovs")
     h, w = vbuf.sid.shape
-    eye, fwd = _view(inputs.camera)
+    eye, fwd = view_of(inputs.camera)
     out = {
         "normal": buffers.empty((h, w, 3), np.float32),
         "object_id": buffers.empty((h, w), np.int32),
