@@ -129,6 +129,21 @@ def worley(qx, qy, qz, seed):
     return a, b, e
 
 
+@njit(**C.JIT)
+def worley_many(q, seed):
+    """:func:`worley` at many points q (N, 3): cells a, b (N, 3) int64 and e (N,). For tests."""
+    n = q.shape[0]
+    a = np.empty((n, 3), np.int64)
+    b = np.empty((n, 3), np.int64)
+    e = np.empty(n, np.float32)
+    for m in range(n):
+        ca, cb, ee = worley(np.float32(q[m, 0]), np.float32(q[m, 1]), np.float32(q[m, 2]), seed)
+        a[m, 0], a[m, 1], a[m, 2] = ca
+        b[m, 0], b[m, 1], b[m, 2] = cb
+        e[m] = ee
+    return a, b, e
+
+
 @njit(**C.INLINE)
 def _lean(nx, ny, nz, dx, dy, dz, k):
     # n + k (d - (d·n) n), normalised.
