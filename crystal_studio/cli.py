@@ -18,7 +18,7 @@ from pathlib import Path
 
 from .errors import CrystalStudioError
 
-SUBCOMMANDS = ("render", "mesh", "presets", "schema", "texture", "open")
+SUBCOMMANDS = ("render", "batch", "mesh", "presets", "schema", "texture", "open")
 AOVS = ("depth", "normal", "shadow", "object_id")
 TANGENT_MODES = ("seed", "per_fragment", "mikktspace")
 
@@ -65,6 +65,20 @@ def build_parser() -> argparse.ArgumentParser:
         help="also write OUT.NAME.npy (repeatable)",
     )
     r.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    b = sub.add_parser("batch", help="render a turntable, camera path or sweep on Dask")
+    b.add_argument("spec", help="batch spec JSON (scene, and a turntable, camera_path or sweep)")
+    b.add_argument("-o", "--output", metavar="OUTDIR",
+                   help="output folder (default: the spec's 'output', else beside the spec, "
+                        "named after it)")
+    b.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="submit to a running Dask scheduler (default: start a local cluster)")
+    b.add_argument("--workers", type=_positive, metavar="N",
+                   help="local cluster worker processes (default: one per core)")
+    b.add_argument("--retries", type=int, choices=range(0, 11), default=1, metavar="0…10",
+                   help="further attempts for a failed frame (default 1)")
+    b.add_argument("--collect", action="store_true",
+                   help="workers send frames back to be written here (no shared folder)")
+    b.add_argument("--quiet", action="store_true", help="no progress on stderr")
     m = sub.add_parser("mesh", help="mesh tools")
     msub = m.add_subparsers(dest="mesh_command", parser_class=_Parser, required=True)
     mi = msub.add_parser("inspect", help="print a mesh's statistics")
@@ -266,6 +280,14 @@ def cmd_render(args) -> int:
     return 0
 
 
+def cmd_batch(args) -> int:
+    if args.scheduler and args.workers:
+        build_parser().error("--workers sizes the local cluster; it cannot go with --scheduler")
+    from .batch.command import cmd_batch as run
+
+    return run(args)
+
+
 def cmd_mesh(args) -> int:
     return cmd_mesh_convert(args) if args.mesh_command == "convert" else cmd_mesh_inspect(args)
 
@@ -407,6 +429,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     handlers = {
         "render": cmd_render,
+        "batch": cmd_batch,
         "presets": cmd_presets,
         "schema": cmd_schema,
         "open": cmd_open,

@@ -1,0 +1,73 @@
+"""A Dask client: on an existing scheduler, or on a LocalCluster sized to this machine."""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+from collections.abc import Iterator
+
+from .errors import BatchError
+from .task import THREADS_ENV
+
+__all__ = ["dask_client", "local_cluster"]
+
+#: How long to wait for a scheduler that does not answer (seconds).
+CONNECT_TIMEOUT = 20
+
+
+def local_cluster(workers: int | None = None, *, processes: bool = True):
+    """A ``LocalCluster`` on loopback: ``workers`` single-threaded processes (default one a core).
+
+    Each worker's renders get cores / workers Numba threads, so the machine is used
+    once, not oversubscribed. No dashboard is started.
+    """
+    from distributed import LocalCluster
+
+    cores = os.cpu_count() or 1
+    n = workers or cores
+    extra = {"host": "127.0.0.1", "protocol": "tcp",
+             "env": {THREADS_ENV: str(max(1, cores // n))}} if processes else {}
+    return LocalCluster(
+        n_workers=n,
+        threads_per_worker=1,
+        processes=processes,
+        dashboard_address=None,
+        silence_logs=logging.ERROR,
+        **extra,
+    )
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: str | None = None, workers: int | None = None) -> Iterator:
+    """Yield a ``distributed.Client``; close it (and a cluster started here) on exit.
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        ``tcp://HOST:PORT`` of a running scheduler. Without it a LocalCluster starts.
+    workers : int, optional
+        LocalCluster worker processes (default: one per core).
+
+    Raises
+    ------
+    BatchError
+        When the scheduler cannot be reached, or Dask is not installed.
+    """
+    try:
+        from distributed import Client
+    except ImportError as exc:
+        raise BatchError(f"batch rendering needs dask[distributed] ({exc})") from None
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise BatchError(f"cannot reach the Dask scheduler: {exc}",
+                             source=scheduler) from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    with local_cluster(workers) as cluster, Client(cluster, set_as_default=False) as client:
+        yield client

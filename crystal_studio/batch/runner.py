@@ -1,0 +1,267 @@
+"""Run a batch on Dask: submit the frames not yet done, retry failures once, report progress.
+
+:func:`run_batch` is the one entry point the CLI (``crystal-studio batch``) uses, and
+the one a studio dialog should call from a worker thread: it takes a progress
+callback and a cancel token and returns a :class:`BatchResult`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import time
+import traceback
+import uuid
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..atomic import atomic_write_bytes
+from .assemble import assemble_outputs
+from .cluster import dask_client
+from .errors import BatchError
+from .manifest import prepare_outdir
+from .plan import FrameJob, Plan, plan_batch
+from .spec import BatchSpec, load_spec
+from .task import FrameResult, render_frame
+
+__all__ = ["BatchProgress", "BatchResult", "FrameFailure", "resolve_outdir", "run_batch"]
+
+#: How often (seconds) the loop wakes to check the cancel token.
+POLL = 0.1
+
+
+@dataclass(frozen=True)
+class FrameFailure:
+    """A frame that failed on every attempt."""
+
+    index: int
+    name: str
+    label: str
+    error: str  #: ``"ResourceError: …"``, one line
+    attempts: int
+    details: str = ""  #: the worker's traceback, for logs
+
+
+@dataclass(frozen=True)
+class BatchProgress:
+    """A snapshot passed to the progress callback after each frame (and at the start)."""
+
+    total: int
+    rendered: int  #: rendered in this run
+    skipped: int  #: already finished in the output folder (resume)
+    failed: int
+    retried: int  #: attempts that failed and were submitted again
+    elapsed: float  #: seconds since the frames were submitted
+    eta: float | None  #: seconds left, estimated from this run's rate (None before a frame)
+    last: FrameResult | FrameFailure | None = None
+
+    @property
+    def finished(self) -> int:
+        return self.rendered + self.skipped + self.failed
+
+    @property
+    def fraction(self) -> float:
+        return self.finished / self.total if self.total else 1.0
+
+    @property
+    def frames_per_second(self) -> float | None:
+        return self.rendered / self.elapsed if self.rendered and self.elapsed > 0 else None
+
+
+@dataclass
+class BatchResult:
+    """What a batch did."""
+
+    outdir: Path
+    plan: Plan
+    rendered: list[FrameResult] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)  #: file names resume kept
+    failures: list[FrameFailure] = field(default_factory=list)
+    cancelled: bool = False
+    outputs: list[Path] = field(default_factory=list)  #: videos and contact sheet written
+    seconds: float = 0.0  #: wall time of the whole run, cluster start included
+
+    @property
+    def ok(self) -> bool:
+        """Every frame exists and nothing was cancelled."""
+        return not self.failures and not self.cancelled
+
+
+def resolve_outdir(spec: BatchSpec, outdir: str | os.PathLike | None) -> Path:
+    """The output folder: ``outdir``, else the spec's ``output``, else beside the spec file.
+
+    A spec ``turntable.json`` renders into ``turntable/`` next to it by default.
+    """
+    if outdir is not None:
+        return Path(outdir)
+    base = spec.base_dir or Path.cwd()
+    if spec.output:
+        return base / spec.output
+    if spec.source:
+        src = Path(spec.source)
+        out = src.with_suffix("")
+        return out if out != src else src.with_name(src.name + "_frames")
+    raise BatchError("no output folder: pass one (-o OUTDIR) or set 'output' in the spec")
+
+
+def _is_cancelled(cancel) -> bool:
+    if cancel is None:
+        return False
+    flag = getattr(cancel, "cancelled", None)
+    if flag is None and hasattr(cancel, "is_set"):
+        flag = cancel.is_set()
+    return bool(flag() if callable(flag) else flag)
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def run_batch(
+    spec,
+    outdir: str | os.PathLike | None = None,
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    client=None,
+    progress: Callable[[BatchProgress], None] | None = None,
+    cancel=None,
+    retries: int = 1,
+    collect: bool = False,
+    assemble: bool = True,
+    base_dir: str | os.PathLike | None = None,
+) -> BatchResult:
+    """Render every frame of a batch that is not already done, then assemble its outputs.
+
+    Parameters
+    ----------
+    spec : BatchSpec, path-like or dict
+        The batch spec (see :mod:`crystal_studio.batch.spec`).
+    outdir : path-like, optional
+        Output folder (default: see :func:`resolve_outdir`). It receives
+        ``frame_0001.png`` …, ``batch.json`` and any video and contact sheet.
+    scheduler : str, optional
+        ``tcp://HOST:PORT`` of a running Dask scheduler; default: start a LocalCluster.
+    workers : int, optional
+        LocalCluster worker processes (default: one per core).
+    client : distributed.Client, optional
+        Use this client (neither started nor closed here); overrides ``scheduler``.
+    progress : callable, optional
+        Called with a :class:`BatchProgress` in the calling thread, once at the start
+        and after every frame.
+    cancel : CancelToken or threading.Event, optional
+        When set, unfinished frames are cancelled and the call returns within about
+        :data:`POLL` seconds with ``result.cancelled``; frames already written stay.
+    retries : int
+        Further attempts for a frame that fails (default 1); then it is reported in
+        ``result.failures`` and the other frames go on.
+    collect : bool
+        Workers send PNG bytes back and this process writes them (for workers that
+        do not share the output folder).
+    assemble : bool
+        Write the spec's videos and contact sheet once every frame exists.
+    base_dir : path-like, optional
+        For a dict spec, the folder its relative paths resolve against.
+
+    Raises
+    ------
+    BatchError
+        A bad spec or override (before anything renders), an output folder that
+        cannot be written, or a scheduler that cannot be reached.
+    """
+    t_start = time.perf_counter()
+    spec = load_spec(spec, base_dir=base_dir)
+    plan = plan_batch(spec)
+    out = resolve_outdir(spec, outdir)
+    todo, skipped = prepare_outdir(out, plan)
+    result = BatchResult(outdir=out, plan=plan, skipped=[j.name for j in skipped])
+    state = {"retried": 0, "t0": time.perf_counter()}
+
+    def report(last=None) -> None:
+        if progress is None:
+            return
+        elapsed = time.perf_counter() - state["t0"]
+        n = len(result.rendered)
+        left = len(plan.jobs) - n - len(result.skipped) - len(result.failures)
+        progress(BatchProgress(
+            total=len(plan.jobs), rendered=n, skipped=len(result.skipped),
+            failed=len(result.failures), retried=state["retried"], elapsed=elapsed,
+            eta=(elapsed / n * left) if n else None, last=last,
+        ))
+
+    if todo and not _is_cancelled(cancel):
+        if client is not None:
+            _run_on(client, todo, out, result, state, report, cancel, retries, collect)
+        else:
+            with dask_client(scheduler, workers) as c:
+                _run_on(c, todo, out, result, state, report, cancel, retries, collect)
+    elif todo:
+        result.cancelled = True
+    else:
+        report()
+    result.rendered.sort(key=lambda r: r.index)
+    result.failures.sort(key=lambda f: f.index)
+    if assemble and result.ok:
+        result.outputs = assemble_outputs(out, plan)
+    result.seconds = time.perf_counter() - t_start
+    return result
+
+
+def _run_on(client, todo: list[FrameJob], out: Path, result: BatchResult, state: dict,
+            report, cancel, retries: int, collect: bool) -> None:
+    from distributed import wait
+
+    run = uuid.uuid4().hex[:8]
+    target = None if collect else os.fspath(out.resolve())
+
+    def submit(job: FrameJob, attempt: int):
+        return client.submit(render_frame, job, target, pure=False,
+                             key=f"crystal-studio-frame-{run}-{job.index}-{attempt}")
+
+    state["t0"] = time.perf_counter()
+    report()
+    pending = {submit(job, 1): (job, 1) for job in todo}
+    with client.as_current():
+        while pending:
+            if _is_cancelled(cancel):
+                client.cancel(list(pending))
+                result.cancelled = True
+                return
+            try:
+                done, _ = wait(list(pending), timeout=POLL, return_when="FIRST_COMPLETED")
+            except TimeoutError:
+                continue
+            for fut in done:
+                job, attempt = pending.pop(fut)
+                if fut.status == "finished":
+                    res = fut.result()
+                    if res.png is not None:
+                        _write(out / job.name, res.png)
+                        res = dataclasses.replace(res, png=None)
+                    result.rendered.append(res)
+                    report(res)
+                    continue
+                if fut.status == "cancelled":
+                    error, details = "CancelledError: the scheduler cancelled the frame", ""
+                else:
+                    exc = fut.exception()
+                    error = _one_line(exc)
+                    details = "".join(traceback.format_exception(
+                        type(exc), exc, fut.traceback()))
+                if attempt <= retries:
+                    state["retried"] += 1
+                    pending[submit(job, attempt + 1)] = (job, attempt + 1)
+                    continue
+                failure = FrameFailure(index=job.index, name=job.name, label=job.label,
+                                       error=error, attempts=attempt, details=details)
+                result.failures.append(failure)
+                report(failure)
+
+
+def _write(path: Path, data: bytes) -> None:
+    try:
+        atomic_write_bytes(path, data)
+    except OSError as exc:
+        raise BatchError(f"cannot write: {exc.strerror or exc}", source=path) from None

@@ -1,0 +1,268 @@
+"""The batch spec: which scene, what varies (turntable, camera path or sweep), what to assemble.
+
+A spec is a small JSON file (or dict)::
+
+    {
+      "scene": "crystal-sphere",
+      "width": 512, "height": 512, "samples": 4,
+      "turntable": {"frames": 36, "axis": [0, 1, 0], "degrees": 360},
+      "video": {"path": "turntable.mp4", "fps": 24}
+    }
+
+Exactly one of ``turntable``, ``camera_path`` or ``sweep`` says what varies. A bad
+spec raises one :class:`BatchError` naming the spec file and the JSON path in it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
+
+from ..scene.base import Direction, Flag, Integer, Number, Vec3
+from ..scene.errors_format import describe_error, json_type_name
+from .errors import BatchError
+
+__all__ = [
+    "BatchSpec",
+    "CameraKey",
+    "CameraPath",
+    "ContactSheet",
+    "Sweep",
+    "Turntable",
+    "Video",
+    "load_spec",
+    "MAX_FRAMES",
+]
+
+#: The most frames one batch may have.
+MAX_FRAMES = 100_000
+#: Video formats by suffix.
+VIDEO_FORMATS = (".mp4", ".gif")
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, populate_by_name=True)
+
+
+class Turntable(_Model):
+    """The objects turn about an axis (or the camera orbits it) in equal steps."""
+
+    frames: Integer = Field(..., ge=1, le=MAX_FRAMES, description="Number of frames.")
+    axis: Direction = Field((0.0, 1.0, 0.0), description="Axis of the turn (world space).")
+    degrees: Number = Field(360.0, description="Total angle turned, in degrees.")
+    center: Vec3 = Field((0.0, 0.0, 0.0), description="A point on the axis.")
+    rotate: Literal["objects", "camera"] = Field(
+        "objects",
+        description="Turn every object under fixed lights and camera, or orbit the camera "
+        "(the opposite way, so the view turns the same way).",
+    )
+    endpoint: Flag | None = Field(
+        None,
+        description="Whether the last frame is at the full angle. Default: no for a whole "
+        "number of turns (so the loop does not repeat a frame), yes otherwise.",
+    )
+
+    def includes_end(self) -> bool:
+        if self.endpoint is not None:
+            return self.endpoint
+        return not (self.degrees != 0 and float(self.degrees) % 360.0 == 0.0)
+
+
+class CameraKey(_Model):
+    """One camera key; a value left out is the scene camera's."""
+
+    position: Vec3 | None = None
+    target: Vec3 | None = None
+    up: Direction | None = None
+    fov_y_deg: Number | None = Field(None, gt=0, lt=180)
+
+
+class CameraPath(_Model):
+    """The camera moves through keys spaced evenly in time."""
+
+    frames: Integer = Field(..., ge=2, le=MAX_FRAMES, description="Number of frames.")
+    keys: list[CameraKey] = Field(..., min_length=2, description="At least two camera keys.")
+    interpolation: Literal["linear", "smooth"] = Field(
+        "smooth", description="Straight lines between keys, or a Catmull-Rom curve through them."
+    )
+
+
+class Sweep(_Model):
+    """Scene values by JSON path: a grid (every combination) or a list of override sets."""
+
+    grid: dict[str, list[Any]] | None = Field(
+        None,
+        description="JSON path -> values; every combination renders, the first path "
+        "varying slowest (contact-sheet rows) and the last fastest (columns).",
+    )
+    overrides: list[dict[str, Any]] | None = Field(
+        None, alias="list", description="One {JSON path: value} object per frame."
+    )
+    columns: Integer | None = Field(None, ge=1, le=1000, description="Contact-sheet columns.")
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> Sweep:
+        if (self.grid is None) == (self.overrides is None):
+            raise ValueError("expected exactly one of 'grid' or 'list'")
+        if self.grid is not None:
+            if not self.grid:
+                raise ValueError("expected at least one JSON path in 'grid'")
+            for path, values in self.grid.items():
+                if not values:
+                    raise ValueError(f"expected at least one value for {path!r} in 'grid'")
+        elif not self.overrides:
+            raise ValueError("expected at least one override set in 'list'")
+        return self
+
+
+def _video_input(value: Any) -> Any:
+    items = value if isinstance(value, list) else [value]
+    return [{"path": v} if isinstance(v, str) else v for v in items]
+
+
+class Video(_Model):
+    """A movie made of the frames, written in OUTDIR (MP4 through ffmpeg, or GIF)."""
+
+    path: str = Field(..., min_length=1, description="File name (.mp4 or .gif), in OUTDIR.")
+    fps: Number = Field(24.0, gt=0, le=240, description="Frames per second.")
+    quality: Integer = Field(8, ge=1, le=10, description="MP4 quality, 1 (small) … 10 (best).")
+
+    @model_validator(mode="after")
+    def _suffix(self) -> Video:
+        if Path(self.path).suffix.lower() not in VIDEO_FORMATS:
+            raise ValueError(
+                f"expected a .mp4 or .gif file name, found {self.path!r}"
+            )
+        return self
+
+
+class ContactSheet(_Model):
+    """One PNG with every frame as a labelled thumbnail (sweeps)."""
+
+    path: str = Field("contact_sheet.png", min_length=1, description="File name, in OUTDIR.")
+    thumbnail: Integer = Field(256, ge=16, le=4096, description="Largest thumbnail side (px).")
+    labels: Flag = Field(True, description="Print each frame's values under it.")
+
+
+class BatchSpec(_Model):
+    """A whole batch: the scene, its render settings, what varies and what to assemble."""
+
+    scene: str | dict[str, Any] = Field(
+        ..., description="Preset name, scene JSON path (relative to the spec) or a scene object."
+    )
+    width: Integer | None = Field(None, ge=1, le=16384, description="Default: the scene's.")
+    height: Integer | None = Field(None, ge=1, le=16384, description="Default: the scene's.")
+    samples: Integer | None = Field(None, ge=1, le=4096, description="AA samples per pixel.")
+    turntable: Turntable | None = None
+    camera_path: CameraPath | None = None
+    sweep: Sweep | None = None
+    output: str | None = Field(
+        None, description="Output folder (relative to the spec); the CLI's -o wins."
+    )
+    video: Annotated[list[Video], BeforeValidator(_video_input)] = Field(
+        default_factory=list, description="Movies to assemble: a file name, an object or a list."
+    )
+    contact_sheet: ContactSheet | Flag | None = Field(
+        None, description="true, false or an object; default: on for sweeps."
+    )
+
+    _base_dir: Path | None = None
+    _source: str | None = None
+
+    @model_validator(mode="after")
+    def _one_motion(self) -> BatchSpec:
+        given = [k for k in ("turntable", "camera_path", "sweep") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(
+                "expected exactly one of 'turntable', 'camera_path' or 'sweep'"
+                + (f", found {' and '.join(given)}" if given else "")
+            )
+        return self
+
+    @property
+    def base_dir(self) -> Path | None:
+        """The folder relative paths in the spec resolve against."""
+        return self._base_dir
+
+    @property
+    def source(self) -> str | None:
+        """The spec file, for messages."""
+        return self._source
+
+    def sheet(self) -> ContactSheet | None:
+        """The contact sheet to write, if any (on by default for sweeps)."""
+        sheet = self.contact_sheet
+        if sheet is None:
+            sheet = self.sweep is not None
+        if isinstance(sheet, bool):
+            return ContactSheet() if sheet else None
+        return sheet
+
+
+def load_spec(source, *, base_dir: str | os.PathLike | None = None) -> BatchSpec:
+    """Read and validate a batch spec.
+
+    Parameters
+    ----------
+    source : path-like, dict or BatchSpec
+        A spec JSON file, or the parsed JSON object.
+    base_dir : path-like, optional
+        For a dict, the folder its relative paths resolve against (default: the
+        current folder). For a file it is always the file's folder.
+
+    Raises
+    ------
+    BatchError
+        The file cannot be read or is not valid JSON, or a value does not validate;
+        the message names the file and the JSON path in it.
+    """
+    if isinstance(source, BatchSpec):
+        return source
+    label = None
+    if isinstance(source, dict):
+        data = source
+        folder = Path(base_dir) if base_dir is not None else Path.cwd()
+    elif isinstance(source, (str, os.PathLike)):
+        path = Path(source)
+        label = os.fspath(path)
+        data = _read_json(path)
+        folder = path.resolve().parent
+    else:
+        raise BatchError(f"expected a spec file path or a JSON object, found "
+                         f"{json_type_name(source)}")
+    if not isinstance(data, dict):
+        raise BatchError(f"expected a JSON object, found {json_type_name(data)}", source=label)
+    try:
+        spec = BatchSpec.model_validate(data)
+    except ValidationError as exc:
+        errors = exc.errors(include_url=False)
+        where, message = describe_error(errors[0], data)
+        if errors[0]["type"] == "value_error":  # our own checks: the message says it all
+            message = str(errors[0]["msg"]).removeprefix("Value error, ")
+        if len(errors) > 1:
+            message += f" (and {len(errors) - 1} more)"
+        raise BatchError(message, source=label, location=where or None) from None
+    spec._base_dir = folder
+    spec._source = label
+    return spec
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise BatchError("cannot open: no such file", source=path) from None
+    except IsADirectoryError:
+        raise BatchError("cannot open: it is a folder, not a file", source=path) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise BatchError(f"cannot open: {getattr(exc, 'strerror', None) or exc}",
+                         source=path) from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise BatchError(f"invalid JSON: {exc.msg} (column {exc.colno})", source=path,
+                         location=exc.lineno) from None
