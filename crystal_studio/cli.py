@@ -71,7 +71,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output folder (default: the spec's 'output', else beside the spec, "
                         "named after it)")
     b.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                   help="submit to a running Dask scheduler (default: start a local cluster)")
+                   help="submit to a running Dask scheduler, given by address or scheduler "
+                        "file (default: start a local cluster)")
     b.add_argument("--workers", type=_positive, metavar="N",
                    help="local cluster worker processes (default: one per core)")
     b.add_argument("--retries", type=int, choices=range(0, 11), default=1, metavar="0…10",

@@ -5,7 +5,9 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import re
 from collections.abc import Iterator
+from pathlib import Path
 
 from .errors import BatchError
 from .task import THREADS_ENV
@@ -13,7 +15,9 @@ from .task import THREADS_ENV
 __all__ = ["dask_client", "local_cluster"]
 
 #: How long to wait for a scheduler that does not answer (seconds).
-CONNECT_TIMEOUT = 20
+CONNECT_TIMEOUT = 10
+#: ``tcp://HOST:PORT`` (or tls://, ws://, wss://; the scheme may be left out).
+_ADDRESS = re.compile(r"((tcp|tls|ws|wss)://)?(\[[0-9A-Fa-f:]+\]|[A-Za-z0-9_.-]+):\d{1,5}")
 
 
 def local_cluster(workers: int | None = None, *, processes: bool = True):
@@ -45,7 +49,8 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     Parameters
     ----------
     scheduler : str, optional
-        ``tcp://HOST:PORT`` of a running scheduler. Without it a LocalCluster starts.
+        ``tcp://HOST:PORT`` of a running scheduler, or the JSON file a scheduler wrote
+        (``dask scheduler --scheduler-file``). Without it a LocalCluster starts.
     workers : int, optional
         LocalCluster worker processes (default: one per core).
 
@@ -59,8 +64,14 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     except ImportError as exc:
         raise BatchError(f"batch rendering needs dask[distributed] ({exc})") from None
     if scheduler is not None:
+        where = {"address": scheduler}
+        if scheduler.endswith(".json") and Path(scheduler).is_file():
+            where = {"scheduler_file": scheduler}
+        elif not _ADDRESS.fullmatch(scheduler):
+            raise BatchError("expected a scheduler address tcp://HOST:PORT or a scheduler "
+                             "file (.json)", source=scheduler)
         try:
-            client = Client(scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
+            client = Client(**where, timeout=CONNECT_TIMEOUT, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:
             raise BatchError(f"cannot reach the Dask scheduler: {exc}",
                              source=scheduler) from None

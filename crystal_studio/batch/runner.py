@@ -143,14 +143,15 @@ def run_batch(
         Output folder (default: see :func:`resolve_outdir`). It receives
         ``frame_0001.png`` …, ``batch.json`` and any video and contact sheet.
     scheduler : str, optional
-        ``tcp://HOST:PORT`` of a running Dask scheduler; default: start a LocalCluster.
+        ``tcp://HOST:PORT`` of a running Dask scheduler, or its scheduler file (.json);
+        default: start a LocalCluster.
     workers : int, optional
         LocalCluster worker processes (default: one per core).
     client : distributed.Client, optional
         Use this client (neither started nor closed here); overrides ``scheduler``.
     progress : callable, optional
-        Called with a :class:`BatchProgress` in the calling thread, once at the start
-        and after every frame.
+        Called with a :class:`BatchProgress` in the calling thread: once at the start,
+        after every frame, and when a failed frame is about to be tried again.
     cancel : CancelToken or threading.Event, optional
         When set, unfinished frames are cancelled and the call returns within about
         :data:`POLL` seconds with ``result.cancelled``; frames already written stay.
@@ -252,6 +253,7 @@ def _run_on(client, todo: list[FrameJob], out: Path, result: BatchResult, state:
                         type(exc), exc, fut.traceback()))
                 if attempt <= retries:
                     state["retried"] += 1
+                    report()  # before the new attempt is submitted
                     pending[submit(job, attempt + 1)] = (job, attempt + 1)
                     continue
                 failure = FrameFailure(index=job.index, name=job.name, label=job.label,
