@@ -10,10 +10,11 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from .errors import BatchError
-from .task import THREADS_ENV
 
 __all__ = ["dask_client", "local_cluster"]
 
+#: The renderer's threads per process (read by renderer.threads when it is imported).
+THREADS_ENV = "CRYSTAL_STUDIO_THREADS"
 #: How long to wait for a scheduler that does not answer (seconds).
 CONNECT_TIMEOUT = 10
 #: ``tcp://HOST:PORT`` (or tls://, ws://, wss://; the scheme may be left out).
@@ -23,23 +24,33 @@ _ADDRESS = re.compile(r"((tcp|tls|ws|wss)://)?(\[[0-9A-Fa-f:]+\]|[A-Za-z0-9_.-]+
 def local_cluster(workers: int | None = None, *, processes: bool = True):
     """A ``LocalCluster`` on loopback: ``workers`` single-threaded processes (default one a core).
 
-    Each worker's renders get cores / workers Numba threads, so the machine is used
-    once, not oversubscribed. No dashboard is started.
+    Each worker's renders get cores / workers threads (``CRYSTAL_STUDIO_THREADS``, which
+    the renderer reads at import), so the machine is used once, not oversubscribed; a
+    value already in the environment wins. No dashboard is started.
     """
+    import dask
     from distributed import LocalCluster
 
     cores = os.cpu_count() or 1
     n = workers or cores
-    extra = {"host": "127.0.0.1", "protocol": "tcp",
-             "env": {THREADS_ENV: str(max(1, cores // n))}} if processes else {}
-    return LocalCluster(
-        n_workers=n,
-        threads_per_worker=1,
-        processes=processes,
-        dashboard_address=None,
-        silence_logs=logging.ERROR,
-        **extra,
-    )
+    options = dict(n_workers=n, threads_per_worker=1, processes=processes,
+                   dashboard_address=None, silence_logs=logging.ERROR)
+    if not processes:
+        return LocalCluster(**options)
+    threads = os.environ.get(THREADS_ENV) or str(max(1, cores // n))
+    # A spawned worker re-imports the parent's __main__ (and with it the renderer) before
+    # the Nanny's `env` applies; only the environment it is spawned with comes early
+    # enough. The Nanny sets that in this process: put back what was here afterwards.
+    saved = os.environ.get(THREADS_ENV)
+    try:
+        with dask.config.set({f"distributed.nanny.pre-spawn-environ.{THREADS_ENV}": threads}):
+            return LocalCluster(**options, host="127.0.0.1", protocol="tcp",
+                                env={THREADS_ENV: threads})
+    finally:
+        if saved is None:
+            os.environ.pop(THREADS_ENV, None)
+        else:
+            os.environ[THREADS_ENV] = saved
 
 
 @contextlib.contextmanager

@@ -44,35 +44,6 @@ def encode_png(rgb) -> bytes:
     return buf.getvalue()
 
 
-#: Render threads per task; the local cluster sets it for its workers (cores / workers).
-THREADS_ENV = "CRYSTAL_STUDIO_RENDER_THREADS"
-
-
-def _share_cores() -> None:
-    """Give each render its share of the machine's cores.
-
-    Two single-threaded workers on two cores should not run four render threads.
-    ``CRYSTAL_STUDIO_RENDER_THREADS`` wins; else, on a Dask worker with T task
-    threads, each render gets cores / T (right for one worker process a machine).
-    """
-    wanted = os.environ.get(THREADS_ENV)
-    if wanted is None:
-        try:
-            from distributed import get_worker
-
-            nthreads = get_worker().state.nthreads
-        except (ImportError, ValueError, AttributeError):
-            return  # not on a worker
-    import numba
-
-    most = numba.config.NUMBA_NUM_THREADS
-    try:
-        n = int(wanted) if wanted is not None else most // max(1, nthreads)
-    except ValueError:
-        n = most
-    numba.set_num_threads(min(max(1, n), most))
-
-
 def render_frame(job: FrameJob, outdir: str | os.PathLike | None) -> FrameResult:
     """Render one frame and write ``outdir/job.name`` atomically.
 
@@ -84,7 +55,6 @@ def render_frame(job: FrameJob, outdir: str | os.PathLike | None) -> FrameResult
     CrystalStudioError
         Whatever loading the scene, compiling or writing raised.
     """
-    _share_cores()
     t0 = time.perf_counter()
     scene = frame_scene(job)
     frame = render(scene, job.width, job.height, job.samples)

@@ -24,6 +24,8 @@ from renderer.color import to_srgb8
 
 from .conftest import turntable_spec
 
+#: Read at import, before the session's cluster starts (it must put the variable back).
+_threads_before_the_cluster = os.environ.get("CRYSTAL_STUDIO_THREADS")
 TETRAHEDRON = "v 1 1 1\nv -1 -1 1\nv -1 1 -1\nv 1 -1 -1\nf 1 2 3\nf 1 4 2\nf 1 3 4\nf 2 4 3\n"
 
 
@@ -200,3 +202,15 @@ def test_cli_usage_errors(tmp_path, capsys):
     assert capsys.readouterr().err == (
         "crystal-studio: error: nonsense: expected a scheduler address tcp://HOST:PORT or a "
         "scheduler file (.json)\n")
+
+
+def _render_threads():
+    import renderer.threads
+
+    return renderer.threads.N_THREADS
+
+
+def test_local_workers_share_the_cores_and_leave_this_process_alone(client):
+    want = int(_threads_before_the_cluster or max(1, (os.cpu_count() or 1) // 2))
+    assert set(client.run(_render_threads).values()) == {want}  # a value set by hand wins
+    assert os.environ.get("CRYSTAL_STUDIO_THREADS") == _threads_before_the_cluster
