@@ -137,3 +137,17 @@ def test_camera_path_passes_through_its_keys(interpolation):
     assert cams[4]["camera.fov_y_deg"] == pytest.approx(30)
     assert cams[0]["camera.fov_y_deg"] == pytest.approx(fov0)
     assert "camera.target" not in cams[0]  # no key moves the target
+
+
+def test_cli_prints_a_bad_override_on_one_line_before_starting_anything(tmp_path, capsys):
+    from crystal_studio.cli import main
+
+    spec = tmp_path / "sweep.json"
+    spec.write_text(json.dumps({"scene": "crystal-sphere",
+                                "sweep": {"grid": {"objects[0].material.shinyness": [8]}}}))
+    assert main(["batch", str(spec), "--scheduler", "tcp://127.0.0.1:9"]) == 1
+    err = capsys.readouterr().err.splitlines()
+    assert err[-1] == (f'crystal-studio: error: {spec}: sweep.grid["objects[0].material.'
+                       f'shinyness"][0]: objects[0].material.shinyness: unknown key '
+                       f"'shinyness'")
+    assert not (tmp_path / "sweep").exists()  # nothing written either
