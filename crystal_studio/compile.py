@@ -29,6 +29,7 @@ from renderer.inputs import (
     background_row,
     default_material,
     light_row,
+    shadow_settings_row,
 )
 from renderer.transforms import model_matrix, uv_affine
 from renderer.vertex import transform_normals, transform_points, transform_tangents
@@ -252,7 +253,13 @@ def _lights(scene: Scene) -> np.ndarray:
             rows.append(light_row(RC.LIGHT_AMBIENT, light.color, light.intensity))
         elif light.kind == "directional":
             rows.append(
-                light_row(RC.LIGHT_DIRECTIONAL, light.color, light.intensity, light.direction)
+                light_row(
+                    RC.LIGHT_DIRECTIONAL,
+                    light.color,
+                    light.intensity,
+                    light.direction,
+                    shadows=light.shadows,
+                )
             )
         else:
             rows.append(
@@ -265,6 +272,13 @@ def _lights(scene: Scene) -> np.ndarray:
                 )
             )
     return np.array(rows, np.float32).reshape(-1, RC.LIGHT_STRIDE)
+
+
+def _shadow_settings(scene: Scene) -> np.ndarray:
+    m = scene.shading.shadow_map
+    return shadow_settings_row(
+        m.resolution, m.pcf, m.bias, m.slope_bias, m.normal_offset, m.poisson_radius
+    )
 
 
 def _background(scene: Scene, table: _TextureTable) -> np.ndarray:
@@ -400,4 +414,5 @@ def compile_scene(scene: Scene) -> RenderInputs:
         tangents=tangents,
         object_xf=_object_xf(scene) if scene.objects else None,
         environment=environment,
+        shadow_settings=_shadow_settings(scene),
     )

@@ -185,9 +185,27 @@ TEX_U8 = 1
 LIGHT_AMBIENT = 0
 LIGHT_DIRECTIONAL = 1
 LIGHT_POINT = 2
-# [kind, r, g, b, x, y, z, falloff]: rgb = colour * intensity; xyz = direction the
-# light travels (directional, unit) or position (point); falloff 1 = inverse square.
-LIGHT_STRIDE = 8
+# [kind, r, g, b, x, y, z, falloff, shadows, map, -, -]: rgb = colour * intensity; xyz =
+# direction the light travels (directional, unit) or position (point); falloff 1 =
+# inverse square; shadows 1 = casts shadows; map = its shadow map's index (-1 = none,
+# filled in per render by renderer.shadow).
+LIGHT_STRIDE = 12
+LIGHT_SHADOWS = 8
+LIGHT_MAP = 9
+
+# ---------------------------------------------------------------- shadow maps
+# Settings row (RenderInputs.shadow_settings): [resolution, pcf, bias, slope bias,
+# normal offset, Poisson radius]; biases and offsets in texels of the map.
+SHADOW_SETTINGS = 6
+PCF_OFF = 0
+PCF_3X3 = 1
+PCF_5X5 = 2
+PCF_POISSON = 3
+PCF_KINDS = {"off": PCF_OFF, "3x3": PCF_3X3, "5x5": PCF_5X5, "poisson": PCF_POISSON}
+# Per-map row: [0:16] light clip matrix M = P V (row-major), [16:20] the depth row
+# (eye depth along the light = -V[2]·[p, 1]), [20] size S, [21] pcf, [22] texel size
+# (world), [23] bias, [24] slope bias, [25] normal offset, [26] Poisson radius.
+SHADOW_ROW = 28
 
 # ---------------------------------------------------------------- background (float32 row)
 BG_COLOR = 0

@@ -122,7 +122,7 @@ def _composite(
             if mats[o, C.MAT_CRYSTAL] == 0.0:
                 continue
             i0, i1, i2 = tris[t, 0], tris[t, 1], tris[t, 2]
-            _, _, _, _, _, _, vx, vy, vz, _ = surface(
+            _, _, _, _, _, _, vx, vy, vz, _, _, _, _ = surface(
                 b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho
             )
             nx, ny, nz = nbuf[y, x, 0], nbuf[y, x, 1], nbuf[y, x, 2]

@@ -168,6 +168,8 @@ class RenderInputs:
     object_xf: np.ndarray | None = None
     #: (ENV_STRIDE,) float32 environment row; None = no environment.
     environment: np.ndarray | None = None
+    #: (SHADOW_SETTINGS,) float32 shadow-map settings (see renderer.config); None = defaults.
+    shadow_settings: np.ndarray | None = None
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -207,6 +209,12 @@ class RenderInputs:
         env = self.environment
         env = np.float32([-1, 0, 1, 0]) if env is None else env
         set_(self, "environment", np.ascontiguousarray(env, np.float32).reshape(C.ENV_STRIDE))
+        ss = shadow_settings_row() if self.shadow_settings is None else self.shadow_settings
+        set_(
+            self,
+            "shadow_settings",
+            np.ascontiguousarray(ss, np.float32).reshape(C.SHADOW_SETTINGS),
+        )
         if len(self.normals) != n_v or len(self.uvs) != n_v:
             raise ValueError("positions, normals and uvs must have the same length")
         if len(self.tri_object) != n_t:
@@ -217,6 +225,15 @@ class RenderInputs:
             raise ValueError("tri_object indices out of range of materials")
         if len(self.slots) != len(self.materials):
             raise ValueError("slots must have one row per material")
+
+
+def shadow_settings_row(
+    resolution=2048, pcf="3x3", bias=1.0, slope_bias=1.5, normal_offset=1.0, poisson_radius=2.0
+) -> np.ndarray:
+    """The shadow-map settings row (biases, offset and radius in texels)."""
+    return np.float32(
+        [resolution, C.PCF_KINDS[pcf], bias, slope_bias, normal_offset, poisson_radius]
+    )
 
 
 def default_material(
@@ -235,10 +252,12 @@ def default_material(
 
 
 def light_row(
-    kind: int, color=(1, 1, 1), intensity=1.0, vector=(0, 0, 0), falloff=1.0
+    kind: int, color=(1, 1, 1), intensity=1.0, vector=(0, 0, 0), falloff=1.0, shadows=False
 ) -> np.ndarray:
     """One light row; ``vector`` is the travel direction or the position."""
     row = np.zeros(C.LIGHT_STRIDE, np.float32)
+    row[C.LIGHT_SHADOWS] = 1.0 if shadows else 0.0
+    row[C.LIGHT_MAP] = -1.0
     row[0] = kind
     row[1:4] = np.asarray(color, np.float32) * np.float32(intensity)
     v = np.asarray(vector, np.float64)

@@ -23,13 +23,14 @@ from .frame import AOVs, CancelToken, Frame
 from .inputs import RenderInputs
 from .raster import VisibilityBuffer, bin_triangles, rasterize
 from .shade import shade, surface_aovs
+from .shadow import shadow_maps
 from .vertex import to_clip
 
 
 class _Pass:
     """Set-up geometry of one resolution: clipped, projected, binned triangles."""
 
-    def __init__(self, inputs: RenderInputs, width: int, height: int, clip, depth):
+    def __init__(self, inputs: RenderInputs, width: int, height: int, clip, depth, shadows):
         cam = inputs.camera
         cull = bool(inputs.flags[C.FLAG_CULL_BACK])
         self.tris = setup_triangles(
@@ -39,6 +40,7 @@ class _Pass:
         self.vbuf = VisibilityBuffer(height, width)
         self.color = buffers.empty((height, width, 3), np.float32)
         self.inputs = inputs
+        self.shadows = shadows
         self.width, self.height = width, height
 
     def sample(self, s: int, seed: int, flag, alpha=None, bg_scale=(1.0, 1.0), full_size=None):
@@ -54,6 +56,7 @@ class _Pass:
             full_size=full_size,
             alpha=alpha,
             cancel=flag,
+            shadows=self.shadows,
         )
         return jitter
 
@@ -108,11 +111,12 @@ def render_progressive(
     # Clip coordinates depend on the aspect only, so the preview shares them.
     cam = inputs.camera
     clip, depth = to_clip(inputs.positions, cam.view(), cam.projection(width / height))
+    shadows = shadow_maps(inputs)  # camera-independent: every pass shares them
 
     if preview and width >= 2 * C.PREVIEW_SCALE and height >= 2 * C.PREVIEW_SCALE:
         t0 = time.perf_counter()
         pw, ph = width // C.PREVIEW_SCALE, height // C.PREVIEW_SCALE
-        pp = _Pass(inputs, pw, ph, clip, depth)
+        pp = _Pass(inputs, pw, ph, clip, depth, shadows)
         small_alpha = buffers.empty((ph, pw), np.float32)
         pp.sample(
             0,
@@ -132,14 +136,14 @@ def render_progressive(
         yield Frame(rgb, alpha, {}, "preview", 0, samples, (time.perf_counter() - t0) * 1e3)
 
     t0 = time.perf_counter()
-    p = _Pass(inputs, width, height, clip, depth)
+    p = _Pass(inputs, width, height, clip, depth, shadows)
     centre_alpha = buffers.empty((height, width), np.float32)
     p.sample(0, seed, flag, alpha=centre_alpha)
     if token.cancelled:
         return
     # Depth at pixel centres (inf where nothing was hit) now; the rest when first read.
     vbuf, tris = p.vbuf, p.tris
-    aovs = AOVs(vbuf.depth, lambda: surface_aovs(vbuf, tris, inputs))
+    aovs = AOVs(vbuf.depth, lambda: surface_aovs(vbuf, tris, inputs, shadows))
     if samples == 1:  # no reconstruction filter: the image is the centre sample
         rgb, alpha = p.color, centre_alpha
     else:

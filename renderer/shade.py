@@ -24,6 +24,7 @@ from .background import background_at
 from .crystal import composite, uses_crystal, view_of
 from .facets import solid_facet
 from .frame import cancel_flag
+from .shadow import ShadowMaps, shadow_maps, visibility
 from .surface import norm3, original_barycentrics, surface
 from .tangent import normal_mapped
 from .texture import fetch, same_footprint, slot_footprint
@@ -179,6 +180,8 @@ def _shade(
     nm_shares,
     tan,
     xf,
+    smaps,
+    srows,
     nbuf,
     out,
     want_alpha,
@@ -224,7 +227,7 @@ def _shade(
                 continue
             t, b0, b1, b2 = original_barycentrics(s, l1buf[y, x], l2buf[y, x], st_tri, st_bary)
             i0, i1, i2 = tris[t, 0], tris[t, 1], tris[t, 2]
-            px, py, pz, nx, ny, nz, vx, vy, vz, fl = surface(
+            px, py, pz, nx, ny, nz, vx, vy, vz, fl, gx, gy, gz = surface(
                 b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho
             )
             u = b0 * uv[i0, 0] + b1 * uv[i1, 0] + b2 * uv[i2, 0]
@@ -309,6 +312,12 @@ def _shade(
                 ndl = nx * lx + ny * ly + nz * lz
                 if ndl <= 0.0:
                     continue
+                m = int(lights[li, C.LIGHT_MAP])
+                if m >= 0:  # shadowed: this light's share scales by the lit fraction
+                    vis = visibility(smaps, srows, m, px, py, pz, gx, gy, gz, lx, ly, lz)
+                    if vis <= 0.0:
+                        continue
+                    att *= vis
                 hx, hy, hz = norm3(lx + vx, ly + vy, lz + vz)
                 ndh = nx * hx + ny * hy + nz * hz
                 # (n·h)^shininess, skipped where it is below SPEC_CUTOFF (invisible).
@@ -348,6 +357,7 @@ def shade(
     full_size=None,
     alpha=None,
     cancel=None,
+    shadows: ShadowMaps | None = None,
 ) -> None:
     """Shade every sample of a visibility buffer into ``out`` (float32 H×W×3).
 
@@ -368,8 +378,12 @@ def shade(
         Receives the coverage of each sample (1 geometry, 0 background).
     cancel : uint8 (1,), optional
         Cancel flag polled per row.
+    shadows : renderer.shadow.ShadowMaps, optional
+        The render's shadow maps (made here when not given).
     """
-    _wait_for_warm_up("shade")  # on a cold cache it may be compiling in a second process
+    _wait_for_warm_up("shade")
+    if shadows is None:
+        shadows = shadow_maps(inputs)  # on a cold cache it may be compiling in a second process
     h, w = vbuf.sid.shape
     fw, fh = full_size if full_size is not None else (w, h)
     eye, fwd = view_of(inputs.camera)
@@ -397,7 +411,7 @@ def shade(
         inputs.slots,
         *inputs.textures.texels,
         inputs.textures.meta,
-        inputs.lights,
+        shadows.lights,
         inputs.flags,
         inputs.background,
         eye,
@@ -411,6 +425,8 @@ def shade(
         same_footprint(inputs.slots, inputs.textures.meta, C.SLOT_DIFFUSE, C.SLOT_NORMAL),
         inputs.tangents,
         inputs.object_xf,
+        shadows.maps,
+        shadows.rows,
         nbuf,
         out,
         alpha is not None,
@@ -447,6 +463,10 @@ def _surface_aovs(
     eye,
     fwd,
     ortho,
+    smaps,
+    srows,
+    s_map,
+    s_dir,
     normal,
     obj,
     shadow,
@@ -468,16 +488,13 @@ def _surface_aovs(
                 continue
             t, b0, b1, b2 = original_barycentrics(s, l1buf[y, x], l2buf[y, x], st_tri, st_bary)
             i0, i1, i2 = tris[t, 0], tris[t, 1], tris[t, 2]
-            _, _, _, nx, ny, nz, _, _, _, fl = surface(
+            px, py, pz, nx, ny, nz, _, _, _, fl, gx, gy, gz = surface(
                 b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho
             )
             o = tri_obj[t]
             if (use_nm and slots[o, C.SLOT_NORMAL, 0] >= 0.0) or (
                 use_facets and mats[o, C.MAT_FACETS] != 0.0
             ):
-                px, py, pz, _, _, _, _, _, _, _ = surface(
-                    b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho
-                )
                 u = b0 * uv[i0, 0] + b1 * uv[i1, 0] + b2 * uv[i2, 0]
                 v = b0 * uv[i0, 1] + b1 * uv[i1, 1] + b2 * uv[i2, 1]
                 nx, ny, nz, _, _ = detail_normal(
@@ -514,17 +531,30 @@ def _surface_aovs(
                 )
             normal[y, x, 0], normal[y, x, 1], normal[y, x, 2] = nx, ny, nz
             obj[y, x] = o
-            shadow[y, x] = 1.0  # until shadow maps: every covered sample is lit
+            # The first shadowed light's lit fraction (1 without one).
+            shadow[y, x] = (
+                visibility(smaps, srows, s_map, px, py, pz, gx, gy, gz, s_dir[0], s_dir[1],
+                           s_dir[2])
+                if s_map >= 0
+                else _1
+            )
 
 
-def surface_aovs(vbuf, tris, inputs) -> dict:
+def surface_aovs(vbuf, tris, inputs, shadows: ShadowMaps | None = None) -> dict:
     """The per-pixel AOVs of a visibility buffer: ``normal``, ``object_id``, ``shadow``.
 
     ``normal`` is the world-space shading normal the shading pass used (0 on
     background), ``object_id`` the object index (-1 on background) and
-    ``shadow`` the light visibility (1 = lit, NaN on background).
+    ``shadow`` the first shadowed light's visibility (1 = lit, NaN on background;
+    1 everywhere when no light casts shadows). ``shadows`` are the render's maps
+    (made here when not given).
     """
     _wait_for_warm_up("aovs")
+    if shadows is None:
+        shadows = shadow_maps(inputs)
+    mapped = np.flatnonzero(shadows.lights[:, C.LIGHT_MAP] >= 0)
+    s_map = int(shadows.lights[mapped[0], C.LIGHT_MAP]) if len(mapped) else -1
+    s_dir = (-shadows.lights[mapped[0], 4:7] if len(mapped) else np.zeros(3)).astype(np.float32)
     h, w = vbuf.sid.shape
     eye, fwd = view_of(inputs.camera)
     out = {
@@ -555,6 +585,10 @@ def surface_aovs(vbuf, tris, inputs) -> dict:
         eye,
         fwd,
         bool(inputs.camera.orthographic),
+        shadows.maps,
+        shadows.rows,
+        s_map,
+        np.ascontiguousarray(s_dir),
         out["normal"],
         out["object_id"],
         out["shadow"],

@@ -41,11 +41,11 @@ def original_barycentrics(s, m1, m2, st_tri, st_bary):
 
 @njit(**C.INLINE)
 def surface(b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho):
-    """Position p, unit shading normal n, unit view vector v and the turn fl = ±1.
+    """Position p, unit shading normal n, unit view vector v, the turn fl = ±1 and g.
 
     n is turned to face the viewer (two-sided lighting): the geometric normal
-    g = (p1 - p0) × (p2 - p0) is flipped toward v, then n into g's hemisphere;
-    fl = -1 when n is the interpolated normal reversed.
+    g = (p1 - p0) × (p2 - p0) (not unit) is flipped toward v, then n into g's
+    hemisphere; fl = -1 when n is the interpolated normal reversed.
     """
     px = b0 * pos[i0, 0] + b1 * pos[i1, 0] + b2 * pos[i2, 0]
     py = b0 * pos[i0, 1] + b1 * pos[i1, 1] + b2 * pos[i2, 1]
@@ -70,4 +70,4 @@ def surface(b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho):
         fl = -_1
     if nx == 0.0 and ny == 0.0 and nz == 0.0:
         nx, ny, nz = norm3(gx, gy, gz)
-    return px, py, pz, nx, ny, nz, vx, vy, vz, fl
+    return px, py, pz, nx, ny, nz, vx, vy, vz, fl, gx, gy, gz

@@ -21,7 +21,7 @@ from .model import (
 )
 from .objects import PRIMITIVES, FileMesh, MeshSpec, PrimitiveMesh, SceneObject, Transform
 from .paths import parse_path, set_by_path
-from .shading import Antialiasing, Shading
+from .shading import Antialiasing, Shading, ShadowMap
 
 __all__ = [
     "CURRENT_SCHEMA_VERSION",
@@ -30,6 +30,7 @@ __all__ = [
     "PRIMITIVES",
     "AmbientLight",
     "Antialiasing",
+    "ShadowMap",
     "Background",
     "BackgroundImage",
     "Camera",

@@ -6,9 +6,9 @@ from typing import Literal
 
 from pydantic import Field
 
-from .base import Flag, Integer, SceneModel, fld
+from .base import Flag, Integer, Number, SceneModel, fld
 
-__all__ = ["Antialiasing", "Shading"]
+__all__ = ["Antialiasing", "Shading", "ShadowMap"]
 
 
 class Antialiasing(SceneModel):
@@ -20,6 +20,32 @@ class Antialiasing(SceneModel):
     filter: Literal["box", "tent", "gaussian"] = fld("tent", "Reconstruction filter.")
     seed: Integer = fld(
         0, "Seed of the jitter pattern (same seed, same image).", ge=0, widget="spin"
+    )
+
+
+class ShadowMap(SceneModel):
+    """Shadow mapping of directional lights: map size, filtering and biases."""
+
+    resolution: Integer = fld(
+        2048, "Shadow map size in texels (square).", ge=512, le=8192, step=512, unit="texels",
+        widget="spin",
+    )
+    pcf: Literal["off", "3x3", "5x5", "poisson"] = fld(
+        "3x3", "Percentage-closer filtering of the shadow edge (compare, then average)."
+    )
+    bias: Number = fld(
+        1.0, "Constant depth bias against shadow acne.", ge=0, le=20, step=0.1, unit="texels"
+    )
+    slope_bias: Number = fld(
+        1.5, "Extra depth bias times tan of the light's angle to the surface.", ge=0, le=20,
+        step=0.1, unit="texels",
+    )
+    normal_offset: Number = fld(
+        1.0, "Offset of the lookup along the geometric normal.", ge=0, le=20, step=0.1,
+        unit="texels",
+    )
+    poisson_radius: Number = fld(
+        2.0, "Radius of the Poisson-disc filter.", ge=0.5, le=16, step=0.5, unit="texels"
     )
 
 
@@ -37,4 +63,7 @@ class Shading(SceneModel):
     backface_culling: Flag = fld(False, "Skip triangles that face away from the camera.")
     antialiasing: Antialiasing = Field(
         default_factory=Antialiasing, description="Supersampling settings."
+    )
+    shadow_map: ShadowMap = Field(
+        default_factory=ShadowMap, description="Shadow map size, filtering and biases."
     )

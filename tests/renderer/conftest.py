@@ -64,7 +64,7 @@ def make_inputs(
         tri_object=np.zeros(len(tris), np.int32) if tri_object is None else tri_object,
         materials=materials,
         slots=slots,
-        lights=np.array(lights, np.float32).reshape(-1, 8),
+        lights=np.array(lights, np.float32).reshape(-1, C.LIGHT_STRIDE),
         background=background_row() if background is None else background,
         flags=default_flags() if flags is None else flags,
         camera=Camera() if camera is None else camera,

@@ -1,0 +1,232 @@
+"""Shadow maps of directional lights: the depth render from the light, and the lookup.
+
+Light space. For a light travelling along unit d, an orthographic view fitted to
+the bounding sphere (c, R) of all geometry: eye e = c - 2R' d looking at c, view
+height 2R', near R', far 3R' with R' = R + 2 texels, so every caster and receiver
+is inside; c is the mean vertex, so R and the texel size stay fixed as an object
+turns. The centre is snapped to the texel grid
+of the light's image plane, so the map does not shimmer as objects move. The map
+holds, per texel, the eye depth z = -V[2]·[p, 1] of the nearest surface.
+
+Lookup uses that very V and P (stored per map as M = P V and the depth row):
+with g the unit geometric normal turned toward the light, t the texel size in
+world units and cos θ = |g·l|,
+
+    q  = p + o t g                             (normal offset, o texels)
+    b  = t (β + σ tan θ)                        (constant + slope-scaled bias)
+    (x, y) = ((M q)_x + 1) S/2, (1 - (M q)_y) S/2
+    lit(q) ⇔ z(q) - b ≤ map[⌊y⌋, ⌊x⌋]           (outside the map: lit)
+
+and percentage-closer filtering averages lit() over taps around (x, y): one
+(off), a 3×3 or 5×5 block one texel apart, or a 16-point Poisson disc of radius
+r texels. Compare, then average: the result is the lit fraction in [0, 1].
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import threading
+
+import numpy as np
+from numba import njit
+
+from . import config as C
+from .clip import setup_triangles
+from .raster import VisibilityBuffer, bin_triangles, rasterize
+from .transforms import look_at, orthographic
+from .vertex import to_clip
+
+_0 = np.float32(0.0)
+_1 = np.float32(1.0)
+
+#: A 16-point Poisson disc in the unit disc (minimum spacing about 0.38).
+POISSON = np.array(
+    [
+        (-0.9420, -0.3991), (0.9456, -0.7689), (-0.0942, -0.9294), (0.3450, 0.2939),
+        (-0.9159, 0.4577), (-0.8154, -0.8791), (-0.3828, 0.2768), (0.9748, 0.7565),
+        (0.4432, -0.9751), (0.5374, -0.4737), (-0.2650, -0.4189), (0.7920, 0.1909),
+        (-0.2419, 0.9971), (-0.8141, 0.9144), (0.1998, 0.7864), (0.1438, -0.1410),
+    ],
+    np.float32,
+) * np.float32(0.995)  # strictly inside the unit disc
+
+#: No shadow maps: a 1×1×1 map and one row (never read).
+NO_MAPS = np.full((1, 1, 1), np.inf, np.float32)
+NO_ROWS = np.zeros((1, C.SHADOW_ROW), np.float32)
+
+
+class ShadowMaps:
+    """The maps of one render: ``maps`` (n, S, S) float32, ``rows`` (n, SHADOW_ROW) and
+    ``lights``: the light rows with each shadowed light's map index filled in."""
+
+    __slots__ = ("maps", "rows", "lights")
+
+    def __init__(self, maps, rows, lights):
+        self.maps, self.rows, self.lights = maps, rows, lights
+
+    def __len__(self) -> int:
+        return 0 if self.maps is NO_MAPS else len(self.maps)
+
+
+def bounding_sphere(positions: np.ndarray) -> tuple[np.ndarray, float]:
+    """Centre (the mean vertex) and radius (farthest vertex from it) of a point set.
+
+    The mean moves rigidly with a rotating object and the radius does not change,
+    so the light's frame, and its texel size, stay put as an object turns.
+    """
+    p = np.asarray(positions, np.float64)
+    if len(p) == 0:
+        return np.zeros(3), 1.0
+    c = p.mean(axis=0)
+    r = float(np.sqrt(((p - c) ** 2).sum(axis=1).max()))
+    return c, max(r, 1e-6)
+
+
+def light_frame(direction, centre, radius: float, size: int):
+    """View V, projection P, far distance and texel size of a light's map.
+
+    The centre is snapped to the texel grid of the light's image plane.
+    """
+    d = np.asarray(direction, np.float64)
+    d = d / np.linalg.norm(d)
+    r_ext = radius * (1.0 + 4.0 / size) + 1e-6  # a two-texel margin each side
+    texel = 2.0 * r_ext / size
+    up = (0.0, 0.0, 1.0) if abs(d[1]) > 0.99 else (0.0, 1.0, 0.0)
+    v0 = look_at(centre - 2.0 * r_ext * d, centre, up)
+    # Snap: move the centre within the image plane to a whole number of texels.
+    cx, cy = v0[0, :3] @ centre, v0[1, :3] @ centre
+    snapped = (
+        centre
+        + (np.round(cx / texel) * texel - cx) * v0[0, :3]
+        + (np.round(cy / texel) * texel - cy) * v0[1, :3]
+    )
+    view = look_at(snapped - 2.0 * r_ext * d, snapped, up)
+    proj = orthographic(2.0 * r_ext, 1.0, r_ext, 3.0 * r_ext)
+    return view, proj, 3.0 * r_ext, texel
+
+
+def render_depth(positions, triangles, view, proj, size: int, far: float) -> np.ndarray:
+    """Eye depth of the nearest surface per texel (inf where none), float32 (S, S).
+
+    The renderer's own pipeline: vertex stage, clipping, binning and rasterization
+    at texel centres, with no back-face culling (any face may cast).
+    """
+    clip, depth = to_clip(positions, view, proj)
+    near = _near_of(proj)
+    tris = setup_triangles(clip, depth, triangles, size, size, near, far, False)
+    vbuf = VisibilityBuffer(size, size)
+    rasterize(tris, bin_triangles(tris), vbuf, far)
+    return np.array(vbuf.depth, np.float32)  # a copy: the buffer goes back to the pool
+
+
+def _near_of(proj) -> float:
+    # OpenGL orthographic: m22 = -2/(f-n), m23 = -(f+n)/(f-n) → n = (m23 + 1)/m22.
+    return float((proj[2, 3] + 1.0) / proj[2, 2])
+
+
+def _row(view, proj, size, texel, settings) -> np.ndarray:
+    row = np.zeros(C.SHADOW_ROW, np.float32)
+    row[0:16] = (proj @ view).reshape(16)
+    row[16:20] = -view[2]
+    row[20] = size
+    row[21] = settings[1]
+    row[22] = texel
+    row[23:27] = settings[2:6]
+    return row
+
+
+_cache_lock = threading.Lock()
+_cache: dict = {}
+
+
+def _key(inputs, dirs, settings) -> bytes:
+    h = hashlib.blake2b(digest_size=16)
+    for a in (inputs.positions, inputs.triangles, dirs, settings):
+        h.update(np.ascontiguousarray(a).view(np.uint8).reshape(-1))
+    return h.digest()
+
+
+def shadow_maps(inputs) -> ShadowMaps:
+    """The shadow maps of every directional light that casts shadows, for one render.
+
+    None are made when shadows are off (``FLAG_SHADOWS``) or no light casts them.
+    The last scene's maps are kept: a render that changes only materials, the camera
+    or the image reuses them.
+    """
+    lights = inputs.lights.copy()
+    lights[:, C.LIGHT_MAP] = -1.0
+    want = (lights[:, 0] == C.LIGHT_DIRECTIONAL) & (lights[:, C.LIGHT_SHADOWS] != 0.0)
+    if not inputs.flags[C.FLAG_SHADOWS] or not want.any() or len(inputs.triangles) == 0:
+        return ShadowMaps(NO_MAPS, NO_ROWS, lights)
+    settings = inputs.shadow_settings
+    size = int(settings[0])
+    idx = np.flatnonzero(want)
+    dirs = lights[idx, 4:7].copy()
+    key = _key(inputs, dirs, settings)
+    with _cache_lock:
+        hit = _cache.get(key)
+    if hit is None:
+        centre, radius = bounding_sphere(inputs.positions)
+        maps = np.empty((len(idx), size, size), np.float32)
+        rows = np.empty((len(idx), C.SHADOW_ROW), np.float32)
+        for k, d in enumerate(dirs):
+            view, proj, far, texel = light_frame(d, centre, radius, size)
+            maps[k] = render_depth(inputs.positions, inputs.triangles, view, proj, size, far)
+            rows[k] = _row(view, proj, size, texel, settings)
+        hit = (maps, rows)
+        with _cache_lock:
+            _cache.clear()  # one scene's maps at a time: they can be large
+            _cache[key] = hit
+    lights[idx, C.LIGHT_MAP] = np.arange(len(idx), dtype=np.float32)
+    return ShadowMaps(hit[0], hit[1], lights)
+
+
+@njit(**C.INLINE)
+def _lit(maps, m, size, x, y, z):
+    # One tap: lit when outside the map or not behind the stored depth.
+    if x < 0.0 or y < 0.0 or x >= size or y >= size:
+        return _1
+    return _1 if z <= maps[m, int(y), int(x)] else _0
+
+
+@njit(**C.INLINE)
+def visibility(maps, rows, m, px, py, pz, gx, gy, gz, lx, ly, lz):
+    """Lit fraction in [0, 1] of world point p under shadow map m.
+
+    g is the geometric normal (any length), l the unit direction toward the light.
+    """
+    gl = math.sqrt(gx * gx + gy * gy + gz * gz)
+    if gl == 0.0:
+        return _1
+    gx, gy, gz = gx / gl, gy / gl, gz / gl
+    c = gx * lx + gy * ly + gz * lz
+    if c < 0.0:  # offset toward the light's side of the surface
+        gx, gy, gz, c = -gx, -gy, -gz, -c
+    c = max(c, np.float32(0.05))
+    tan_t = min(math.sqrt(max(_1 - c * c, _0)) / c, np.float32(20.0))
+    t = rows[m, 22]
+    off = rows[m, 25] * t
+    qx, qy, qz = px + off * gx, py + off * gy, pz + off * gz
+    cx = rows[m, 0] * qx + rows[m, 1] * qy + rows[m, 2] * qz + rows[m, 3]
+    cy = rows[m, 4] * qx + rows[m, 5] * qy + rows[m, 6] * qz + rows[m, 7]
+    z = rows[m, 16] * qx + rows[m, 17] * qy + rows[m, 18] * qz + rows[m, 19]
+    z -= t * (rows[m, 23] + rows[m, 24] * tan_t)
+    size = rows[m, 20]
+    x = (cx + _1) * np.float32(0.5) * size
+    y = (_1 - cy) * np.float32(0.5) * size
+    kind = int(rows[m, 21])
+    if kind == C.PCF_OFF:
+        return _lit(maps, m, size, x, y, z)
+    if kind == C.PCF_POISSON:
+        r = rows[m, 26]
+        s = _0
+        for k in range(POISSON.shape[0]):
+            s += _lit(maps, m, size, x + r * POISSON[k, 0], y + r * POISSON[k, 1], z)
+        return s / np.float32(POISSON.shape[0])
+    h = 1 if kind == C.PCF_3X3 else 2
+    s = _0
+    for j in range(-h, h + 1):
+        for i in range(-h, h + 1):
+            s += _lit(maps, m, size, x + i, y + j, z)
+    return s / np.float32((2 * h + 1) * (2 * h + 1))

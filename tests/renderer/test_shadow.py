@@ -1,0 +1,182 @@
+"""Shadow maps against exact ray-cast visibility, acne, PCF, ambient-only shadow, the frame."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import crystal_studio as cs
+from renderer.shadow import bounding_sphere, light_frame, shadow_maps, visibility
+from tests.renderer.oracles import camera_rays, ray_sphere
+
+W = H = 240
+CAM = {"position": [0.0, 5.0, 6.0], "target": [0.0, 0.3, 0.0], "up": [0, 1, 0], "fov_y_deg": 40}
+BALL_C, BALL_R = np.array([0.0, 1.3, 0.0]), 0.6
+FLOOR = 4.0  # half-size of the floor (a plane of 2 scaled by 4)
+
+
+def _scene(direction, pcf="3x3", objects=("ball", "floor"), ambient=0.1, **shadow):
+    objs = {
+        "ball": {"name": "ball", "mesh": {"primitive": "uv_sphere", "segments": 96, "rings": 48},
+                 "transform": {"translate": BALL_C.tolist(), "scale": BALL_R},
+                 "material": {"base_color": [0.8, 0.3, 0.3], "specular": 0.0}},
+        "floor": {"name": "floor", "mesh": {"primitive": "plane"}, "transform": {"scale": FLOOR},
+                  "material": {"base_color": [0.8, 0.8, 0.8], "specular": 0.0}},
+    }
+    return cs.load_scene({
+        "image": {"width": W, "height": H, "background": {"color": [0, 0, 0]}},
+        "camera": CAM,
+        "lights": [{"kind": "directional", "direction": list(direction), "shadows": True},
+                   {"kind": "ambient", "intensity": ambient}],
+        "objects": [objs[k] for k in objects],
+        "shading": {"shadows": True, "shadow_map": {"pcf": pcf, **shadow}},
+    })
+
+
+def _oracle(direction):
+    """Per pixel: 0 background, 1 lit, 2 shadowed, by exact ray casting."""
+    d, _ = camera_rays(W, H, CAM["position"], CAM["target"], (0, 1, 0), CAM["fov_y_deg"])
+    eye = np.array(CAM["position"], float)
+    to_light = -np.asarray(direction, float) / np.linalg.norm(direction)
+    t_ball = ray_sphere(eye, d.reshape(-1, 3), BALL_C, BALL_R).reshape(H, W)
+    t_floor = np.where(d[..., 1] < 0, -eye[1] / np.where(d[..., 1] < 0, d[..., 1], -1), np.inf)
+    p_floor = eye + t_floor[..., None] * d
+    on_floor = np.isfinite(t_floor) & (np.abs(p_floor[..., [0, 2]]) <= FLOOR).all(-1)
+    t_floor = np.where(on_floor, t_floor, np.inf)
+    t = np.minimum(t_ball, t_floor)
+    p = eye + np.where(np.isfinite(t), t, 0)[..., None] * d
+    hit_ball = t_ball < t_floor
+    # A ball point is shadowed when it faces away from the light; a floor point when the
+    # ray toward the light meets the ball.
+    n_ball = (p - BALL_C) / BALL_R
+    blocked = np.isfinite(_rays_from(p.reshape(-1, 3), to_light)).reshape(H, W)
+    shadowed = np.where(hit_ball, n_ball @ to_light < 0, blocked)
+    return np.where(np.isfinite(t), np.where(shadowed, 2, 1), 0)
+
+
+def _rays_from(points, direction):
+    # Distance along +direction from each point to the ball (inf on a miss).
+    oc = points - BALL_C
+    b = oc @ direction
+    c = (oc * oc).sum(-1) - BALL_R**2
+    disc = b * b - c
+    t = -b - np.sqrt(np.maximum(disc, 0))
+    return np.where((disc >= 0) & (t > 1e-6), t, np.inf)
+
+
+def _band(cls, r=2):
+    # Pixels within r (Chebyshev) of a pixel of another class.
+    band = np.zeros(cls.shape, bool)
+    pad = np.pad(cls, r, mode="edge")
+    for dy in range(-r, r + 1):
+        for dx in range(-r, r + 1):
+            band |= pad[r + dy : r + dy + H, r + dx : r + dx + W] != cls
+    return band
+
+
+@pytest.mark.parametrize("direction", [(0, -1, 0), (0.6, -1, 0.3), (-1, -0.7, -0.4)])
+def test_shadow_classification_matches_ray_casting(direction):
+    frame = cs.render(_scene(direction), samples=1)
+    oracle = _oracle(direction)
+    shadow = frame.aovs["shadow"]
+    covered = oracle > 0
+    assert np.array_equal(np.isfinite(shadow), covered | (np.isfinite(shadow) & ~covered))
+    judge = covered & ~_band(oracle) & np.isfinite(shadow)
+    ours = np.where(shadow < 0.5, 2, 1)
+    agree = (ours[judge] == oracle[judge]).mean()
+    assert judge.sum() > 0.3 * W * H
+    assert (oracle[judge] == 2).sum() > 200  # a real shadow is being judged
+    assert agree >= 0.995, agree
+
+
+def test_disk_under_a_ball_lit_straight_down():
+    # Straight down: the shadow on the floor is the disk of the ball's radius under it.
+    frame = cs.render(_scene((0, -1, 0)), samples=1)
+    floor = frame.aovs["object_id"] == 1
+    d, _ = camera_rays(W, H, CAM["position"], CAM["target"], (0, 1, 0), CAM["fov_y_deg"])
+    eye = np.array(CAM["position"], float)
+    p = eye + (-eye[1] / np.minimum(d[..., 1], -1e-9))[..., None] * d
+    r = np.hypot(p[..., 0] - BALL_C[0], p[..., 2] - BALL_C[2])
+    dark = floor & (frame.aovs["shadow"] < 0.5)
+    assert dark.sum() > 300
+    assert np.percentile(r[dark], 99) < BALL_R + 0.05
+    ring = floor & (np.abs(r - BALL_R) > 0.05)  # away from the edge
+    assert np.array_equal(dark[ring], (r < BALL_R)[ring])
+
+
+@pytest.mark.parametrize("direction", [(0, -1, 0), (0.5, -1, 0), (1.7, -1, 0.2)])
+def test_lit_plane_has_no_acne(direction):
+    frame = cs.render(_scene(direction, pcf="off", objects=("floor",)), samples=1)
+    floor = frame.aovs["object_id"] == 0
+    assert floor.sum() > 0.3 * W * H
+    assert np.all(frame.aovs["shadow"][floor] == 1.0)
+
+
+def test_without_biases_a_lit_plane_shows_acne():
+    # The check above can fail: with every bias off, self-shadowing speckles appear.
+    scene = _scene((1.7, -1, 0.2), pcf="off", objects=("floor",), bias=0.0, slope_bias=0.0,
+                   normal_offset=0.0)
+    frame = cs.render(scene, samples=1)
+    floor = frame.aovs["object_id"] == 0
+    assert (frame.aovs["shadow"][floor] < 1.0).mean() > 0.01
+
+
+def test_pcf_softens_edges_monotonically():
+    partial = {}
+    for pcf in ("off", "3x3", "5x5"):
+        s = cs.render(_scene((0.6, -1, 0.3), pcf=pcf), samples=1).aovs["shadow"]
+        s = s[np.isfinite(s)]
+        partial[pcf] = int(((s > 0) & (s < 1)).sum())
+    assert partial["off"] == 0
+    assert 0 < partial["3x3"] < partial["5x5"]
+    s = cs.render(_scene((0.6, -1, 0.3), pcf="poisson", poisson_radius=3.0), samples=1)
+    p = s.aovs["shadow"][np.isfinite(s.aovs["shadow"])]
+    assert ((p > 0) & (p < 1)).sum() > partial["3x3"]
+
+
+def test_shadowed_pixels_keep_ambient_only():
+    lit = cs.render(_scene((0, -1, 0), pcf="off"), samples=1)
+    dark = lit.aovs["shadow"] == 0
+    assert dark.sum() > 300
+    no_sun = _scene((0, -1, 0), pcf="off").copy_with("lights[0].intensity", 0.0)
+    ambient_only = cs.render(no_sun, samples=1)
+    assert np.allclose(lit.rgb[dark], ambient_only.rgb[dark], atol=1e-6)
+    assert np.all(lit.rgb[dark] > 0)  # ambient stays
+
+
+def test_shadows_off_or_light_without_shadows_leave_all_lit():
+    a = cs.render(_scene((0, -1, 0)).copy_with("shading.shadows", False), samples=1)
+    b = cs.render(_scene((0, -1, 0)).copy_with("lights[0].shadows", False), samples=1)
+    for f in (a, b):
+        s = f.aovs["shadow"]
+        assert np.all(s[np.isfinite(s)] == 1.0)
+
+
+def test_light_frame_is_stable_under_rotation_and_snapped():
+    rng = np.random.default_rng(3)
+    pts = rng.normal(size=(500, 3)) * [1.0, 0.3, 0.6] + [0.4, 1.0, -0.2]
+    c0, r0 = bounding_sphere(pts)
+    th = 0.7
+    rot = np.array([[np.cos(th), 0, np.sin(th)], [0, 1, 0], [-np.sin(th), 0, np.cos(th)]])
+    c1, r1 = bounding_sphere((pts - c0) @ rot.T + c0)
+    assert abs(r1 - r0) < 1e-9 and np.allclose(c1, c0)
+    view, proj, far, texel = light_frame((0.3, -1, 0.2), c0, r0, 1024)
+    centre = view[:3, :3] @ c0 + view[:3, 3]  # the snapped look-at point in view space
+    assert abs(texel - 2 * r0 * (1 + 4 / 1024) / 1024) < 1e-6
+    # The image-plane offset of the true centre is within half a texel of the grid's.
+    assert np.all(np.abs(centre[:2]) <= 0.5 * texel + 1e-9)
+    # Every point projects inside the map, nearer than the far plane.
+    clip = (proj @ view @ np.c_[pts, np.ones(len(pts))].T).T
+    assert np.all(np.abs(clip[:, :2]) < 1) and np.all(np.abs(clip[:, 2]) < 1)
+    assert far > 0
+
+
+def test_lookup_outside_the_map_is_lit():
+    from crystal_studio.compile import compile_scene
+
+    inputs = compile_scene(_scene((0, -1, 0)))
+    sm = shadow_maps(inputs)
+    assert len(sm) == 1
+    far_away = visibility(sm.maps, sm.rows, 0, 50.0, 0.0, 50.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0)
+    under_ball = visibility(sm.maps, sm.rows, 0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0)
+    assert far_away == 1.0 and under_ball == 0.0
