@@ -39,7 +39,7 @@ from .errors import CrystalStudioError, SceneError
 from .images import NORMAL8, load_texture
 from .mesh import Mesh, load_mesh
 from .mesh.tangents import tangent_frames
-from .resources import resolve_path
+from .resources import resolve
 from .scene import Scene
 from .textures.environment import STUDIO_PATH, load_environment
 from .textures.voronoi import bake_voronoi_map, encode_normal_map
@@ -227,7 +227,7 @@ def _material_rows(obj, mesh: Mesh, scene: Scene, table: _TextureTable, where: s
             slots[slot, 7] = _WRAP[ref.wrap]
             continue
         if ref is not None:
-            path, extra = ref.path, ()
+            path, extra = ref, ()  # a path and/or a backup URL
             affine, wrap = uv_affine(ref.scale, ref.offset, ref.rotation_deg), _WRAP[ref.wrap]
         elif mtl is not None and getattr(mtl, mtl_field):
             # The OBJ's MTL names the map and the scene does not: use the MTL's.
@@ -236,7 +236,7 @@ def _material_rows(obj, mesh: Mesh, scene: Scene, table: _TextureTable, where: s
         else:
             continue
         try:
-            resolved = resolve_path(path, scene.base_dir, what="texture", extra_dirs=extra)
+            resolved = resolve(path, scene.base_dir, what="texture", extra_dirs=extra)
             index = table.add(resolved, space, channels)
         except CrystalStudioError as e:
             raise _at(e, scene, f"{where}.material.{field}") from None
@@ -285,10 +285,10 @@ def _background(scene: Scene, table: _TextureTable) -> np.ndarray:
     bg = scene.image.background
     if bg.mode == "image":
         try:
-            path = resolve_path(bg.image.path, scene.base_dir, what="background image")
+            path = resolve(bg.image, scene.base_dir, what="background image")
             index = table.add(path, "srgb")
         except CrystalStudioError as e:
-            raise _at(e, scene, "image.background.image.path") from None
+            raise _at(e, scene, "image.background.image") from None
         return background_row(RC.BG_IMAGE, bg.color, tex_index=index, fit=_FIT[bg.image.fit])
     mode = RC.BG_GRADIENT if bg.mode == "gradient" else RC.BG_COLOR
     return background_row(mode, bg.color, bg.gradient.top, bg.gradient.bottom)
@@ -306,7 +306,7 @@ def _environment(scene: Scene, table: _TextureTable) -> np.ndarray:
         if env.image is None:
             path = STUDIO_PATH
         else:
-            path = resolve_path(env.image, scene.base_dir, what="environment image")
+            path = resolve(env.image, scene.base_dir, what="environment image")
         st = os.stat(path)
         index = table.add_generated(
             ("environment", str(path), st.st_mtime_ns, st.st_size),

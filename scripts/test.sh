@@ -12,6 +12,6 @@ echo "== import contracts" >&2
 .venv/bin/lint-imports
 echo "== core tests without Qt" >&2
 CRYSTAL_STUDIO_BLOCK_QT=1 .venv/bin/python -m pytest -q -p no:xvfb -p no:pytest-qt \
-  tests/renderer tests/domain tests/cli tests/batch "$@"
+  tests/renderer tests/domain tests/cli tests/batch tests/robustness "$@"
 echo "== all tests" >&2
 .venv/bin/python -m pytest -q "$@"

@@ -10,10 +10,11 @@ import json
 import os
 from collections.abc import Mapping
 from pathlib import Path
+from urllib.parse import urlsplit
 
 from ..cache import LRUCache
-from ..errors import MeshError
-from ..resources import resolve_path
+from ..errors import MeshError, ResourceError
+from ..resources import ResourceRef, as_ref, resolve
 from .meshjson import read_mesh_json
 from .model import Mesh, MtlMaterial
 from .normals import face_normals, vertex_normals
@@ -53,19 +54,33 @@ def clear_mesh_cache() -> None:
     _cache.clear()
 
 
-def _path_of(spec) -> str | os.PathLike:
-    """The path in a path or ``{"path": ...}`` spec."""
+def _ref_of(spec) -> ResourceRef:
+    """The file reference in a path or ``{"path": ..., "url": ..., "sha256": ...}`` spec."""
     if isinstance(spec, (str, os.PathLike)):
-        return spec
-    extra = sorted(set(spec) - {"path"})
+        return as_ref(spec)
+    extra = sorted(map(str, set(spec) - {"path", "url", "sha256"}))
     if extra:
         raise MeshError(f"mesh spec: unexpected key(s) {', '.join(map(repr, extra))}; "
-                        "expected 'path' or 'primitive' with its parameters", source="mesh")
-    path = spec["path"]
-    if not isinstance(path, (str, os.PathLike)):
-        raise MeshError(f"mesh spec 'path': expected a string, found {type(path).__name__}",
-                        source="mesh")
-    return path
+                        "expected 'path' and/or 'url' (and 'sha256'), or 'primitive' with "
+                        "its parameters", source="mesh")
+    for key in ("path", "url", "sha256"):
+        value = spec.get(key)
+        if value is not None and not isinstance(value, (str, os.PathLike)):
+            raise MeshError(f"mesh spec '{key}': expected a string, found "
+                            f"{type(value).__name__}", source="mesh")
+    spec = {k: spec.get(k) for k in ("path", "url", "sha256")}
+    if isinstance(spec["path"], os.PathLike):
+        spec["path"] = os.fspath(spec["path"])
+    if spec["path"] is None and spec["url"] is None:
+        raise MeshError("mesh spec: expected a 'path' or a 'url'", source="mesh")
+    return as_ref(spec)
+
+
+def _suffix(ref: ResourceRef) -> str:
+    """The file format suffix: of the path, else of the URL's last path segment."""
+    if ref.path is not None:
+        return Path(ref.path).suffix.lower()
+    return Path(urlsplit(ref.url).path).suffix.lower()
 
 
 def load_mesh(spec, base_dir: str | os.PathLike | None = None) -> Mesh:
@@ -74,11 +89,12 @@ def load_mesh(spec, base_dir: str | os.PathLike | None = None) -> Mesh:
     Parameters
     ----------
     spec : str, path-like or mapping
-        A path, ``{"path": "head.obj"}`` or a primitive spec such as
+        A path, ``{"path": "head.obj"}`` (with an optional backup ``"url"`` and its
+        ``"sha256"``, see :func:`crystal_studio.resources.resolve`) or a primitive spec such as
         ``{"primitive": "uv_sphere", "segments": 64}``. A Mesh is returned as is.
     base_dir : path-like, optional
         The folder relative paths resolve against first (the scene file's folder),
-        then the bundled resources (see :func:`crystal_studio.resources.resolve_path`).
+        then the user's data folder and the bundled resources, then the URL.
 
     Returns
     -------
@@ -91,13 +107,13 @@ def load_mesh(spec, base_dir: str | os.PathLike | None = None) -> Mesh:
     MeshError
         Malformed spec, unsupported format or unreadable file.
     ResourceError
-        When the file is found nowhere.
+        When the file is found nowhere, or its download fails.
     """
     if isinstance(spec, Mesh):
         return spec
     if isinstance(spec, Mapping) and "primitive" in spec:
-        if "path" in spec:
-            raise MeshError("mesh spec: give either 'path' or 'primitive', not both",
+        if "path" in spec or "url" in spec:
+            raise MeshError("mesh spec: give either 'path' (or 'url') or 'primitive', not both",
                             source="mesh")
         canon = canonical_spec(spec)
         key = ("primitive", json.dumps(canon, sort_keys=True))
@@ -105,15 +121,22 @@ def load_mesh(spec, base_dir: str | os.PathLike | None = None) -> Mesh:
     if not isinstance(spec, (str, os.PathLike, Mapping)):
         raise MeshError(f"expected a mesh path, {{'path': ...}} or {{'primitive': ...}}, "
                         f"found {type(spec).__name__}", source="mesh")
-    if isinstance(spec, Mapping) and "path" not in spec:
-        raise MeshError("mesh spec: expected a 'path' or 'primitive' key, found "
+    if isinstance(spec, Mapping) and "path" not in spec and "url" not in spec:
+        raise MeshError("mesh spec: expected a 'path' or 'primitive' key (or a 'url'), found "
                         f"{', '.join(map(repr, spec)) or 'none'}", source="mesh")
-    path = _path_of(spec)
-    suffix = Path(path).suffix.lower()
+    try:
+        ref = _ref_of(spec)
+    except ResourceError as exc:
+        raise MeshError(f"mesh spec: {exc.message}", source=exc.source or "mesh") from None
+    suffix = _suffix(ref)
     if suffix not in SUPPORTED_SUFFIXES:
         raise MeshError(f"unsupported mesh format '{suffix or '(none)'}'; expected "
-                        f"{' or '.join(SUPPORTED_SUFFIXES)}", source=path)
-    resolved = resolve_path(path, base_dir, what="mesh")
+                        f"{' or '.join(SUPPORTED_SUFFIXES)}", source=ref.label)
+    resolved = resolve(ref, base_dir, what="mesh")
+    suffix = resolved.suffix.lower()  # a download is named after its URL
+    if suffix not in SUPPORTED_SUFFIXES:
+        raise MeshError(f"unsupported mesh format '{suffix or '(none)'}'; expected "
+                        f"{' or '.join(SUPPORTED_SUFFIXES)}", source=resolved)
     try:
         st = resolved.stat()
     except OSError as exc:

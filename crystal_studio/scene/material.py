@@ -9,6 +9,7 @@ from pydantic_core import PydanticCustomError
 
 from ..textures.voronoi import VoronoiMap
 from .base import RGB, Flag, Integer, Number, SceneModel, Vec2, fld
+from .resource import SHA256_DESCRIPTION, URL_DESCRIPTION, Sha256, Url, check_file_source
 
 __all__ = ["Crystal", "Material", "SolidFacets", "TextureMap", "TextureRef"]
 
@@ -18,7 +19,8 @@ class TextureMap(SceneModel):
 
     In JSON a map is either a plain path string or this object. It is held as
     this object; it is written back as the plain string unless a field other
-    than ``path`` differs from its default.
+    than ``path`` differs from its default. A file map may give a backup
+    ``url`` (and its ``sha256``) besides or instead of its ``path``.
     """
 
     path: str | None = fld(
@@ -27,6 +29,8 @@ class TextureMap(SceneModel):
         min_length=1,
         widget="file",
     )
+    url: Url | None = fld(None, URL_DESCRIPTION)
+    sha256: Sha256 | None = fld(None, SHA256_DESCRIPTION)
     voronoi: VoronoiMap | None = fld(
         None, "A generated tileable Voronoi facet normal map instead of a file."
     )
@@ -45,10 +49,8 @@ class TextureMap(SceneModel):
 
     @model_validator(mode="after")
     def _one_source(self):
-        if (self.path is None) == (self.voronoi is None):
-            raise PydanticCustomError(
-                "texture_source", "expected exactly one of 'path' or 'voronoi'"
-            )
+        check_file_source(self.path, self.url, self.sha256, also_voronoi=True,
+                          voronoi=self.voronoi)
         return self
 
     @model_serializer(mode="wrap")
@@ -62,11 +64,18 @@ class TextureMap(SceneModel):
             for name, f in type(self).model_fields.items()
             if name not in ("path", "voronoi")
         }
+        for key in ("url", "sha256"):  # written only when given
+            if data.get(key) is None:
+                data.pop(key, None)
         if self.voronoi is not None:
             data.pop("path", None)
             return data
-        if all(getattr(self, name) == value for name, value in defaults.items()):
+        if self.path is not None and all(
+            getattr(self, name) == value for name, value in defaults.items()
+        ):
             return data["path"]
+        if self.path is None:
+            data.pop("path", None)
         return data
 
 
@@ -80,7 +89,8 @@ def _texture_input(value: Any) -> Any:
     if hasattr(value, "__fspath__"):
         return {"path": str(value)}
     raise PydanticCustomError(
-        "texture_type", "expected null, a path string or an object with a 'path' or 'voronoi'"
+        "texture_type",
+        "expected null, a path string or an object with a 'path', a 'url' or 'voronoi'",
     )
 
 

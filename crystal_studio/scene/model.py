@@ -12,12 +12,21 @@ import math
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import Field, PrivateAttr, model_validator
+from pydantic import Field, PrivateAttr, model_serializer, model_validator
 from pydantic_core import PydanticCustomError
 
 from .base import RGB, Direction, Integer, Number, SceneModel, Vec3, fld
 from .lights import Light, default_lights
 from .objects import SceneObject
+from .resource import (
+    SHA256_DESCRIPTION,
+    URL_DESCRIPTION,
+    FileRefField,
+    Sha256,
+    Url,
+    check_file_source,
+    drop_none_refs,
+)
 from .shading import Shading
 
 __all__ = [
@@ -42,17 +51,28 @@ class Gradient(SceneModel):
 
 
 class BackgroundImage(SceneModel):
-    """An image behind the scene."""
+    """An image behind the scene: a path, a backup URL or both."""
 
-    path: str = fld(
-        ...,
+    path: str | None = fld(
+        None,
         "Image file; relative paths resolve against the scene's folder.",
         min_length=1,
         widget="file",
     )
+    url: Url | None = fld(None, URL_DESCRIPTION)
+    sha256: Sha256 | None = fld(None, SHA256_DESCRIPTION)
     fit: Literal["stretch", "fit", "fill", "tile"] = fld(
         "fill", "stretch to the frame, fit inside it, fill it (cropping) or tile at 1:1."
     )
+
+    @model_validator(mode="after")
+    def _source(self):
+        check_file_source(self.path, self.url, self.sha256)
+        return self
+
+    @model_serializer(mode="wrap")
+    def _compact(self, handler, info) -> Any:
+        return drop_none_refs(handler(self))
 
 
 class Background(SceneModel):
@@ -151,10 +171,10 @@ class Camera(SceneModel):
 class Environment(SceneModel):
     """The surroundings crystals reflect: an equirectangular (latitude-longitude) image."""
 
-    image: str | None = fld(
+    image: FileRefField = fld(
         None,
-        "Equirectangular image (PNG, JPEG, EXR, PFM, …); null = the bundled studio.",
-        min_length=1,
+        "Equirectangular image (PNG, JPEG, PFM, …): a path, or {path, url, sha256}; "
+        "null = the bundled studio.",
         widget="file",
     )
     intensity: Number = fld(

@@ -5,12 +5,28 @@ from __future__ import annotations
 from typing import Annotated, Any, Literal
 
 from annotated_types import Gt
-from pydantic import BeforeValidator, ConfigDict, Discriminator, Field, Tag
+from pydantic import (
+    BeforeValidator,
+    ConfigDict,
+    Discriminator,
+    Field,
+    Tag,
+    model_serializer,
+    model_validator,
+)
 from pydantic_core import PydanticCustomError
 
 from ..mesh.primitives import PRIMITIVE_NAMES
 from .base import Flag, Number, PositiveVec3, SceneModel, Vec3, fld
 from .material import Material
+from .resource import (
+    SHA256_DESCRIPTION,
+    URL_DESCRIPTION,
+    Sha256,
+    Url,
+    check_file_source,
+    drop_none_refs,
+)
 
 __all__ = [
     "PRIMITIVES",
@@ -37,7 +53,10 @@ class PrimitiveMesh(SceneModel):
     parameters are checked by the mesh builder, not here.
     """
 
-    model_config = ConfigDict(extra="allow", json_schema_extra={"not": {"required": ["path"]}})
+    model_config = ConfigDict(
+        extra="allow",
+        json_schema_extra={"not": {"anyOf": [{"required": ["path"]}, {"required": ["url"]}]}},
+    )
 
     primitive: Literal[PRIMITIVES] = fld(  # type: ignore[valid-type]
         ..., "Which procedural mesh (unit-sized, centred at the origin)."
@@ -50,41 +69,61 @@ class PrimitiveMesh(SceneModel):
 
 
 class FileMesh(SceneModel):
-    """A mesh read from a file (OBJ or mesh JSON)."""
+    """A mesh read from a file (OBJ, PLY, STL or mesh JSON): a path, a backup URL or both."""
 
-    path: str = fld(
-        ...,
+    model_config = ConfigDict(
+        json_schema_extra={"anyOf": [{"required": ["path"]}, {"required": ["url"]}]}
+    )
+
+    path: str | None = fld(
+        None,
         "Mesh file; relative paths resolve against the scene's folder.",
         min_length=1,
         widget="file",
     )
+    url: Url | None = fld(None, URL_DESCRIPTION)
+    sha256: Sha256 | None = fld(None, SHA256_DESCRIPTION)
+
+    @model_validator(mode="after")
+    def _source(self):
+        check_file_source(self.path, self.url, self.sha256)
+        return self
+
+    @model_serializer(mode="wrap")
+    def _compact(self, handler, info) -> Any:
+        return drop_none_refs(handler(self))
 
 
 def _mesh_input(value: Any) -> Any:
     if isinstance(value, dict):
-        has_primitive, has_path = "primitive" in value, "path" in value
-        if has_primitive and has_path:
+        has_primitive = "primitive" in value
+        has_file = "path" in value or "url" in value
+        if has_primitive and has_file:
             raise PydanticCustomError(
-                "mesh_both", "expected exactly one of 'primitive' or 'path', not both"
+                "mesh_both", "expected exactly one of 'primitive' or 'path'/'url', not both"
             )
-        if not (has_primitive or has_path):
+        if not (has_primitive or has_file):
             raise PydanticCustomError(
-                "mesh_neither", "expected exactly one of 'primitive' or 'path'"
+                "mesh_neither", "expected exactly one of 'primitive' or 'path'/'url'"
             )
     elif not isinstance(value, (PrimitiveMesh, FileMesh)):
-        raise PydanticCustomError("mesh_type", "expected an object with a 'primitive' or a 'path'")
+        raise PydanticCustomError(
+            "mesh_type", "expected an object with a 'primitive', or a 'path' and/or 'url'"
+        )
     return value
 
 
 def _mesh_tag(value: Any) -> str | None:
     if isinstance(value, PrimitiveMesh) or (isinstance(value, dict) and "primitive" in value):
         return "primitive_mesh"
-    if isinstance(value, FileMesh) or (isinstance(value, dict) and "path" in value):
+    if isinstance(value, FileMesh) or (
+        isinstance(value, dict) and ("path" in value or "url" in value)
+    ):
         return "file_mesh"
     return None
 
 
-#: ``{"primitive": name, ...params}`` or ``{"path": file}``, exactly one of the two.
+#: ``{"primitive": name, ...params}`` or ``{"path": file, "url": ..., "sha256": ...}``.
 MeshSpec = Annotated[
     Annotated[PrimitiveMesh, Tag("primitive_mesh")] | Annotated[FileMesh, Tag("file_mesh")],
     Discriminator(_mesh_tag),
