@@ -5,7 +5,9 @@ The renderer's linear radiance is stored as is (no sRGB encoding, no clamping).
 
 from __future__ import annotations
 
+import math
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -71,16 +73,48 @@ def save_hdr(path: str | os.PathLike, rgb: np.ndarray) -> Path:
     raise ImageError(f"unsupported HDR format '{suffix}'; expected .exr or .pfm", source=p)
 
 
+_PFM_HEADER = re.compile(rb"(P[Ff])\s+(\d{1,9})\s+(\d{1,9})\s+([-+]?[0-9.eE+-]{1,32})\s")
+
+
 def load_pfm(path: str | os.PathLike) -> np.ndarray:
-    """Read a colour or grey PFM as float32 H×W×C, row 0 at the top (for tests and tools)."""
+    """Read a colour or grey PFM as float32 H×W×C, row 0 at the top.
+
+    Raises
+    ------
+    ImageError
+        Unreadable file, a malformed header (``PF``/``Pf``, width, height, scale),
+        more than :data:`crystal_studio.images.MAX_PIXELS` pixels, or fewer pixel
+        bytes than the header promises.
+    """
+    from .images import MAX_PIXELS
+
     p = Path(path)
-    data = p.read_bytes()
-    parts = data.split(b"\n", 3)
-    if len(parts) < 4 or parts[0] not in (b"PF", b"Pf"):
-        raise ImageError("not a PFM file: expected 'PF' or 'Pf' header", source=p)
-    w, h = (int(v) for v in parts[1].split())
-    scale = float(parts[2])
-    c = 3 if parts[0] == b"PF" else 1
+    try:
+        data = p.read_bytes()
+    except OSError as exc:
+        raise ImageError(f"cannot open: {exc.strerror or exc}", source=p) from None
+    m = _PFM_HEADER.match(data)
+    if m is None:
+        raise ImageError("not a PFM file: expected 'PF' or 'Pf', width, height and scale "
+                         "separated by white space", source=p)
+    kind, w, h = m.group(1), int(m.group(2)), int(m.group(3))
+    try:
+        scale = float(m.group(4))
+    except ValueError:
+        scale = math.nan
+    if not math.isfinite(scale) or scale == 0.0:
+        raise ImageError(f"PFM scale must be a non-zero number, found {m.group(4)!r}",
+                         source=p)
+    if w < 1 or h < 1:
+        raise ImageError(f"PFM size is {w}×{h}; expected at least 1×1", source=p)
+    if w * h > MAX_PIXELS:
+        raise ImageError(f"image is {w}×{h}; expected at most {MAX_PIXELS} pixels", source=p)
+    c = 3 if kind == b"PF" else 1
+    need = w * h * c * 4
+    pixels = data[m.end():]
+    if len(pixels) < need:
+        raise ImageError(f"truncated PFM: the header promises {w}×{h}×{c} floats "
+                         f"({need} bytes), found {len(pixels)} bytes", source=p)
     dtype = np.dtype("<f4") if scale < 0 else np.dtype(">f4")
-    a = np.frombuffer(parts[3], dtype=dtype, count=w * h * c).astype(np.float32)
+    a = np.frombuffer(pixels, dtype=dtype, count=w * h * c).astype(np.float32)
     return a.reshape(h, w, c)[::-1].copy()

@@ -1,0 +1,196 @@
+"""Hypothesis strategies for hostile files: grammar-based text and mutations of real files.
+
+The grammar strategies produce mostly well-formed statements with hostile values (NaN,
+1e39, index 0, negative and out-of-range indices, odd white space, CR line ends,
+continuations, junk tokens); :func:`mutated` applies byte-level edits (delete, duplicate,
+insert, flip, truncate, splice) to a seed file drawn from real ones.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+
+from hypothesis import settings
+from hypothesis import strategies as st
+
+#: Examples per fuzzer: small by default (CI), ``CRYSTAL_STUDIO_FUZZ_EXAMPLES`` for long runs.
+FUZZ_EXAMPLES = int(os.environ.get("CRYSTAL_STUDIO_FUZZ_EXAMPLES", "150"))
+
+
+def fuzz_settings(scale: float = 1.0, **kw):
+    """Settings of a fuzzer: ``scale`` × FUZZ_EXAMPLES examples, no deadline flakes."""
+    from hypothesis import HealthCheck
+
+    return settings(
+        max_examples=max(10, int(FUZZ_EXAMPLES * scale)),
+        deadline=None,
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
+                               HealthCheck.function_scoped_fixture],
+        derandomize=os.environ.get("CRYSTAL_STUDIO_FUZZ_RANDOM") != "1",
+        database=None,
+        **kw,
+    )
+
+
+# --- numbers and tokens ---------------------------------------------------------------
+
+_NUMBER_TEXT = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True, width=64).map(repr),
+    st.integers(-(10**12), 10**12).map(str),
+    st.sampled_from(["nan", "inf", "-inf", "1e39", "-1e39", "1e-45", "0x10", "1_0", "1e",
+                     ".", "-", "+1", "1.5.2", "١", "", "NaN", "Infinity", "3.4028235e38"]),
+)
+_JUNK = st.text(alphabet=st.characters(codec="utf-8", exclude_categories=["Cs"]),
+                max_size=8)
+_INDEX = st.one_of(st.integers(-6, 12), st.sampled_from([0, -1, 2**31, -(2**31), 10**20]))
+
+
+@st.composite
+def _corner(draw) -> str:
+    v = draw(_INDEX)
+    form = draw(st.sampled_from(["v", "v/t", "v//n", "v/t/n", "v/", "/t", "v/t/", "junk"]))
+    t, n = draw(_INDEX), draw(_INDEX)
+    if form == "junk":
+        return draw(_JUNK) or "x"
+    return form.replace("v", str(v)).replace("t", str(t)).replace("n", str(n))
+
+
+@st.composite
+def _obj_line(draw) -> str:
+    kind = draw(st.sampled_from(
+        ["v", "v", "v", "vt", "vn", "f", "f", "f", "usemtl", "mtllib", "o", "g", "s", "#",
+         "", "junk", "vp", "l", "unknown"]))
+    if kind in ("v", "vt", "vn", "vp"):
+        n = draw(st.integers(0, 5))
+        return " ".join([kind, *draw(st.lists(_NUMBER_TEXT, min_size=n, max_size=n))])
+    if kind in ("f", "l"):
+        n = draw(st.integers(0, 7))
+        return " ".join([kind, *draw(st.lists(_corner(), min_size=n, max_size=n))])
+    if kind in ("usemtl", "mtllib", "o", "g", "s", "unknown"):
+        return " ".join([kind, *draw(st.lists(_JUNK, max_size=3))])
+    if kind == "#":
+        return "# " + draw(_JUNK)
+    if kind == "junk":
+        return draw(_JUNK)
+    return ""
+
+
+@st.composite
+def obj_text(draw) -> bytes:
+    """An OBJ file of mostly plausible statements with hostile values."""
+    # A little valid geometry first, so faces often have something to index.
+    head = ["v 0 0 0", "v 1 0 0", "v 0 1 0", "vt 0 0", "vn 0 0 1"] if draw(st.booleans()) else []
+    lines = head + draw(st.lists(_obj_line(), max_size=30))
+    eol = draw(st.sampled_from(["\n", "\r\n", "\r", "\\\n"]))
+    indent = draw(st.sampled_from(["", " ", "\t", "  "]))
+    text = eol.join(indent + ln if i % 3 == 0 else ln for i, ln in enumerate(lines))
+    return text.encode("utf-8")
+
+
+_MTL_KEYS = ["newmtl", "Kd", "Ks", "Ns", "map_Kd", "map_Ks", "map_Bump", "bump", "norm", "d",
+             "illum", "Ka", "#", "junk"]
+_MAP_OPTS = ["-bm", "-o", "-s", "-t", "-clamp", "-mm", "-imfchan", "-type", "-boost"]
+
+
+@st.composite
+def mtl_text(draw) -> bytes:
+    """An MTL file: statements with hostile numbers, map options and names."""
+    lines = []
+    for _ in range(draw(st.integers(0, 20))):
+        key = draw(st.sampled_from(_MTL_KEYS))
+        if key.startswith(("map_", "bump", "norm")):
+            args = draw(st.lists(st.one_of(st.sampled_from(_MAP_OPTS), _NUMBER_TEXT, _JUNK),
+                                 max_size=6))
+        elif key in ("Kd", "Ks", "Ka", "Ns", "d", "illum"):
+            args = draw(st.lists(_NUMBER_TEXT, max_size=4))
+        else:
+            args = draw(st.lists(_JUNK, max_size=3))
+        lines.append(" ".join([key, *args]))
+    return "\n".join(lines).encode("utf-8", "surrogatepass")
+
+
+# --- JSON ------------------------------------------------------------------------------
+
+_JSON_LEAF = st.one_of(
+    st.none(), st.booleans(), st.integers(-(2**70), 2**70),
+    st.floats(allow_nan=False, allow_infinity=False), _JUNK,
+    st.sampled_from([0, 1, -1, 0.5, 1e308, -1e308, 2**31, 800, 16385, "", "uv_sphere",
+                     "directional", "mikktspace", "image", "https://127.0.0.1:1/a.png",
+                     "file:///etc/passwd", "../../../etc/passwd", [0, 0, 0], [1, 2]]),
+)
+json_values = st.recursive(
+    _JSON_LEAF,
+    lambda inner: st.one_of(st.lists(inner, max_size=4),
+                            st.dictionaries(_JUNK, inner, max_size=4)),
+    max_leaves=20,
+)
+
+
+def json_paths(doc, prefix=()):
+    """Every path (tuple of keys / indices) into a JSON document, the root included."""
+    yield prefix
+    if isinstance(doc, dict):
+        for k, v in doc.items():
+            yield from json_paths(v, (*prefix, k))
+    elif isinstance(doc, list):
+        for i, v in enumerate(doc):
+            yield from json_paths(v, (*prefix, i))
+
+
+@st.composite
+def json_mutation(draw, seed_doc):
+    """``seed_doc`` (deep-copied) with 1-3 values replaced, keys deleted or added."""
+    doc = json.loads(json.dumps(seed_doc))
+    for _ in range(draw(st.integers(1, 3))):
+        paths = list(json_paths(doc))
+        path = draw(st.sampled_from(paths))
+        op = draw(st.sampled_from(["replace", "replace", "delete", "add", "wrap"]))
+        if not path:
+            if op == "replace":
+                doc = draw(json_values)
+            continue
+        parent = doc
+        for part in path[:-1]:
+            parent = parent[part]
+        key = path[-1]
+        if op == "replace":
+            parent[key] = draw(json_values)
+        elif op == "delete":
+            del parent[key]
+        elif op == "wrap":
+            parent[key] = [parent[key]] if draw(st.booleans()) else {"value": parent[key]}
+        elif isinstance(parent[key], dict):
+            parent[key][draw(_JUNK)] = draw(json_values)
+        elif isinstance(parent[key], list):
+            parent[key].append(draw(json_values))
+    return doc
+
+
+# --- byte mutations ----------------------------------------------------------------------
+
+@st.composite
+def mutated(draw, seeds: list[bytes]) -> bytes:
+    """A seed file with 1-4 byte-level edits."""
+    data = bytearray(draw(st.sampled_from(seeds)))
+    for _ in range(draw(st.integers(1, 4))):
+        op = draw(st.sampled_from(["delete", "dup", "insert", "flip", "truncate", "digit",
+                                   "newline"]))
+        n = len(data)
+        i = draw(st.integers(0, max(0, n - 1)))
+        j = min(n, i + draw(st.integers(1, 64)))
+        if op == "delete":
+            del data[i:j]
+        elif op == "dup":
+            data[i:i] = data[i:j]
+        elif op == "insert":
+            data[i:i] = draw(st.binary(min_size=1, max_size=16))
+        elif op == "flip" and n:
+            data[i] ^= 1 << draw(st.integers(0, 7))
+        elif op == "truncate":
+            del data[i:]
+        elif op == "digit" and n:
+            data[i] = ord(draw(st.sampled_from("0123456789-.e/ \n#nanif")))
+        elif op == "newline":
+            data[i:i] = draw(st.sampled_from([b"\n", b"\r", b"\r\n", b"\\\n", b"\x00"]))
+    return bytes(data)
