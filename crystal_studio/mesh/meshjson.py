@@ -25,6 +25,7 @@ import numpy as np
 
 from ..atomic import atomic_write_text
 from ..errors import MeshError, SceneWarning
+from . import limits
 from .model import Mesh
 from .normals import vertex_normals
 
@@ -186,6 +187,8 @@ def parse_mesh_json(text: str, src: str = "<mesh json>", name: str = "mesh") -> 
     for key in ("positions", "triangles"):
         if key not in doc:
             raise MeshError(f"missing required key '{key}'", source=src)
+    if isinstance(doc["triangles"], list):
+        limits.check_triangles(len(doc["triangles"]), src)
     pos = _rows(doc, "positions", 3, src)
     n = len(pos)
     arrays = {"positions": pos}
@@ -236,9 +239,7 @@ def read_mesh_json(path: str | os.PathLike) -> Mesh:
     """
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as e:
-        raise MeshError(f"cannot read: {e.strerror or e}", source=p) from None
+        text = limits.read_limited(p, verb="read").decode("utf-8")
     except UnicodeDecodeError as e:
         raise MeshError(f"expected UTF-8 text ({e.reason} at byte {e.start})",
                         source=p) from None

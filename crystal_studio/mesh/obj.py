@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MeshError, SceneWarning
+from . import limits
 from .model import Mesh, MtlMaterial
 from .mtl import read_mtl
 from .normals import vertex_normals
@@ -632,6 +633,7 @@ def _build(d: _ObjData, src: str) -> Mesh:
     for g in d.groups:
         sizes[g.face_ids] = g.corners.shape[1]
     per_face = sizes - 2
+    limits.check_triangles(int(per_face.sum()), src)
     tri_start = np.cumsum(per_face) - per_face
     single = len(d.groups) == 1 and d.groups[0].corners.shape[1] == 3
     tri = None if single else np.empty((int(per_face.sum()), 3), dtype=np.int64)
@@ -730,6 +732,9 @@ def _parse_bytes(data: bytes, src: str = "<obj>", *, fast: bool = True) -> _ObjD
     """
     _check_text(data, src)
     data = _normalize_text(data)
+    # Every face is at least one triangle: refuse a huge file before parsing it.
+    faces = data.count(b"\nf ") + data.count(b"\nf\t") + data.startswith((b"f ", b"f\t"))
+    limits.check_triangles(faces, src, at_least=True)
     if fast:
         try:
             return _parse_fast(data, src)
@@ -762,8 +767,5 @@ def read_obj(path: str | os.PathLike, *, fast: bool = True) -> Mesh:
         message names the line) or contains no faces.
     """
     src = os.fspath(path)
-    try:
-        data = Path(src).read_bytes()
-    except OSError as exc:
-        raise MeshError(f"cannot open: {exc.strerror or exc}", source=src) from None
+    data = limits.read_limited(src, src)
     return _build(_parse_bytes(data, src, fast=fast), src)

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MeshError
+from . import limits
 from .model import Mesh
 from .normals import vertex_normals
 from .triangulate import triangulate
@@ -529,10 +530,7 @@ def read_ply(path: str | os.PathLike) -> Mesh:
     """
     path = Path(path)
     src = str(path)
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise MeshError(f"cannot open: {exc.strerror or exc}", source=src) from None
+    data = limits.read_limited(path, src)
     header = _parse_header(data, src)
     vertex, face, index = _mesh_layout(header, src)
     rows = face_rows = None
@@ -541,6 +539,8 @@ def read_ply(path: str | os.PathLike) -> Mesh:
     else:
         buffer, face_bytes = _binary_input(data, header, vertex, face, index, src)
     del data
+    # The data hold face.count faces (checked above): refuse before meshio decodes them.
+    limits.check_triangles(face.count, src, at_least=True)
     parsed, exc = _meshio_read(buffer, src)
     del buffer
     if parsed is None:
@@ -569,6 +569,7 @@ def read_ply(path: str | os.PathLike) -> Mesh:
 
     positions = np.stack([column(c) for c in "xyz"], axis=1)
     triangles = _faces(blocks, nv, positions, src, rows["face"] if rows else None)
+    limits.check_triangles(len(triangles), src)
     from_file = {"nx", "ny", "nz"} <= column_of.keys()
     normals = vertex_normals(positions, triangles)
     if from_file:

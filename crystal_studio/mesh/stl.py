@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MeshError
+from . import limits
 from .model import Mesh
 from .normals import vertex_normals
 from .topology import position_classes
@@ -99,11 +100,19 @@ def read_stl(path: str | os.PathLike) -> Mesh:
         the message names the file and what was wrong.
     """
     path = Path(path)
+    size = limits.check_file_size(path)
     try:
-        data = path.read_bytes()
+        with open(path, "rb") as fh:
+            head = fh.read(_HEADER)
     except OSError as exc:
         raise MeshError(f"cannot open: {exc.strerror or exc}", source=path) from None
+    if len(head) == _HEADER:
+        (count,) = struct.unpack("<I", head[80:84])
+        if size == _HEADER + _RECORD * count:  # binary: the header tells the size
+            limits.check_triangles(count, path)
+    data = limits.read_limited(path)
     corners = _corners(path, data)
+    limits.check_triangles(len(corners), path)
     flat = corners.reshape(-1, 3)
     ids, count = position_classes(flat)
     first = np.zeros(count, dtype=np.int64)

@@ -1,0 +1,59 @@
+"""How big a mesh file the readers accept, so a huge file is refused, not a machine brought down.
+
+Measured on the OBJ and mesh JSON readers (1 M triangles, 0.5 M vertices): the peak
+memory while reading is about 650 bytes per triangle, about 20 times the size of the
+text file. Binary STL and PLY take about a fifth of that. So:
+
+- files larger than :data:`MAX_FILE_BYTES` (default 512 MiB) are refused before they are
+  read (``CRYSTAL_STUDIO_MAX_MESH_BYTES``);
+- meshes with more than :data:`MAX_TRIANGLES` triangles (default 4 M, ≈ 2.6 GB peak while
+  reading; ``CRYSTAL_STUDIO_MAX_TRIANGLES``) are refused, as early as the format allows:
+  from the header (binary STL, PLY), from a count of face lines before parsing (OBJ), or
+  after the JSON is decoded and before any array is built (mesh JSON).
+
+Both limits are read at every call (module attributes, so tests and embedders can
+change them).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from ..errors import MeshError
+
+MAX_FILE_BYTES = int(os.environ.get("CRYSTAL_STUDIO_MAX_MESH_BYTES", 512 * 1024 * 1024))
+MAX_TRIANGLES = int(os.environ.get("CRYSTAL_STUDIO_MAX_TRIANGLES", 4_000_000))
+
+
+def check_file_size(path: str | os.PathLike, src=None, verb: str = "open") -> int:
+    """The size of ``path`` in bytes; a MeshError when it cannot be opened or is too big."""
+    try:
+        size = Path(path).stat().st_size
+    except OSError as exc:
+        raise MeshError(f"cannot {verb}: {exc.strerror or exc}", source=src or path) from None
+    if size > MAX_FILE_BYTES:
+        raise MeshError(
+            f"file is {size / 2**20:.0f} MiB; mesh files above {MAX_FILE_BYTES / 2**20:.0f} MiB "
+            "are refused (set CRYSTAL_STUDIO_MAX_MESH_BYTES to allow more)", source=src or path)
+    return size
+
+
+def read_limited(path: str | os.PathLike, src=None, verb: str = "open") -> bytes:
+    """The bytes of ``path`` after :func:`check_file_size`."""
+    check_file_size(path, src, verb)
+    try:
+        return Path(path).read_bytes()
+    except OSError as exc:
+        raise MeshError(f"cannot {verb}: {exc.strerror or exc}", source=src or path) from None
+    except MemoryError:
+        raise MeshError("not enough memory to read the file", source=src or path) from None
+
+
+def check_triangles(count: int, src=None, *, at_least: bool = False) -> None:
+    """A MeshError when ``count`` (or, with ``at_least``, a lower bound) is over the limit."""
+    if count > MAX_TRIANGLES:
+        n = f"at least {count}" if at_least else f"{count}"
+        raise MeshError(
+            f"{n} triangles; at most {MAX_TRIANGLES} are read (reading takes about 650 bytes "
+            "of memory a triangle; set CRYSTAL_STUDIO_MAX_TRIANGLES to allow more)", source=src)
