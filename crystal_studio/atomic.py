@@ -42,13 +42,13 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     fd, tmp_name = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
     os.close(fd)
     tmp = Path(tmp_name)
-    # mkstemp makes the file 0600; give it the old file's mode, or the umask's default.
     try:
-        mode = final.stat().st_mode & 0o777
-    except OSError:
-        mode = 0o666 & ~_UMASK
-    os.chmod(tmp, mode)
-    try:
+        # mkstemp makes the file 0600; give it the old file's mode, or the umask's default.
+        try:
+            mode = final.stat().st_mode & 0o777
+        except OSError:
+            mode = 0o666 & ~_UMASK
+        os.chmod(tmp, mode)
         yield tmp
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())

@@ -81,8 +81,17 @@ def save_mesh_json(path: str | os.PathLike, mesh: Mesh, frames=None) -> None:
     mesh : Mesh
     frames : TangentFrames, optional
         See :func:`mesh_json_text`.
+
+    Raises
+    ------
+    MeshError
+        The file cannot be written (the old file, if any, is left intact).
     """
-    atomic_write_text(path, mesh_json_text(mesh, frames))
+    text = mesh_json_text(mesh, frames)
+    try:
+        atomic_write_text(path, text)
+    except OSError as exc:
+        raise MeshError(f"cannot save: {exc.strerror or exc}", source=path) from None
 
 
 def _kind(x) -> str:

@@ -8,6 +8,7 @@ insert, flip, truncate, splice) to a seed file drawn from real ones.
 
 from __future__ import annotations
 
+import copy
 import json
 import os
 
@@ -35,21 +36,30 @@ def fuzz_settings(scale: float = 1.0, **kw):
 
 # --- numbers and tokens ---------------------------------------------------------------
 
-_NUMBER_TEXT = st.one_of(
+_HOSTILE_NUMBER = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True, width=64).map(repr),
     st.integers(-(10**12), 10**12).map(str),
     st.sampled_from(["nan", "inf", "-inf", "1e39", "-1e39", "1e-45", "0x10", "1_0", "1e",
                      ".", "-", "+1", "1.5.2", "١", "", "NaN", "Infinity", "3.4028235e38"]),
 )
+_PLAIN_NUMBER = st.one_of(
+    st.integers(-3, 3).map(str),
+    st.floats(-10, 10, allow_nan=False).map(lambda x: f"{x:.4g}"),
+)
+#: Mostly plain coordinates, one in eight hostile.
+_NUMBER_TEXT = st.integers(0, 7).flatmap(lambda k: _HOSTILE_NUMBER if k == 0 else _PLAIN_NUMBER)
 _JUNK = st.text(alphabet=st.characters(codec="utf-8", exclude_categories=["Cs"]),
                 max_size=8)
-_INDEX = st.one_of(st.integers(-6, 12), st.sampled_from([0, -1, 2**31, -(2**31), 10**20]))
+_INDEX = st.integers(0, 9).flatmap(
+    lambda k: st.sampled_from([0, 2**31, -(2**31), 10**20, 13, -7]) if k == 0
+    else st.integers(-3, -1) if k == 1 else st.integers(1, 5))
 
 
 @st.composite
 def _corner(draw) -> str:
     v = draw(_INDEX)
-    form = draw(st.sampled_from(["v", "v/t", "v//n", "v/t/n", "v/", "/t", "v/t/", "junk"]))
+    form = draw(st.sampled_from(["v"] * 6 + ["v/t"] * 3 + ["v//n"] * 2 + ["v/t/n"] * 3
+                                + ["v/", "/t", "v/t/", "junk"]))
     t, n = draw(_INDEX), draw(_INDEX)
     if form == "junk":
         return draw(_JUNK) or "x"
@@ -59,13 +69,14 @@ def _corner(draw) -> str:
 @st.composite
 def _obj_line(draw) -> str:
     kind = draw(st.sampled_from(
-        ["v", "v", "v", "vt", "vn", "f", "f", "f", "usemtl", "mtllib", "o", "g", "s", "#",
-         "", "junk", "vp", "l", "unknown"]))
+        ["v"] * 8 + ["vt"] * 3 + ["vn"] * 3 + ["f"] * 8 + ["usemtl", "mtllib", "o", "g", "s",
+                                                          "#", "", "junk", "vp", "l", "unknown"]))
     if kind in ("v", "vt", "vn", "vp"):
-        n = draw(st.integers(0, 5))
+        usual = {"v": 3, "vt": 2, "vn": 3, "vp": 2}[kind]
+        n = draw(st.sampled_from([usual] * 6 + [0, 1, 2, 4, 5]))
         return " ".join([kind, *draw(st.lists(_NUMBER_TEXT, min_size=n, max_size=n))])
     if kind in ("f", "l"):
-        n = draw(st.integers(0, 7))
+        n = draw(st.sampled_from([3] * 5 + [4] * 3 + [5, 6, 7, 0, 1, 2]))
         return " ".join([kind, *draw(st.lists(_corner(), min_size=n, max_size=n))])
     if kind in ("usemtl", "mtllib", "o", "g", "s", "unknown"):
         return " ".join([kind, *draw(st.lists(_JUNK, max_size=3))])
@@ -77,13 +88,34 @@ def _obj_line(draw) -> str:
 
 
 @st.composite
+def _good_obj_line(draw) -> str:
+    kind = draw(st.sampled_from(["v", "v", "vt", "vn", "f", "f", "f", "g", "#"]))
+    if kind == "v":
+        return "v " + " ".join(draw(st.lists(_PLAIN_NUMBER, min_size=3, max_size=3)))
+    if kind == "vt":
+        return "vt " + " ".join(draw(st.lists(_PLAIN_NUMBER, min_size=2, max_size=2)))
+    if kind == "vn":
+        return "vn " + " ".join(draw(st.lists(_PLAIN_NUMBER, min_size=3, max_size=3)))
+    if kind == "f":
+        form = draw(st.sampled_from(["{v}", "{v}/{v}", "{v}//{v}", "{v}/{v}/{v}"]))
+        n = draw(st.integers(3, 6))
+        idx = st.one_of(st.integers(1, 3), st.integers(-3, -1))
+        return "f " + " ".join(form.format(v=draw(idx)) for _ in range(n))
+    if kind == "g":
+        return "g part"
+    return "# comment"
+
+
+@st.composite
 def obj_text(draw) -> bytes:
-    """An OBJ file of mostly plausible statements with hostile values."""
-    # A little valid geometry first, so faces often have something to index.
-    head = ["v 0 0 0", "v 1 0 0", "v 0 1 0", "vt 0 0", "vn 0 0 1"] if draw(st.booleans()) else []
-    lines = head + draw(st.lists(_obj_line(), max_size=30))
-    eol = draw(st.sampled_from(["\n", "\r\n", "\r", "\\\n"]))
-    indent = draw(st.sampled_from(["", " ", "\t", "  "]))
+    """An OBJ file of mostly plausible statements, a few of them hostile."""
+    # Valid geometry first, so faces have something to index (1..3, -3..-1).
+    head = ["v 0 0 0", "v 1 0 0", "v 0 1 0", "vt 0 0", "vt 1 0", "vt 0 1", "vn 0 0 1",
+            "vn 0 1 0", "vn 1 0 0"] if draw(st.integers(0, 7)) else []
+    line = st.integers(0, 15).flatmap(lambda k: _obj_line() if k == 0 else _good_obj_line())
+    lines = head + draw(st.lists(line, min_size=1, max_size=30))
+    eol = draw(st.sampled_from(["\n"] * 5 + ["\r\n", "\r", "\\\n"]))
+    indent = draw(st.sampled_from([""] * 5 + [" ", "\t", "  "]))
     text = eol.join(indent + ln if i % 3 == 0 else ln for i, ln in enumerate(lines))
     return text.encode("utf-8")
 
@@ -138,6 +170,11 @@ def json_paths(doc, prefix=()):
             yield from json_paths(v, (*prefix, i))
 
 
+def _fresh(draw):
+    # Drawn values may be shared objects (sampled lists): never mutate them in place.
+    return copy.deepcopy(draw(json_values))
+
+
 @st.composite
 def json_mutation(draw, seed_doc):
     """``seed_doc`` (deep-copied) with 1-3 values replaced, keys deleted or added."""
@@ -148,22 +185,22 @@ def json_mutation(draw, seed_doc):
         op = draw(st.sampled_from(["replace", "replace", "delete", "add", "wrap"]))
         if not path:
             if op == "replace":
-                doc = draw(json_values)
+                doc = _fresh(draw)
             continue
         parent = doc
         for part in path[:-1]:
             parent = parent[part]
         key = path[-1]
         if op == "replace":
-            parent[key] = draw(json_values)
+            parent[key] = _fresh(draw)
         elif op == "delete":
             del parent[key]
         elif op == "wrap":
             parent[key] = [parent[key]] if draw(st.booleans()) else {"value": parent[key]}
         elif isinstance(parent[key], dict):
-            parent[key][draw(_JUNK)] = draw(json_values)
+            parent[key][draw(_JUNK)] = _fresh(draw)
         elif isinstance(parent[key], list):
-            parent[key].append(draw(json_values))
+            parent[key].append(_fresh(draw))
     return doc
 
 

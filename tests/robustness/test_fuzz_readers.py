@@ -1,0 +1,326 @@
+"""Fuzz every reader: any input loads or raises a CrystalStudioError, nothing else.
+
+Inputs are grammar-generated (see :mod:`.strategies`) or byte / JSON mutations of real
+files (the bundled presets, the OBJ test meshes, a mesh JSON written by our writer, a
+typical MTL, PLY and STL). Each run is deterministic (derandomized) and sized by
+``CRYSTAL_STUDIO_FUZZ_EXAMPLES`` (default 150 per fuzzer; ``=5000`` for a long run,
+``CRYSTAL_STUDIO_FUZZ_RANDOM=1`` for fresh random inputs). A hang would show as a test
+that never ends; each example is small, so each parse takes milliseconds.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import struct
+import warnings
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from crystal_studio.errors import CrystalStudioError, ImageError, MeshError, SceneError
+
+from .strategies import (
+    fuzz_settings,
+    json_mutation,
+    json_values,
+    mtl_text,
+    mutated,
+    obj_text,
+)
+
+ROOT = Path(__file__).resolve().parents[2]
+OBJ_SEEDS = [p.read_bytes() for p in sorted((ROOT / "tests/data/mikktspace").glob("*.obj"))
+             if p.stat().st_size < 30_000]
+PRESETS = {p.stem: json.loads(p.read_text()) for p in sorted((ROOT / "presets").glob("*.json"))}
+PRESET_BYTES = [p.read_bytes() for p in sorted((ROOT / "presets").glob("*.json"))]
+MTL_SEED = (b"# exported\nnewmtl gem\nKa 0.1 0.1 0.1\nKd 0.8 0.2 0.3\nKs 1 1 1\nNs 96\n"
+            b"map_Kd -o 0.5 0.5 -s 2 2 diffuse.png\nmap_Bump -bm 0.7 normal map.png\n"
+            b"norm nm.tga\nmap_Ks spec.png\nnewmtl second one\nKd 0.5\nd 0.5\nillum 2\n")
+
+#: What each fuzzer saw, for the report: inputs run, loaded, rejected with our error.
+COUNTS: Counter = Counter()
+
+
+def _outcome(kind: str, fn) -> object:
+    """Run ``fn``; a CrystalStudioError is fine, anything else fails the test."""
+    COUNTS[f"{kind}:run"] += 1
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # SceneWarnings (unknown keys ...) are expected
+        try:
+            result = fn()
+        except CrystalStudioError as exc:
+            COUNTS[f"{kind}:rejected"] += 1
+            assert "\n" not in str(exc)  # one line, as the CLI prints it
+            return exc
+    COUNTS[f"{kind}:loaded"] += 1
+    return result
+
+
+def _check_mesh(mesh) -> None:
+    assert np.isfinite(mesh.positions).all()
+    assert np.isfinite(mesh.normals).all()
+    if mesh.uvs is not None:
+        assert np.isfinite(mesh.uvs).all()
+    if mesh.triangle_count:
+        assert 0 <= mesh.triangles.min() and mesh.triangles.max() < mesh.vertex_count
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory):
+    return tmp_path_factory.mktemp("fuzz")
+
+
+def _write(folder: Path, name: str, data: bytes) -> Path:
+    p = folder / name
+    p.write_bytes(data)
+    return p
+
+
+# --- OBJ -------------------------------------------------------------------------------
+
+
+@fuzz_settings(2.0)
+@given(st.one_of(obj_text(), mutated(OBJ_SEEDS)))
+def test_obj_reader(folder, data):
+    from crystal_studio.mesh.obj import read_obj
+
+    path = _write(folder, "fuzz.obj", data)
+    mesh = _outcome("obj", lambda: read_obj(path))
+    if not isinstance(mesh, CrystalStudioError):
+        _check_mesh(mesh)
+    else:
+        assert isinstance(mesh, MeshError)
+
+
+@fuzz_settings(1.0)
+@given(obj_text())
+def test_obj_fast_and_slow_parsers_agree(folder, data):
+    """The vectorised parser and the per-line one accept the same files, with one mesh."""
+    from crystal_studio.mesh.obj import read_obj
+
+    path = _write(folder, "agree.obj", data)
+    fast = _outcome("obj-fast-vs-slow", lambda: read_obj(path, fast=True))
+    slow = _outcome("obj-fast-vs-slow", lambda: read_obj(path, fast=False))
+    assert isinstance(fast, CrystalStudioError) == isinstance(slow, CrystalStudioError)
+    if not isinstance(fast, CrystalStudioError):
+        assert fast.content_hash == slow.content_hash
+
+
+# --- MTL -------------------------------------------------------------------------------
+
+
+@fuzz_settings(1.0)
+@given(st.one_of(mtl_text(), mutated([MTL_SEED])))
+def test_mtl_reader(folder, data):
+    from crystal_studio.mesh.mtl import read_mtl
+
+    path = _write(folder, "fuzz.mtl", data)
+    mats = _outcome("mtl", lambda: read_mtl(path))
+    if not isinstance(mats, CrystalStudioError):
+        for m in mats:
+            assert m.name
+
+
+@fuzz_settings(0.5)
+@given(mtl_text(), obj_text())
+def test_obj_with_fuzzed_mtllib(folder, mtl, obj):
+    from crystal_studio.mesh.obj import read_obj
+
+    sub = folder / "withmtl"
+    sub.mkdir(exist_ok=True)
+    _write(sub, "lib.mtl", mtl)
+    path = _write(sub, "m.obj", b"mtllib lib.mtl\nusemtl gem\n" + obj)
+    _outcome("obj+mtl", lambda: read_obj(path))
+
+
+# --- mesh JSON -------------------------------------------------------------------------
+
+
+def _mesh_json_seed() -> tuple[bytes, dict]:
+    from crystal_studio.mesh import make_primitive
+    from crystal_studio.mesh.meshjson import mesh_json_text
+    from crystal_studio.mesh.tangents import tangent_frames
+
+    mesh = make_primitive({"primitive": "icosphere", "subdivisions": 1})
+    text = mesh_json_text(mesh, tangent_frames(mesh, "seed"))
+    return text.encode(), json.loads(text)
+
+
+MJ_BYTES, MJ_DOC = _mesh_json_seed()
+
+
+@fuzz_settings(1.5)
+@given(st.one_of(
+    mutated([MJ_BYTES]),
+    json_mutation(MJ_DOC).map(lambda d: json.dumps(d).encode()),
+    json_values.map(lambda d: json.dumps(d).encode()),
+    st.binary(max_size=64),
+))
+def test_mesh_json_reader(folder, data):
+    from crystal_studio.mesh.meshjson import read_mesh_json
+
+    path = _write(folder, "fuzz.json", data)
+    mesh = _outcome("mesh-json", lambda: read_mesh_json(path))
+    if not isinstance(mesh, CrystalStudioError):
+        _check_mesh(mesh)
+
+
+# --- PLY and STL (the other mesh readers) ----------------------------------------------
+
+
+def _ply_seeds() -> list[bytes]:
+    head = (b"ply\nformat %s 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+            b"property float z\nproperty float s\nproperty float t\nelement face 1\n"
+            b"property list uchar int vertex_indices\nend_header\n")
+    ascii_ = head % b"ascii" + b"0 0 0 0 0\n1 0 0 1 0\n0 1 0 0 1\n3 0 1 2\n"
+    binary = head % b"binary_little_endian" + struct.pack(
+        "<15f", 0, 0, 0, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1) + struct.pack("<B3i", 3, 0, 1, 2)
+    return [ascii_, binary]
+
+
+def _stl_seeds() -> list[bytes]:
+    tri = struct.pack("<12fH", 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0)
+    binary = b"\0" * 80 + struct.pack("<I", 2) + tri * 2
+    ascii_ = (b"solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
+              b"vertex 0 1 0\nendloop\nendfacet\nendsolid t\n")
+    return [binary, ascii_]
+
+
+@fuzz_settings(0.7)
+@given(st.one_of(st.sampled_from(_ply_seeds()), mutated(_ply_seeds())))
+def test_ply_reader(folder, data):
+    from crystal_studio.mesh.ply import read_ply
+
+    path = _write(folder, "fuzz.ply", data)
+    mesh = _outcome("ply", lambda: read_ply(path))
+    if not isinstance(mesh, CrystalStudioError):
+        _check_mesh(mesh)
+
+
+@fuzz_settings(0.7)
+@given(st.one_of(st.sampled_from(_stl_seeds()), mutated(_stl_seeds())))
+def test_stl_reader(folder, data):
+    from crystal_studio.mesh.stl import read_stl
+
+    path = _write(folder, "fuzz.stl", data)
+    mesh = _outcome("stl", lambda: read_stl(path))
+    if not isinstance(mesh, CrystalStudioError):
+        _check_mesh(mesh)
+
+
+# --- scenes ----------------------------------------------------------------------------
+
+
+@fuzz_settings(2.0)
+@given(st.one_of(st.sampled_from(sorted(PRESETS)).flatmap(
+    lambda name: json_mutation(PRESETS[name])), json_values))
+def test_scene_reader_on_mutated_presets(data):
+    """A mutated preset loads (and then round-trips unchanged) or is one SceneError."""
+    from crystal_studio.scene import load_scene
+
+    scene = _outcome("scene", lambda: load_scene(data))
+    if isinstance(scene, CrystalStudioError):
+        assert isinstance(scene, SceneError)
+        return
+    again = load_scene(scene.model_dump(mode="json"))
+    assert again == scene
+
+
+@fuzz_settings(1.0)
+@given(mutated(PRESET_BYTES))
+def test_scene_reader_on_mutated_files(folder, data):
+    from crystal_studio.scene import load_scene
+
+    path = _write(folder, "fuzz-scene.json", data)
+    _outcome("scene-file", lambda: load_scene(path))
+
+
+@fuzz_settings(0.3)
+@given(st.sampled_from(sorted(PRESETS)).flatmap(lambda name: json_mutation(PRESETS[name])))
+def test_mutated_presets_compile_or_raise_our_error(data):
+    """Past validation, compiling (meshes, maps, environment) also raises only our errors."""
+    from crystal_studio.compile import compile_scene
+    from crystal_studio.scene import load_scene
+
+    scene = _outcome("scene-compile", lambda: load_scene(data, base_dir=ROOT / "presets"))
+    if not isinstance(scene, CrystalStudioError):
+        _outcome("scene-compile", lambda: compile_scene(scene))
+
+
+# --- images ----------------------------------------------------------------------------
+
+
+def _image_seeds() -> list[tuple[str, bytes]]:
+    from PIL import Image
+
+    rng = np.random.default_rng(0)
+    rgb = Image.fromarray(rng.integers(0, 255, (8, 8, 3), dtype=np.uint8))
+
+    def enc(im, fmt, **kw):
+        b = io.BytesIO()
+        im.save(b, format=fmt, **kw)
+        return b.getvalue()
+
+    seeds = [
+        ("png", enc(rgb, "PNG")), ("png", enc(rgb.convert("P"), "PNG")),
+        ("png", enc(rgb.convert("L"), "PNG")), ("png", enc(rgb.convert("RGBA"), "PNG")),
+        ("png", enc(rgb.convert("LA"), "PNG")), ("png", enc(rgb.convert("1"), "PNG")),
+        ("png", enc(Image.fromarray(rng.integers(0, 65535, (8, 8), dtype=np.uint16)), "PNG")),
+        ("tga", enc(rgb, "TGA")), ("tga", enc(rgb, "TGA", compression="tga_rle")),
+        ("jpg", enc(rgb, "JPEG")), ("jpg", enc(rgb.convert("CMYK"), "JPEG")),
+        ("tif", enc(rgb, "TIFF")),
+        ("tif", enc(Image.fromarray(rng.random((8, 8), dtype=np.float32)), "TIFF")),
+        ("bmp", enc(rgb, "BMP")), ("gif", enc(rgb.convert("P"), "GIF")),
+    ]
+    buf = io.BytesIO()
+    a = rng.random((4, 8, 3)).astype(np.float32)
+    buf.write(b"PF\n8 4\n-1.0\n" + a[::-1].tobytes())
+    seeds.append(("pfm", buf.getvalue()))
+    return seeds
+
+
+IMAGE_SEEDS = _image_seeds()
+
+
+@fuzz_settings(1.5)
+@given(st.sampled_from(range(len(IMAGE_SEEDS))).flatmap(
+    lambda i: st.tuples(st.just(IMAGE_SEEDS[i][0]),
+                        st.one_of(st.just(IMAGE_SEEDS[i][1]),
+                                  mutated([IMAGE_SEEDS[i][1]])))))
+def test_image_readers(folder, case):
+    from crystal_studio.images import load_image, load_texture
+    from crystal_studio.textures.environment import load_environment
+
+    suffix, data = case
+    COUNTS["image:files"] += 1
+    path = _write(folder, f"fuzz{COUNTS['image:files']}.{suffix}", data)
+    try:
+        for fn in (lambda: load_image(path, "srgb"), lambda: load_image(path, "linear"),
+                   lambda: load_image(path, "normal"), lambda: load_texture(path, "srgb"),
+                   lambda: load_environment(path)):
+            out = _outcome("image", fn)
+            if isinstance(out, CrystalStudioError):
+                assert isinstance(out, ImageError)
+                continue
+            arr = getattr(out, "texels", out)
+            if arr.dtype != np.uint8:
+                assert np.isfinite(arr).all()
+    finally:
+        path.unlink()
+
+
+def test_report_counts(capsys):
+    """Print what the fuzzers ran (run last in this module; see the module docstring)."""
+    with capsys.disabled():
+        if COUNTS:
+            kinds = sorted({k.split(":")[0] for k in COUNTS})
+            rows = [f"{k}: {COUNTS[k + ':run']} run, {COUNTS[k + ':loaded']} loaded, "
+                    f"{COUNTS[k + ':rejected']} rejected" for k in kinds if k != "image"]
+            rows.append(f"image: {COUNTS['image:files']} files, {COUNTS['image:run']} loads, "
+                        f"{COUNTS['image:loaded']} loaded, {COUNTS['image:rejected']} rejected")
+            print("\nfuzz counts: " + "; ".join(rows))
