@@ -9,10 +9,19 @@ validates plain attribute assignment, so the studio can edit a scene with
 from __future__ import annotations
 
 import math
+from contextvars import ContextVar
 from typing import Annotated, Any
 
 from annotated_types import Ge, Gt
-from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, Strict
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    Strict,
+    model_validator,
+)
 from pydantic import ValidationError as _ValidationError
 from pydantic.types import AllowInfNan
 from pydantic_core import PydanticCustomError
@@ -45,6 +54,17 @@ class SceneModel(BaseModel):
         allow_inf_nan=False,
     )
 
+    @model_validator(mode="wrap")
+    @classmethod
+    def _track_nesting(cls, data: Any, handler: Any) -> Any:
+        # Counts the scene models being validated, so a model built inside another's
+        # validation can let pydantic's error through (pydantic adds the JSON path).
+        token = _DEPTH.set(_DEPTH.get() + 1)
+        try:
+            return handler(data)
+        finally:
+            _DEPTH.reset(token)
+
     def __setattr__(self, name: str, value: Any) -> None:
         # pydantic applies the value before running model-level checks and does
         # not undo it when they fail, so keep what to restore.
@@ -59,6 +79,14 @@ class SceneModel(BaseModel):
             from .errors_format import scene_error_from_validation
 
             raise scene_error_from_validation(exc) from None
+
+
+_DEPTH: ContextVar[int] = ContextVar("scene_model_validation_depth", default=0)
+
+
+def validating_nested() -> bool:
+    """True while a scene model is being validated (a nested model is being built)."""
+    return _DEPTH.get() > 0
 
 
 def fld(

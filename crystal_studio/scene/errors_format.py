@@ -177,7 +177,66 @@ def describe_error(error: dict, data: Any = None) -> tuple[str, str]:
         found = ctx.get("found", found)
 
     message = f"{expected}, found {short_repr(found)}" if show_found else expected
+    if kind in _BOUND_KINDS:
+        span = _range_text(error.get("loc", ()))
+        if span:
+            message += f" (allowed range {span})"
     return format_path(loc), message
+
+
+_BOUND_KINDS = frozenset({"greater_than_equal", "greater_than", "less_than_equal", "less_than"})
+
+
+def _models_in(tp: Any) -> list:
+    """The scene model classes inside an annotation (through Annotated, unions, lists)."""
+    import typing
+
+    from pydantic import BaseModel
+
+    if isinstance(tp, type) and issubclass(tp, BaseModel):
+        return [tp]
+    out = []
+    for arg in typing.get_args(tp):
+        out.extend(_models_in(arg))
+    return out
+
+
+def _range_text(loc: Sequence[str | int]) -> str | None:
+    """``"1…179"`` (or ``"> 0 … 1"``) for the field at a raw pydantic location, if bounded."""
+    import annotated_types as at
+
+    from .model import Scene
+
+    candidates: list = [Scene]
+    field = None
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        owner = next((m for m in candidates if part in m.model_fields), None)
+        if owner is None:
+            if part in _TAGS:
+                continue  # a union member's tag: the next key is looked up in every member
+            return None
+        field = owner.model_fields[part]
+        candidates = _models_in(field.annotation)
+    if field is None or not isinstance(loc[-1], str):
+        return None  # a list or vector item: its bounds are the item type's
+    lo = hi = None
+    lo_open = hi_open = False
+    for meta in field.metadata:
+        if isinstance(meta, at.Ge):
+            lo = meta.ge
+        elif isinstance(meta, at.Gt):
+            lo, lo_open = meta.gt, True
+        elif isinstance(meta, at.Le):
+            hi = meta.le
+        elif isinstance(meta, at.Lt):
+            hi, hi_open = meta.lt, True
+    if lo is None or hi is None:
+        return None
+    left = f"> {_num(lo)} " if lo_open else f"{_num(lo)}"
+    right = f" < {_num(hi)}" if hi_open else f"{_num(hi)}"
+    return f"{left}…{right}"
 
 
 def scene_error_from_errors(

@@ -23,7 +23,7 @@ from pydantic import ValidationError
 from renderer.voronoi import bake_voronoi_normals, decode_normals, encode_normals
 
 from ..cache import LRUCache
-from ..scene.base import Integer, Number, SceneModel, fld
+from ..scene.base import Integer, Number, SceneModel, fld, validating_nested
 from .export import save_normal_map
 
 __all__ = [
@@ -87,6 +87,8 @@ class VoronoiMap(SceneModel):
         try:
             super().__init__(**data)
         except ValidationError as exc:
+            if validating_nested():  # inside a scene's validation: pydantic adds the path
+                raise
             # Imported here: the scene model imports this module (generated normal maps).
             from ..scene.errors_format import scene_error_from_validation
 
