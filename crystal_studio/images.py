@@ -136,12 +136,13 @@ def _read(p: Path, colorspace: str, keep_bytes: bool = False):
                 arr = _decode(im, colorspace, keep_bytes)
     except ImageError:
         raise
-    except (
-        UnidentifiedImageError,
-        Image.DecompressionBombError,
-        Image.DecompressionBombWarning,
-    ) as e:
+    except (Image.DecompressionBombError, Image.DecompressionBombWarning) as e:
+        raise ImageError(f"image too large (decompression-bomb guard): {e}; expected at most "
+                         f"{MAX_PIXELS} pixels", source=p) from None
+    except UnidentifiedImageError as e:
         raise ImageError(f"not a readable image ({e.__class__.__name__})", source=p) from None
+    except MemoryError:
+        raise ImageError("not enough memory to decode the image", source=p) from None
     except (OSError, ValueError, SyntaxError, EOFError) as e:
         raise ImageError(f"cannot decode image: {e}", source=p) from None
     texture = arr if isinstance(arr, Texture8) else None

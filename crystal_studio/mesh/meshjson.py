@@ -110,7 +110,7 @@ def _rows(doc: dict, key: str, width: int, src: str, integer: bool = False) -> n
         raise MeshError(f"expected a list of [{width} {what}] rows, found {_kind(value)}",
                         source=src, location=key)
     try:
-        arr = np.array(value) if value else np.zeros((0, width))
+        arr = np.array(value) if value else np.zeros((0, width), np.int64 if integer else float)
     except (ValueError, TypeError):  # ragged
         arr = None
     kinds = "iu" if integer else "iuf"
@@ -216,6 +216,9 @@ def parse_mesh_json(text: str, src: str = "<mesh json>", name: str = "mesh") -> 
             raise MeshError(f"expected {n} entries like positions, found {len(arr)}",
                             source=src, location=key)
     tri = _rows(doc, "triangles", 3, src, integer=True)
+    if len(tri) == 0:
+        raise MeshError("contains no triangles; expected at least one [i, j, k] row",
+                        source=src, location="triangles")
     bad = (tri < 0) | (tri >= n)
     if bad.any():
         i, j = (int(x) for x in np.argwhere(bad)[0])

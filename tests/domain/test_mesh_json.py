@@ -114,7 +114,7 @@ def test_failed_save_leaves_the_old_file(tmp_path, monkeypatch):
         raise OSError("disk full")
 
     monkeypatch.setattr(os, "replace", boom)
-    with pytest.raises(OSError):
+    with pytest.raises(MeshError, match="cannot save: disk full"):
         save_mesh_json(path, mesh)
     assert path.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["m.json"]
 
