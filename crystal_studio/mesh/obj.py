@@ -39,6 +39,7 @@ _IGNORED = frozenset(
 )
 
 _K_SKIP, _K_V, _K_VT, _K_VN, _K_F, _K_SPECIAL = range(6)
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
 _WS = np.zeros(256, dtype=bool)
 _WS[[9, 10, 32]] = True
 _FACE_TO_SPACES = bytes.maketrans(b"/f", b"  ")
@@ -133,6 +134,9 @@ def _coords(tokens: list[str], need: int, take: int, src: str, lineno: int) -> l
         if not math.isfinite(x):
             raise MeshError(f"'{tokens[0]}': non-finite coordinate '{tok}'; expected a finite "
                             "number", source=src, location=lineno)
+        if abs(x) > _FLOAT32_MAX:
+            raise MeshError(f"'{tokens[0]}': coordinate '{tok}' is beyond float32 range; "
+                            "expected a number below about 3.4e38", source=src, location=lineno)
         out.append(x)
     return out
 
@@ -291,8 +295,8 @@ def _floats(text: bytes, nrows: int, ncols: int) -> np.ndarray:
                          ndmin=2, comments="#")
     except ValueError:
         raise _Fallback from None
-    if arr.shape != (nrows, ncols) or not np.isfinite(arr).all():
-        raise _Fallback
+    if arr.shape != (nrows, ncols) or not (np.abs(arr) <= _FLOAT32_MAX).all():
+        raise _Fallback  # NaN, inf or beyond float32: the slow path names the line
     return arr
 
 
