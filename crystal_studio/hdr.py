@@ -59,6 +59,9 @@ def save_exr(path: str | os.PathLike, rgb: np.ndarray) -> Path:
             OpenEXR.File(header, {"RGB": a}).write(str(tmp))
     except OSError as exc:
         raise ImageError(f"cannot write: {exc.strerror or exc}", source=p) from exc
+    except RuntimeError as exc:  # OpenEXR's own write errors (a full disk ...)
+        detail = str(exc).rsplit(". ", 1)[-1].rstrip(".") or str(exc)
+        raise ImageError(f"cannot write: {detail}", source=p) from None
     return p
 
 

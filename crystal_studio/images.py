@@ -6,6 +6,7 @@ data images (specular, normal maps) are kept as stored values in [0, 1].
 
 from __future__ import annotations
 
+import io
 import os
 import warnings
 from pathlib import Path
@@ -201,7 +202,14 @@ def write_rgb8(path: str | os.PathLike, rgb8: np.ndarray, formats: dict, what: s
             source=p,
         )
     im = Image.fromarray(np.ascontiguousarray(rgb8, np.uint8), "RGB")
-    return _write(p, lambda tmp: im.save(tmp, format=fmt))
+    # Encode in memory, then write the bytes ourselves: Pillow's TIFF writer ignores a
+    # failed write (a full disk left a truncated file that replaced the old one).
+    def write(tmp: Path) -> None:
+        buf = io.BytesIO()
+        im.save(buf, format=fmt)
+        tmp.write_bytes(buf.getbuffer())
+
+    return _write(p, write)
 
 
 def save_array(path: str | os.PathLike, array: np.ndarray) -> Path:
