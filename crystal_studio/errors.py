@@ -43,6 +43,11 @@ class CrystalStudioError(Exception):
         return " ".join(text.split("\n"))
 
 
+def os_reason(exc: BaseException) -> str:
+    """The short reason of an OS error ("No such file or directory"), else its text."""
+    return getattr(exc, "strerror", None) or str(exc)
+
+
 class SceneError(CrystalStudioError):
     """A scene or preset JSON that does not validate."""
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import atomic_path
-from .errors import ImageError
+from .errors import ImageError, os_reason
 
 #: HDR output formats by suffix.
 HDR_FORMATS = {".exr": "OpenEXR", ".pfm": "PFM"}
@@ -39,8 +39,8 @@ def save_pfm(path: str | os.PathLike, rgb: np.ndarray) -> Path:
             with open(tmp, "wb") as f:
                 f.write(header)
                 f.write(a[::-1].tobytes())
-    except OSError as exc:
-        raise ImageError(f"cannot write: {exc.strerror or exc}", source=p) from exc
+    except (OSError, ValueError) as exc:
+        raise ImageError(f"cannot write: {os_reason(exc)}", source=p) from exc
     return p
 
 
@@ -57,8 +57,8 @@ def save_exr(path: str | os.PathLike, rgb: np.ndarray) -> Path:
     try:
         with atomic_path(p) as tmp:
             OpenEXR.File(header, {"RGB": a}).write(str(tmp))
-    except OSError as exc:
-        raise ImageError(f"cannot write: {exc.strerror or exc}", source=p) from exc
+    except (OSError, ValueError) as exc:
+        raise ImageError(f"cannot write: {os_reason(exc)}", source=p) from exc
     except RuntimeError as exc:  # OpenEXR's own write errors (a full disk ...)
         detail = str(exc).rsplit(". ", 1)[-1].rstrip(".") or str(exc)
         raise ImageError(f"cannot write: {detail}", source=p) from None
@@ -94,8 +94,8 @@ def load_pfm(path: str | os.PathLike) -> np.ndarray:
     p = Path(path)
     try:
         data = p.read_bytes()
-    except OSError as exc:
-        raise ImageError(f"cannot open: {exc.strerror or exc}", source=p) from None
+    except (OSError, ValueError) as exc:
+        raise ImageError(f"cannot open: {os_reason(exc)}", source=p) from None
     m = _PFM_HEADER.match(data)
     if m is None:
         raise ImageError("not a PFM file: expected 'PF' or 'Pf', width, height and scale "

@@ -19,7 +19,7 @@ from renderer.inputs import Texture8
 
 from .atomic import atomic_path
 from .cache import LRUCache
-from .errors import ImageError
+from .errors import ImageError, os_reason
 
 #: Refuse images with more pixels than this (decompression-bomb guard).
 MAX_PIXELS = 64 * 1024 * 1024
@@ -97,8 +97,8 @@ def load_image(path: str | os.PathLike, colorspace: str = "srgb") -> np.ndarray:
     p = Path(path)
     try:
         st = p.stat()
-    except OSError as e:
-        raise ImageError(f"cannot open: {e.strerror or e}", source=p) from None
+    except (OSError, ValueError) as e:
+        raise ImageError(f"cannot open: {os_reason(e)}", source=p) from None
     key = (str(p.resolve()), st.st_mtime_ns, st.st_size, colorspace)
     return _cache.get(key, lambda: _read(p, colorspace))
 
@@ -117,8 +117,8 @@ def load_texture(path: str | os.PathLike, colorspace: str = "srgb"):
     p = Path(path)
     try:
         st = p.stat()
-    except OSError as e:
-        raise ImageError(f"cannot open: {e.strerror or e}", source=p) from None
+    except (OSError, ValueError) as e:
+        raise ImageError(f"cannot open: {os_reason(e)}", source=p) from None
     key = (str(p.resolve()), st.st_mtime_ns, st.st_size, colorspace, "texture")
     return _cache.get(key, lambda: _read(p, colorspace, keep_bytes=True))
 
@@ -226,6 +226,6 @@ def _write(p: Path, write) -> Path:
     try:
         with atomic_path(p) as tmp:
             write(tmp)
-    except OSError as e:
-        raise ImageError(f"cannot write: {e.strerror or e}", source=p) from None
+    except (OSError, ValueError) as e:
+        raise ImageError(f"cannot write: {os_reason(e)}", source=p) from None
     return p

@@ -13,7 +13,7 @@ from pathlib import Path
 from urllib.parse import urlsplit
 
 from ..cache import LRUCache
-from ..errors import MeshError, ResourceError
+from ..errors import MeshError, ResourceError, os_reason
 from ..resources import ResourceRef, as_ref, resolve
 from .meshjson import read_mesh_json
 from .model import Mesh, MtlMaterial
@@ -139,7 +139,7 @@ def load_mesh(spec, base_dir: str | os.PathLike | None = None) -> Mesh:
                         f"{' or '.join(SUPPORTED_SUFFIXES)}", source=resolved)
     try:
         st = resolved.stat()
-    except OSError as exc:
-        raise MeshError(f"cannot open: {exc.strerror or exc}", source=resolved) from None
+    except (OSError, ValueError) as exc:
+        raise MeshError(f"cannot open: {os_reason(exc)}", source=resolved) from None
     key = ("file", str(resolved), st.st_mtime_ns, st.st_size)
     return _cache.get(key, lambda: _READERS[suffix](resolved))

@@ -20,7 +20,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from ..errors import MeshError
+from ..errors import MeshError, os_reason
 
 MAX_FILE_BYTES = int(os.environ.get("CRYSTAL_STUDIO_MAX_MESH_BYTES", 512 * 1024 * 1024))
 MAX_TRIANGLES = int(os.environ.get("CRYSTAL_STUDIO_MAX_TRIANGLES", 4_000_000))
@@ -30,8 +30,8 @@ def check_file_size(path: str | os.PathLike, src=None, verb: str = "open") -> in
     """The size of ``path`` in bytes; a MeshError when it cannot be opened or is too big."""
     try:
         size = Path(path).stat().st_size
-    except OSError as exc:
-        raise MeshError(f"cannot {verb}: {exc.strerror or exc}", source=src or path) from None
+    except (OSError, ValueError) as exc:
+        raise MeshError(f"cannot {verb}: {os_reason(exc)}", source=src or path) from None
     if size > MAX_FILE_BYTES:
         raise MeshError(
             f"file is {size / 2**20:.0f} MiB; mesh files above {MAX_FILE_BYTES / 2**20:.0f} MiB "
@@ -44,8 +44,8 @@ def read_limited(path: str | os.PathLike, src=None, verb: str = "open") -> bytes
     check_file_size(path, src, verb)
     try:
         return Path(path).read_bytes()
-    except OSError as exc:
-        raise MeshError(f"cannot {verb}: {exc.strerror or exc}", source=src or path) from None
+    except (OSError, ValueError) as exc:
+        raise MeshError(f"cannot {verb}: {os_reason(exc)}", source=src or path) from None
     except MemoryError:
         raise MeshError("not enough memory to read the file", source=src or path) from None
 

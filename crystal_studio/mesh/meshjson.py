@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from ..atomic import atomic_write_text
-from ..errors import MeshError, SceneWarning
+from ..errors import MeshError, SceneWarning, os_reason
 from . import limits
 from .model import Mesh
 from .normals import vertex_normals
@@ -90,8 +90,8 @@ def save_mesh_json(path: str | os.PathLike, mesh: Mesh, frames=None) -> None:
     text = mesh_json_text(mesh, frames)
     try:
         atomic_write_text(path, text)
-    except OSError as exc:
-        raise MeshError(f"cannot save: {exc.strerror or exc}", source=path) from None
+    except (OSError, ValueError) as exc:
+        raise MeshError(f"cannot save: {os_reason(exc)}", source=path) from None
 
 
 def _kind(x) -> str:

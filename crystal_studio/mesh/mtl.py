@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from ..errors import MeshError
+from ..errors import MeshError, os_reason
 from .model import MtlMaterial
 
 # Texture-map options and how many numeric / word arguments follow them.
@@ -133,8 +133,8 @@ def read_mtl(path: str | os.PathLike) -> list[MtlMaterial]:
     src = os.fspath(path)
     try:
         data = Path(path).read_bytes()
-    except OSError as exc:
-        raise MeshError(f"cannot open: {exc.strerror or exc}", source=src) from None
+    except (OSError, ValueError) as exc:
+        raise MeshError(f"cannot open: {os_reason(exc)}", source=src) from None
     if b"\x00" in data:
         line = data.count(b"\n", 0, data.index(b"\x00")) + 1
         raise MeshError("binary data (NUL byte); expected a text MTL file", source=src,

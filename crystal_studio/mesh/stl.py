@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import MeshError
+from ..errors import MeshError, os_reason
 from . import limits
 from .model import Mesh
 from .normals import vertex_normals
@@ -104,8 +104,8 @@ def read_stl(path: str | os.PathLike) -> Mesh:
     try:
         with open(path, "rb") as fh:
             head = fh.read(_HEADER)
-    except OSError as exc:
-        raise MeshError(f"cannot open: {exc.strerror or exc}", source=path) from None
+    except (OSError, ValueError) as exc:
+        raise MeshError(f"cannot open: {os_reason(exc)}", source=path) from None
     if len(head) == _HEADER:
         (count,) = struct.unpack("<I", head[80:84])
         if size == _HEADER + _RECORD * count:  # binary: the header tells the size

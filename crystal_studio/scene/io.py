@@ -17,7 +17,7 @@ from typing import Any, Literal
 from pydantic import ValidationError
 
 from ..atomic import atomic_write_text
-from ..errors import SceneError, SceneWarning
+from ..errors import SceneError, SceneWarning, os_reason
 from .errors_format import data_path, format_path, json_type_name, scene_error_from_errors
 from .migrate import migrate
 from .model import Scene
@@ -92,8 +92,8 @@ def _read_json(path: Path) -> Any:
         raise SceneError("cannot open: it is a folder, not a file", source=path) from None
     except UnicodeDecodeError as exc:
         raise SceneError(f"cannot open: not UTF-8 text (byte {exc.start})", source=path) from None
-    except OSError as exc:
-        raise SceneError(f"cannot open: {exc.strerror or exc}", source=path) from None
+    except (OSError, ValueError) as exc:
+        raise SceneError(f"cannot open: {os_reason(exc)}", source=path) from None
     try:
         return json.loads(text)
     except json.JSONDecodeError as exc:
@@ -180,8 +180,8 @@ def save_scene(scene: Scene, path: str | os.PathLike) -> Path:
     target = Path(path)
     try:
         atomic_write_text(target, text)
-    except OSError as exc:
-        raise SceneError(f"cannot save: {exc.strerror or exc}", source=target) from exc
+    except (OSError, ValueError) as exc:
+        raise SceneError(f"cannot save: {os_reason(exc)}", source=target) from exc
     return target
 
 

@@ -419,3 +419,43 @@ def test_scene_file_that_is_binary_or_a_folder(tmp_path):
     (tmp_path / "d.json").mkdir()
     with pytest.raises(SceneError, match="folder"):
         load_scene(tmp_path / "d.json")
+
+
+# --- odd paths (the scene fuzzer found a NUL byte escaping as ValueError) -------------
+
+
+@pytest.mark.parametrize("name", ["a\x00b", "x" * 5000, "folder"])
+def test_odd_paths_are_our_errors(tmp_path, name):
+    import crystal_studio as cs
+    from crystal_studio.compile import compile_scene
+    from crystal_studio.errors import CrystalStudioError
+    from crystal_studio.hdr import save_hdr
+    from crystal_studio.images import load_image, load_texture, save_image
+    from crystal_studio.mesh import read_obj, read_ply, read_stl
+    from crystal_studio.mesh.meshjson import read_mesh_json, save_mesh_json
+    from crystal_studio.mesh.mtl import read_mtl
+    from crystal_studio.scene import load_scene, save_scene
+    from crystal_studio.textures.environment import load_environment
+
+    base = str(tmp_path / name)
+    if name == "folder":  # every path below names a folder, not a file
+        for suffix in (".json", ".obj", ".ply", ".stl", ".mtl", ".png", ".pfm"):
+            (tmp_path / (name + suffix)).mkdir()
+    rgb = np.zeros((2, 2, 3), np.float32)
+    scene = load_scene({})
+    mesh = cs.load_mesh({"primitive": "cube"})
+    calls = [
+        lambda: load_scene(base + ".json"), lambda: load_scene(name + ".json"),
+        lambda: cs.load_mesh(base + ".obj"),
+        lambda: read_obj(base + ".obj"), lambda: read_ply(base + ".ply"),
+        lambda: read_stl(base + ".stl"), lambda: read_mesh_json(base + ".json"),
+        lambda: read_mtl(base + ".mtl"), lambda: load_image(base + ".png"),
+        lambda: load_texture(base + ".png"), lambda: load_environment(base + ".pfm"),
+        lambda: save_scene(scene, base + ".json"), lambda: save_image(base + ".png", rgb),
+        lambda: save_hdr(base + ".pfm", rgb), lambda: save_mesh_json(base + ".json", mesh),
+        lambda: compile_scene(cs.load_scene({"objects": [{"mesh": {"path": base + ".obj"}}]})),
+    ]
+    for i, call in enumerate(calls):
+        with pytest.raises(CrystalStudioError) as e:
+            call()
+        assert "\n" not in str(e.value), i
