@@ -30,6 +30,7 @@ from renderer.inputs import (
     default_material,
     light_row,
     shadow_settings_row,
+    toon_row,
 )
 from renderer.transforms import model_matrix, uv_affine
 from renderer.vertex import transform_normals, transform_points, transform_tangents
@@ -39,7 +40,7 @@ from .errors import CrystalStudioError, SceneError
 from .images import NORMAL8, load_texture
 from .mesh import Mesh, load_mesh
 from .mesh.tangents import tangent_frames
-from .resources import resolve
+from .resources import RESOURCES_DIR, resolve
 from .scene import Scene
 from .textures.environment import STUDIO_PATH, load_environment
 from .textures.voronoi import bake_voronoi_map, encode_normal_map
@@ -318,6 +319,62 @@ def _environment(scene: Scene, table: _TextureTable) -> np.ndarray:
     return np.float32([index, env.intensity, math.cos(t), math.sin(t)])
 
 
+def toon_texture_path(texture: str, base_dir=None):
+    """A bundled toon texture's file (``resources/toon/NAME.png``) or a resolved image path."""
+    from .scene.toon import BUNDLED_TOON_TEXTURES
+
+    if texture in BUNDLED_TOON_TEXTURES:
+        return RESOURCES_DIR / "toon" / f"{texture}.png"
+    return resolve(texture, base_dir, what="toon texture")
+
+
+def _depth_range(scene: Scene, positions: np.ndarray) -> tuple[float, float]:
+    # Eye depth (along the camera's forward axis) of the nearest and farthest vertex.
+    cam = scene.camera
+    eye = np.asarray(cam.position, np.float64)
+    fwd = np.asarray(cam.target, np.float64) - eye
+    fwd /= np.linalg.norm(fwd)
+    d = (positions.astype(np.float64) - eye) @ fwd if len(positions) else np.ones(1)
+    near = max(float(d.min()), cam.near)
+    return near, max(float(d.max()), near * 1.0001)
+
+
+def _toon_style(scene: Scene, table, positions: np.ndarray) -> np.ndarray:
+    s = scene.shading
+    if not (s.toon or s.xtoon):
+        return toon_row()
+    thr, tones = s.toon_style.resolved()
+    x, o, t = s.xtoon_style, s.outlines, s.toon_style
+    tex = -1
+    if s.xtoon:
+        try:
+            tex = table.add(toon_texture_path(x.texture, scene.base_dir), "srgb")
+        except CrystalStudioError as e:
+            raise _at(e, scene, "shading.xtoon_style.texture") from None
+    zmin, zmax = _depth_range(scene, positions)
+    zmin = x.z_min if x.z_min is not None else zmin
+    r = x.r if x.r is not None else max(zmax / zmin, 1.0001)
+    return toon_row(
+        RC.TOON_MODE_XTOON if s.xtoon else RC.TOON_MODE_TOON,
+        thr,
+        tones,
+        t.specular,
+        t.specular_threshold,
+        t.specular_tone,
+        tex,
+        RC.XTOON_DETAILS[x.detail],
+        zmin,
+        r,
+        x.orientation_r,
+        x.highlight_s,
+        o.enabled,
+        o.width,
+        o.depth_threshold,
+        o.crease_angle_deg,
+        o.color,
+    )
+
+
 def _object_xf(scene: Scene) -> np.ndarray:
     """Per object, the world → object affine map (rows of [A | t]) for solid facets."""
     rows = []
@@ -395,6 +452,7 @@ def compile_scene(scene: Scene) -> RenderInputs:
         mats, slots = [row], [slot]
     background = _background(scene, table)
     environment = _environment(scene, table)
+    toon = _toon_style(scene, table, positions)  # before the table is packed
     aa = scene.shading.antialiasing
     return RenderInputs(
         positions=positions,
@@ -415,4 +473,5 @@ def compile_scene(scene: Scene) -> RenderInputs:
         object_xf=_object_xf(scene) if scene.objects else None,
         environment=environment,
         shadow_settings=_shadow_settings(scene),
+        toon_style=toon,
     )

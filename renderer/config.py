@@ -224,6 +224,38 @@ ENV_STRIDE = 4
 #: How far (in image heights) the refraction look shifts the background at refraction = 1.
 REFRACTION_SHIFT = 0.15
 
+# ---------------------------------------------------------------- toon (float32 row)
+# RenderInputs.toon_style: mode; toon bands, thresholds (up to 7), tones (up to 8) and
+# the specular band; X-Toon texture, detail kind and its parameters; outlines.
+TOON_MODE = 0
+TOON_MODE_OFF = 0
+TOON_MODE_TOON = 1
+TOON_MODE_XTOON = 2
+TOON_BANDS = 1
+TOON_THRESHOLDS = 2  # 2 … 8
+TOON_TONES = 9  # 9 … 16
+TOON_MAX_BANDS = 8
+TOON_SPEC = 17
+TOON_SPEC_THRESHOLD = 18
+TOON_SPEC_TONE = 19
+XTOON_TEXTURE = 20
+XTOON_DETAIL = 21
+XTOON_ZMIN = 22
+XTOON_LOG_R = 23  # log r of the depth detail
+XTOON_ORIENT_R = 24
+XTOON_HIGHLIGHT_S = 25
+XTOON_DEPTH = 0
+XTOON_ORIENTATION = 1
+XTOON_HIGHLIGHT = 2
+XTOON_DETAILS = {"depth": XTOON_DEPTH, "orientation": XTOON_ORIENTATION,
+                 "highlight": XTOON_HIGHLIGHT}
+OUTLINE_ON = 26
+OUTLINE_WIDTH = 27  # pixels at full resolution
+OUTLINE_DEPTH = 28  # relative depth jump
+OUTLINE_ANGLE = 29  # degrees between normals
+OUTLINE_COLOR = 30  # 30 … 32
+TOON_STRIDE = 34
+
 # ---------------------------------------------------------------- AA filters
 FILTER_BOX = 0
 FILTER_TENT = 1

@@ -170,6 +170,8 @@ class RenderInputs:
     environment: np.ndarray | None = None
     #: (SHADOW_SETTINGS,) float32 shadow-map settings (see renderer.config); None = defaults.
     shadow_settings: np.ndarray | None = None
+    #: (TOON_STRIDE,) float32 toon / X-Toon / outline row (see renderer.toon); None = off.
+    toon_style: np.ndarray | None = None
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -209,6 +211,8 @@ class RenderInputs:
         env = self.environment
         env = np.float32([-1, 0, 1, 0]) if env is None else env
         set_(self, "environment", np.ascontiguousarray(env, np.float32).reshape(C.ENV_STRIDE))
+        ts = toon_row() if self.toon_style is None else self.toon_style
+        set_(self, "toon_style", np.ascontiguousarray(ts, np.float32).reshape(C.TOON_STRIDE))
         ss = shadow_settings_row() if self.shadow_settings is None else self.shadow_settings
         set_(
             self,
@@ -234,6 +238,50 @@ def shadow_settings_row(
     return np.float32(
         [resolution, C.PCF_KINDS[pcf], bias, slope_bias, normal_offset, poisson_radius]
     )
+
+
+def toon_row(
+    mode=C.TOON_MODE_OFF,
+    thresholds=(0.25, 0.65),
+    tones=(0.15, 0.55, 1.0),
+    specular=False,
+    specular_threshold=0.5,
+    specular_tone=1.0,
+    texture=-1,
+    detail=C.XTOON_ORIENTATION,
+    zmin=1.0,
+    r=2.0,
+    orientation_r=1.0,
+    highlight_s=20.0,
+    outline=False,
+    outline_width=2.0,
+    outline_depth=0.08,
+    outline_angle=50.0,
+    outline_color=(0.02, 0.02, 0.03),
+) -> np.ndarray:
+    """The toon style row: ``len(tones)`` bands split at ``thresholds`` (see renderer.toon)."""
+    if len(tones) != len(thresholds) + 1 or not 1 <= len(tones) <= C.TOON_MAX_BANDS:
+        raise ValueError("need one more tone than thresholds, at most 8 tones")
+    row = np.zeros(C.TOON_STRIDE, np.float32)
+    row[C.TOON_MODE] = mode
+    row[C.TOON_BANDS] = len(tones)
+    row[C.TOON_THRESHOLDS : C.TOON_THRESHOLDS + len(thresholds)] = thresholds
+    row[C.TOON_TONES : C.TOON_TONES + len(tones)] = tones
+    row[C.TOON_SPEC] = 1.0 if specular else 0.0
+    row[C.TOON_SPEC_THRESHOLD] = specular_threshold
+    row[C.TOON_SPEC_TONE] = specular_tone
+    row[C.XTOON_TEXTURE] = texture
+    row[C.XTOON_DETAIL] = detail
+    row[C.XTOON_ZMIN] = zmin
+    row[C.XTOON_LOG_R] = np.log(max(r, 1.0 + 1e-6))
+    row[C.XTOON_ORIENT_R] = orientation_r
+    row[C.XTOON_HIGHLIGHT_S] = highlight_s
+    row[C.OUTLINE_ON] = 1.0 if outline else 0.0
+    row[C.OUTLINE_WIDTH] = outline_width
+    row[C.OUTLINE_DEPTH] = outline_depth
+    row[C.OUTLINE_ANGLE] = outline_angle
+    row[C.OUTLINE_COLOR : C.OUTLINE_COLOR + 3] = outline_color
+    return row
 
 
 def default_material(

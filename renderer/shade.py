@@ -29,6 +29,7 @@ from .surface import norm3, original_barycentrics, surface
 from .tangent import normal_mapped
 from .texture import fetch, same_footprint, slot_footprint
 from .threads import claim, parallel_items
+from .toon import outline, stylize, uses_toon
 from .warm import wait as _wait_for_warm_up
 
 # Shading runs in float32 (the arrays' type): its divisions and square roots are about
@@ -182,7 +183,9 @@ def _shade(
     xf,
     smaps,
     srows,
+    all_gbuf,
     nbuf,
+    abuf,
     out,
     want_alpha,
     alpha,
@@ -329,8 +332,11 @@ def _shade(
                 cr += att * lr * (dif * ar + spec)
                 cg += att * lg * (dif * ag + spec)
                 cb += att * lb * (dif * ab + spec)
-            if crystal:  # the composite pass (renderer.crystal) reads this normal
+            # The crystal and toon passes (renderer.crystal, renderer.toon) read these.
+            if crystal or all_gbuf:
                 nbuf[y, x, 0], nbuf[y, x, 1], nbuf[y, x, 2] = nx, ny, nz
+            if all_gbuf:
+                abuf[y, x, 0], abuf[y, x, 1], abuf[y, x, 2] = ar, ag, ab
             out[y, x, 0], out[y, x, 1], out[y, x, 2] = cr, cg, cb
             if want_alpha:
                 alpha[y, x] = 1.0
@@ -389,7 +395,9 @@ def shade(
     eye, fwd = view_of(inputs.camera)
     flag = cancel_flag(cancel)
     crystal = uses_crystal(inputs)
-    nbuf = buffers.empty((h, w, 3), np.float32) if crystal else _DUMMY3
+    toon = uses_toon(inputs)
+    nbuf = buffers.empty((h, w, 3), np.float32) if crystal or toon else _DUMMY3
+    abuf = buffers.empty((h, w, 3), np.float32) if toon else _DUMMY3
     parallel_items(
         _shade,
         h,
@@ -427,15 +435,21 @@ def shade(
         inputs.object_xf,
         shadows.maps,
         shadows.rows,
+        toon,
         nbuf,
+        abuf,
         out,
         alpha is not None,
         _DUMMYF if alpha is None else alpha,
         flag,
     )
+    if toon and not flag[0]:
+        stylize(vbuf, tris, inputs, shadows, nbuf, abuf, out, cancel=flag)
     if crystal and not flag[0]:
         composite(vbuf, tris, inputs, nbuf, out, jitter=jitter, bg_scale=bg_scale,
                   full_size=(fw, fh), cancel=flag)
+    if toon and not flag[0]:
+        outline(vbuf, inputs, nbuf, out, jitter=jitter, scale=float(bg_scale[0]), cancel=flag)
 
 
 @njit(**C.KERNEL)

@@ -147,6 +147,7 @@ def warm_up() -> float:
     # Kernels that run after shading compile here while the child compiles the shading.
     _warm_aa()
     _warm_crystal()
+    _warm_toon()
     for _ in render_progressive(tiny_inputs(), 16, 16, 2):
         pass
     return time.perf_counter() - t0
@@ -186,6 +187,19 @@ def _warm_crystal() -> None:
     vbuf, tris, inputs = _blank_pass()
     rgb = np.zeros((1, 1, 3), np.float32)
     composite(vbuf, tris, inputs, rgb.copy(), rgb)
+
+
+def _warm_toon() -> None:
+    import numpy as np
+
+    from .shadow import shadow_maps
+    from .toon import outline, stylize
+
+    vbuf, tris, inputs = _blank_pass()
+    rgb = np.zeros((1, 1, 3), np.float32)
+    stylize(vbuf, tris, inputs, shadow_maps(inputs), rgb.copy(), rgb.copy(), rgb)
+    inputs.toon_style[C.OUTLINE_ON] = 1.0
+    outline(vbuf, inputs, rgb.copy(), rgb)
 
 
 def _compile_shading() -> None:

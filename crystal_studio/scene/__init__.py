@@ -22,6 +22,7 @@ from .model import (
 from .objects import PRIMITIVES, FileMesh, MeshSpec, PrimitiveMesh, SceneObject, Transform
 from .paths import parse_path, set_by_path
 from .shading import Antialiasing, Shading, ShadowMap
+from .toon import Outlines, ToonStyle, XToonStyle
 
 __all__ = [
     "CURRENT_SCHEMA_VERSION",
@@ -31,6 +32,9 @@ __all__ = [
     "AmbientLight",
     "Antialiasing",
     "ShadowMap",
+    "ToonStyle",
+    "XToonStyle",
+    "Outlines",
     "Background",
     "BackgroundImage",
     "Camera",

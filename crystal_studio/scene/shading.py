@@ -7,6 +7,7 @@ from typing import Literal
 from pydantic import Field
 
 from .base import Flag, Integer, Number, SceneModel, fld
+from .toon import Outlines, ToonStyle, XToonStyle
 
 __all__ = ["Antialiasing", "Shading", "ShadowMap"]
 
@@ -66,4 +67,13 @@ class Shading(SceneModel):
     )
     shadow_map: ShadowMap = Field(
         default_factory=ShadowMap, description="Shadow map size, filtering and biases."
+    )
+    toon_style: ToonStyle = Field(
+        default_factory=ToonStyle, description="Toon bands and the specular band."
+    )
+    xtoon_style: XToonStyle = Field(
+        default_factory=XToonStyle, description="X-Toon texture and detail."
+    )
+    outlines: Outlines = Field(
+        default_factory=Outlines, description="Outlines with toon and X-Toon shading."
     )

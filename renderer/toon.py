@@ -1,0 +1,289 @@
+"""Toon shading, X-Toon and outlines: a pass after the shading pass.
+
+The shading pass leaves each sample's final normal n and albedo a (after textures,
+normal map and facets) in buffers; this pass relights the samples.
+
+Toon: with t = n·l times the light's shadow visibility, the band k is the number
+of thresholds below t and the light adds L k_d a tone_k; with the specular band
+on, it also adds L k_s s_tone where (n·h)^shininess exceeds its threshold.
+
+X-Toon (Barla, Thollot, Markosian 2006): the light adds L a T(t, D), with T the
+toon texture (u = tone t clamped to [0, 1], v = detail D) and D one of
+
+    depth:        D = 1 - log(z / z_min) / log(r)     (z the eye depth), clamped to [0, 1]
+    orientation:  D = |n·v|^r
+    highlight:    D = |v·r_l|^s, r_l = 2 (n·l) n - l  (the mirrored light direction)
+
+Ambient light adds k_a L a in both. Outlines: a sample with a neighbour within half
+the outline width that differs in coverage, in depth by more than a fraction of the
+nearer depth, or in normal by more than an angle, takes the outline colour (so
+both sides of an edge do, and the line is the width wide).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from . import config as C
+from .aa import NO_JITTER
+from .crystal import view_of
+from .frame import cancel_flag
+from .shadow import visibility
+from .surface import norm3, original_barycentrics, surface
+from .texture import sample_bilinear
+from .threads import claim, parallel_items
+
+_0 = np.float32(0.0)
+_1 = np.float32(1.0)
+
+
+@njit(**C.INLINE)
+def band_of(t, style):
+    """Index of the band of tone t: how many of the thresholds lie below it."""
+    n = int(style[C.TOON_BANDS])
+    k = 0
+    for i in range(n - 1):
+        if t > style[C.TOON_THRESHOLDS + i]:
+            k += 1
+    return k
+
+
+@njit(**C.INLINE)
+def xtoon_detail(kind, z, zmin, log_r, ndv, vdr, r, s):
+    """The X-Toon detail D in [0, 1] (see the module docstring)."""
+    if kind == C.XTOON_DEPTH:
+        if z <= 0.0 or zmin <= 0.0 or log_r <= 0.0:
+            return _1
+        d = _1 - np.float32(math.log(z / zmin)) / log_r
+    elif kind == C.XTOON_ORIENTATION:
+        d = abs(ndv) ** r
+    else:
+        d = abs(vdr) ** s
+    return min(max(d, _0), _1)
+
+
+@njit(**C.FAST_KERNEL)
+def _stylize(
+    counter,
+    sid,
+    l1buf,
+    l2buf,
+    depth,
+    st_tri,
+    st_bary,
+    tris,
+    pos,
+    nrm,
+    tri_obj,
+    mats,
+    tf,
+    t8,
+    tl,
+    meta,
+    lights,
+    smaps,
+    srows,
+    style,
+    eye,
+    fwd,
+    ortho,
+    nbuf,
+    abuf,
+    out,
+    cancel,
+):
+    height, width = sid.shape
+    xtoon = style[C.TOON_MODE] == C.TOON_MODE_XTOON
+    tex = int(style[C.XTOON_TEXTURE])
+    kind = int(style[C.XTOON_DETAIL])
+    while True:
+        y = claim(counter)
+        if y >= height or cancel[0]:
+            return
+        for x in range(width):
+            s = sid[y, x]
+            if s < 0:
+                continue
+            t, b0, b1, b2 = original_barycentrics(s, l1buf[y, x], l2buf[y, x], st_tri, st_bary)
+            i0, i1, i2 = tris[t, 0], tris[t, 1], tris[t, 2]
+            px, py, pz, _, _, _, vx, vy, vz, _, gx, gy, gz = surface(
+                b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho
+            )
+            o = tri_obj[t]
+            nx, ny, nz = nbuf[y, x, 0], nbuf[y, x, 1], nbuf[y, x, 2]
+            ar, ag, ab = abuf[y, x, 0], abuf[y, x, 1], abuf[y, x, 2]
+            ka, kd, ks = mats[o, C.MAT_AMBIENT], mats[o, C.MAT_DIFFUSE], mats[o, C.MAT_SPECULAR]
+            shin = mats[o, C.MAT_SHININESS]
+            cr = cg = cb = _0
+            for li in range(lights.shape[0]):
+                k = int(lights[li, 0])
+                lr, lg, lb = lights[li, 1], lights[li, 2], lights[li, 3]
+                if k == C.LIGHT_AMBIENT:
+                    cr += ka * lr * ar
+                    cg += ka * lg * ag
+                    cb += ka * lb * ab
+                    continue
+                if k == C.LIGHT_DIRECTIONAL:
+                    lx, ly, lz = -lights[li, 4], -lights[li, 5], -lights[li, 6]
+                    att = _1
+                else:
+                    dx, dy, dz = lights[li, 4] - px, lights[li, 5] - py, lights[li, 6] - pz
+                    d2 = dx * dx + dy * dy + dz * dz
+                    if d2 == 0.0:
+                        continue
+                    lx, ly, lz = norm3(dx, dy, dz)
+                    att = _1 / d2 if lights[li, 7] != 0.0 else _1
+                ndl = nx * lx + ny * ly + nz * lz
+                m = int(lights[li, C.LIGHT_MAP])
+                vis = _1
+                if m >= 0 and ndl > 0.0:
+                    vis = visibility(smaps, srows, m, px, py, pz, gx, gy, gz, lx, ly, lz)
+                tone = max(ndl, _0) * vis
+                if xtoon:
+                    ndv = nx * vx + ny * vy + nz * vz
+                    rx, ry, rz = 2 * ndl * nx - lx, 2 * ndl * ny - ly, 2 * ndl * nz - lz
+                    d = xtoon_detail(
+                        kind,
+                        depth[y, x],
+                        style[C.XTOON_ZMIN],
+                        style[C.XTOON_LOG_R],
+                        ndv,
+                        vx * rx + vy * ry + vz * rz,
+                        style[C.XTOON_ORIENT_R],
+                        style[C.XTOON_HIGHLIGHT_S],
+                    )
+                    tr, tg, tb, _ = sample_bilinear(
+                        tf, t8, tl, meta, tex, min(tone, _1), d, C.WRAP_CLAMP
+                    )
+                    cr += att * lr * ar * tr
+                    cg += att * lg * ag * tg
+                    cb += att * lb * ab * tb
+                    continue
+                q = style[C.TOON_TONES + band_of(tone, style)]
+                dif = att * kd * q
+                cr += dif * lr * ar
+                cg += dif * lg * ag
+                cb += dif * lb * ab
+                if style[C.TOON_SPEC] != 0.0 and ks > 0.0 and tone > 0.0:
+                    hx, hy, hz = norm3(lx + vx, ly + vy, lz + vz)
+                    ndh = max(nx * hx + ny * hy + nz * hz, _0)
+                    if ndh**shin > style[C.TOON_SPEC_THRESHOLD]:
+                        sp = att * ks * style[C.TOON_SPEC_TONE]
+                        cr += sp * lr
+                        cg += sp * lg
+                        cb += sp * lb
+            out[y, x, 0], out[y, x, 1], out[y, x, 2] = cr, cg, cb
+
+
+@njit(**C.KERNEL)
+def _outlines(counter, sid, depth, nbuf, jitter, use_jitter, radius, depth_tol, cos_tol, color,
+              src, out, cancel):
+    # Edge test against every neighbour whose sample lies within the radius (pixels).
+    height, width = sid.shape
+    r = int(math.ceil(radius))
+    r2 = radius * radius
+    while True:
+        y = claim(counter)
+        if y >= height or cancel[0]:
+            return
+        for x in range(width):
+            out[y, x, 0], out[y, x, 1], out[y, x, 2] = src[y, x, 0], src[y, x, 1], src[y, x, 2]
+            here = sid[y, x] >= 0
+            edge = False
+            for j in range(max(0, y - r), min(height, y + r + 1)):
+                for i in range(max(0, x - r), min(width, x + r + 1)):
+                    dx = np.float32(i - x)
+                    dy = np.float32(j - y)
+                    if use_jitter:
+                        dx += jitter[j, i, 0] - jitter[y, x, 0]
+                        dy += jitter[j, i, 1] - jitter[y, x, 1]
+                    if dx * dx + dy * dy > r2:
+                        continue
+                    there = sid[j, i] >= 0
+                    if here != there:
+                        edge = True
+                    elif here:
+                        z0, z1 = depth[y, x], depth[j, i]
+                        if abs(z1 - z0) > depth_tol * min(z0, z1):
+                            edge = True
+                        elif (
+                            nbuf[y, x, 0] * nbuf[j, i, 0]
+                            + nbuf[y, x, 1] * nbuf[j, i, 1]
+                            + nbuf[y, x, 2] * nbuf[j, i, 2]
+                            < cos_tol
+                        ):
+                            edge = True
+                    if edge:
+                        break
+                if edge:
+                    break
+            if edge:  # both sides of an edge: a line ``width`` wide
+                out[y, x, 0], out[y, x, 1], out[y, x, 2] = color[0], color[1], color[2]
+
+
+def uses_toon(inputs) -> bool:
+    """Is toon or X-Toon shading on (scene-wide)?"""
+    return int(inputs.toon_style[C.TOON_MODE]) != C.TOON_MODE_OFF
+
+
+def stylize(vbuf, tris, inputs, shadows, nbuf, abuf, out, *, cancel=None) -> None:
+    """Relight the samples of ``out`` (float32 H×W×3, in place) as toon or X-Toon."""
+    eye, fwd = view_of(inputs.camera)
+    parallel_items(
+        _stylize,
+        vbuf.sid.shape[0],
+        vbuf.sid,
+        vbuf.l1,
+        vbuf.l2,
+        vbuf.depth,
+        tris.tri,
+        tris.bary,
+        inputs.triangles,
+        inputs.positions,
+        inputs.normals,
+        inputs.tri_object,
+        inputs.materials,
+        *inputs.textures.texels,
+        inputs.textures.meta,
+        shadows.lights,
+        shadows.maps,
+        shadows.rows,
+        inputs.toon_style,
+        eye,
+        fwd,
+        bool(inputs.camera.orthographic),
+        nbuf,
+        abuf,
+        out,
+        cancel_flag(cancel),
+    )
+
+
+def outline(vbuf, inputs, nbuf, out, *, jitter=None, scale=1.0, cancel=None) -> None:
+    """Draw outlines into ``out`` in place (a no-op when they are off).
+
+    ``scale`` is this pass's pixel size relative to full resolution (preview passes).
+    """
+    st = inputs.toon_style
+    if st[C.OUTLINE_ON] == 0.0 or st[C.OUTLINE_WIDTH] <= 0.0:
+        return
+    src = out.copy()
+    parallel_items(
+        _outlines,
+        vbuf.sid.shape[0],
+        vbuf.sid,
+        vbuf.depth,
+        nbuf,
+        NO_JITTER if jitter is None else jitter,
+        jitter is not None,
+        np.float32(max(0.5, 0.5 * st[C.OUTLINE_WIDTH] / scale)),
+        np.float32(st[C.OUTLINE_DEPTH]),
+        np.float32(math.cos(math.radians(float(st[C.OUTLINE_ANGLE])))),
+        np.ascontiguousarray(st[C.OUTLINE_COLOR : C.OUTLINE_COLOR + 3]),
+        src,
+        out,
+        cancel_flag(cancel),
+    )
