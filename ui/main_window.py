@@ -304,6 +304,9 @@ class MainWindow(QMainWindow):
         return gen
 
     def rerender(self) -> None:
+        """Render again from scratch (files on disk may have changed): the preview too."""
+        if self.preview is not None:
+            self.preview.invalidate()
         self.request_render()
 
     def _frame(self, f: RenderedFrame) -> None:

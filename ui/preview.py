@@ -40,6 +40,18 @@ from .document import QtDocument, new_drag_id
 #: Paths whose change alters what the preview draws.
 GEOMETRY_KEYS = ("objects", "lights", "camera", "image")
 
+
+
+def _affects_preview(path: str) -> bool:
+    """Whether an edit at ``path`` can change what the preview draws (of a material,
+    only the colour shows)."""
+    if path.split(".")[0].split("[")[0] not in GEOMETRY_KEYS:
+        return False
+    if ".material." in path:
+        return path.split(".material.", 1)[1].startswith("base_color")
+    return True
+
+
 TANGENT, BITANGENT, NORMAL = "#ff3b30", "#34c759", "#3a8bff"
 
 
@@ -74,7 +86,13 @@ class PreviewWidget(QWidget):
         super().__init__(parent)
         self.setObjectName("preview")
         self.doc = doc
-        self._names: list[str] = []
+        self._layer = ""
+        self._layer_names: dict[str, list[str]] = {}  # layer → actor names
+        self._layer_keys: dict[str, tuple] = {}  # layer → what it was drawn from
+        self._obj_info: dict[int, dict] = {}  # object index → what its layer shows
+        self._seams_cache: dict = {}
+        self.rebuild_count = 0
+        self.vtk_renders = 0  # renders this widget asked for (tests, profiling)
         self._applying_camera = False
         self._camera_initialised = False
         self._frames_cache: dict = {}
@@ -156,6 +174,8 @@ class PreviewWidget(QWidget):
 
         self._rebuild_timer = QTimer(self, singleShot=True, interval=40)
         self._rebuild_timer.timeout.connect(self.rebuild)
+        self._vtk_timer = QTimer(self, singleShot=True, interval=0)
+        self._vtk_timer.timeout.connect(self._render_now)
         self._camera_timer = QTimer(self, singleShot=True, interval=200)
         self._camera_timer.timeout.connect(self._push_camera)
         self._orbit_id = 0
@@ -184,7 +204,7 @@ class PreviewWidget(QWidget):
     # --- document ------------------------------------------------------------------------
 
     def _on_doc_changed(self, paths) -> None:
-        if paths is None or any(p.split(".")[0].split("[")[0] in GEOMETRY_KEYS for p in paths):
+        if paths is None or any(_affects_preview(p) for p in paths):
             self.schedule()
         if self.sync.isChecked() and not self._applying_camera and (
             paths is None or any(p.startswith("camera") for p in paths)
@@ -193,6 +213,14 @@ class PreviewWidget(QWidget):
 
     def schedule(self, *_args) -> None:
         self._rebuild_timer.start()
+
+    def invalidate(self) -> None:
+        """Forget what every layer was drawn from: the next rebuild redraws all (files
+        on disk may have changed)."""
+        self._layer_keys.clear()
+        self._frames_cache.clear()
+        self._seams_cache.clear()
+        self.schedule()
 
     # --- camera --------------------------------------------------------------------------
 
@@ -207,7 +235,7 @@ class PreviewWidget(QWidget):
             c.up = tuple(cam.up)
             c.view_angle = float(cam.fov_y_deg)
             self.plotter.reset_camera_clipping_range()
-            self.plotter.render()
+            self.request_render()
         finally:
             self._applying_camera = False
 
@@ -217,7 +245,7 @@ class PreviewWidget(QWidget):
         if not self.sync.isChecked():
             self.plotter.reset_camera(render=False)
             self.plotter.camera.zoom(1.1)
-            self.plotter.render()
+            self.request_render()
 
     def _sync_toggled(self, on: bool) -> None:
         if on:
@@ -250,10 +278,33 @@ class PreviewWidget(QWidget):
             self._orbit_id = 0
 
     # --- drawing -------------------------------------------------------------------------
+    #
+    # The preview is drawn in layers: one per object, the lights, the frustum. Each layer
+    # keeps the key of what it was drawn from; rebuild() redraws only the layers whose
+    # key changed, so a material edit (most of what a slider drag does) touches no VTK
+    # actor, a colour edit recolours one, and a camera edit redraws only the frustum.
+    # VTK renders go through one coalescing timer: a burst of edits costs one render.
 
-    def _add(self, name: str, mesh, **kw) -> None:
-        self.plotter.add_mesh(mesh, name=name, reset_camera=False, render=False, **kw)
-        self._names.append(name)
+    def _add(self, name: str, mesh, **kw):
+        actor = self.plotter.add_mesh(mesh, name=name, reset_camera=False, render=False, **kw)
+        self._layer_names.setdefault(self._layer, []).append(name)
+        return actor
+
+    def _clear_layer(self, layer: str) -> bool:
+        names = self._layer_names.pop(layer, [])
+        for name in names:
+            self.plotter.remove_actor(name, render=False)
+        self._layer_keys.pop(layer, None)
+        return bool(names)
+
+    def request_render(self) -> None:
+        """Render the VTK view soon (many requests in one event-loop turn: one render)."""
+        self._vtk_timer.start()
+
+    def _render_now(self) -> None:
+        if not getattr(self.plotter, "_closed", False):
+            self.vtk_renders += 1
+            self.plotter.render()
 
     def _world_mesh(self, i: int, obj) -> tuple | None:
         scene = self.doc.scene
@@ -269,76 +320,147 @@ class PreviewWidget(QWidget):
         p = mesh.positions @ m[:3, :3].T + m[:3, 3]
         return mesh, m, nm, p
 
+    def _options_key(self) -> tuple:
+        return (self.style_box.currentText(), self.show_t.isChecked(), self.show_b.isChecked(),
+                self.show_n.isChecked(), self.length.value(), self.max_glyphs.value(),
+                self.placement.currentData(), self.show_seams.isChecked(),
+                self.show_flips.isChecked())
+
+    @staticmethod
+    def _object_key(obj) -> tuple:
+        """What an object's layer is drawn from (its material, but for colour, is not)."""
+        return (obj.mesh.model_dump_json(), obj.transform.model_dump_json(), obj.tangents)
+
+    @staticmethod
+    def _colour(obj) -> tuple:
+        return tuple(min(1.0, c ** (1 / 2.2) * 1.2 + 0.05) for c in obj.material.base_color)
+
     def rebuild(self) -> None:
-        """Redraw everything from the current scene (GUI thread only)."""
-        pl = self.plotter
-        for name in self._names:
-            pl.remove_actor(name, render=False)
-        self._names = []
+        """Redraw the layers whose scene state changed (GUI thread only)."""
         scene = self.doc.scene
-        style = self.style_box.currentText()
-        glyphs = 0
-        radius = 1.0
-        described: list[str] = []
-        short: list[str] = []
-        self.drawn_glyphs, self.drawn_flips = {}, {}
+        opts = self._options_key()
+        changed = False
         live = set()
         for i, obj in enumerate(scene.objects):
+            layer = f"obj{i}"
             if not obj.visible:
+                changed |= self._clear_layer(layer)
+                self._obj_info.pop(i, None)
                 continue
-            got = self._world_mesh(i, obj)
-            if got is None:
-                continue
+            key = (opts, self._object_key(obj))
+            if self._layer_keys.get(layer) != key:
+                self._clear_layer(layer)
+                self._layer = layer
+                self._draw_object(i, obj)
+                self._layer_keys[layer] = key
+                changed = True
             live.add(i)
-            mesh, m, nm, p = got
-            tri = mesh.triangles
-            faces = np.hstack([np.full((len(tri), 1), 3, np.int64), tri]).ravel()
-            poly = pv.PolyData(p.astype(np.float32), faces=faces)
-            lo, hi = p.min(axis=0), p.max(axis=0)
-            radius = max(radius, 0.5 * float(np.linalg.norm(hi - lo)))
-            colour = tuple(min(1.0, c ** (1 / 2.2) * 1.2 + 0.05) for c in obj.material.base_color)
-            if style == "wireframe":
-                self._add(f"mesh{i}", poly, style="wireframe", color="#c8d0e0", line_width=1)
-            else:
-                n = (mesh.normals @ nm.T).astype(np.float32)
-                poly.point_data["Normals"] = n / np.maximum(
-                    np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
-                self._add(f"mesh{i}", poly, color=colour, smooth_shading=True,
-                          show_edges=style == "shaded + edges", edge_color="#1c1e22",
-                          specular=0.4, specular_power=30)
-            frames, g = self._frames(i, obj, mesh)
-            glyphs += self._add_frames(i, g, m, nm)
-            described.append(f"{obj.name}: {g.describe()}" if len(scene.objects) > 1
-                             else g.describe())
-            short.append(g.short())
-            if mesh.uvs is not None and self.show_seams.isChecked():
-                seams = tbn.uv_seam_edges(mesh)
-                if len(seams):
-                    self._add(f"seams{i}", _segments(p[seams[:, 0]], p[seams[:, 1]]),
-                              color="#ffd60a", line_width=3)
-            if mesh.uvs is not None and self.show_flips.isChecked():
-                flips = tbn.flipped_triangles(frames)
-                self.drawn_flips[i] = flips
-                if len(flips):
-                    f = tri[flips]
-                    ff = np.hstack([np.full((len(f), 1), 3, np.int64), f]).ravel()
-                    self._add(f"flips{i}", pv.PolyData(p.astype(np.float32), faces=ff),
-                              color="#ff2dd4", opacity=0.85)
+            info = self._obj_info.get(i)
+            if info is not None and info["actor"] is not None and info["colour"] != (
+                    c := self._colour(obj)):
+                info["actor"].prop.color = c
+                info["colour"] = c
+                changed = True
+        for layer in [k for k in self._layer_keys if k.startswith("obj")]:
+            if int(layer[3:]) not in live:
+                changed |= self._clear_layer(layer)
+        for i in set(self._obj_info) - live:
+            del self._obj_info[i]
+            self.drawn_glyphs.pop(i, None)
+            self.drawn_flips.pop(i, None)
         for k in set(self._frames_cache) - live:
             del self._frames_cache[k]
-        if self.show_lights.isChecked():
-            self._add_lights(scene, radius)
-        if self.show_frustum.isChecked():
-            self._add_frustum(scene)
-        self.glyph_count = glyphs
-        self.frames_label.setText(" · ".join(short))
+
+        infos = [self._obj_info[i] for i in sorted(self._obj_info)]
+        radius = max([1.0] + [x["radius"] for x in infos])
+        lights_key = (self.show_lights.isChecked(), round(radius, 6),
+                      tuple(light.model_dump_json() for light in scene.lights))
+        if self._layer_keys.get("lights") != lights_key:
+            changed |= self._clear_layer("lights")
+            if self.show_lights.isChecked():
+                self._layer = "lights"
+                self._add_lights(scene, radius)
+                changed = True
+            self._layer_keys["lights"] = lights_key
+        frustum_key = (self.show_frustum.isChecked(), scene.camera.model_dump_json(),
+                       scene.image.width, scene.image.height)
+        if self._layer_keys.get("frustum") != frustum_key:
+            changed |= self._clear_layer("frustum")
+            if self.show_frustum.isChecked():
+                self._layer = "frustum"
+                self._add_frustum(scene)
+                changed = True
+            self._layer_keys["frustum"] = frustum_key
+
+        self.glyph_count = sum(x["glyphs"] for x in infos)
+        several = len(scene.objects) > 1
+        described = [f"{x['name']}: {x['described']}" if several else x["described"]
+                     for x in infos]
+        self.frames_label.setText(" · ".join(x["short"] for x in infos))
         self.frames_label.setToolTip("<br>".join(described))
         self.placement.setEnabled(any(o.tangents == "per_fragment" for o in scene.objects))
+        self.rebuild_count += 1
         if not self._camera_initialised:
             self._camera_initialised = True
             self.frame_all()
-        pl.render()
-        self.status.emit(f"preview: {glyphs} frames drawn ({'; '.join(described)})")
+        if changed:
+            self.request_render()
+            self.status.emit(f"preview: {self.glyph_count} frames drawn ({'; '.join(described)})")
+
+    def _draw_object(self, i: int, obj) -> None:
+        """Add object i's mesh, glyphs, seams and flips to the current layer."""
+        self.drawn_glyphs.pop(i, None)
+        self.drawn_flips.pop(i, None)
+        self._obj_info.pop(i, None)
+        got = self._world_mesh(i, obj)
+        if got is None:
+            return
+        mesh, m, nm, p = got
+        style = self.style_box.currentText()
+        tri = mesh.triangles
+        faces = np.hstack([np.full((len(tri), 1), 3, np.int64), tri]).ravel()
+        poly = pv.PolyData(p.astype(np.float32), faces=faces)
+        lo, hi = p.min(axis=0), p.max(axis=0)
+        radius = 0.5 * float(np.linalg.norm(hi - lo))
+        colour = self._colour(obj)
+        if style == "wireframe":
+            actor = self._add(f"mesh{i}", poly, style="wireframe", color="#c8d0e0", line_width=1)
+            shown_colour = None  # the wireframe keeps its own colour
+        else:
+            n = (mesh.normals @ nm.T).astype(np.float32)
+            poly.point_data["Normals"] = n / np.maximum(
+                np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+            actor = self._add(f"mesh{i}", poly, color=colour, smooth_shading=True,
+                              show_edges=style == "shaded + edges", edge_color="#1c1e22",
+                              specular=0.4, specular_power=30)
+            shown_colour = colour
+        frames, g = self._frames(i, obj, mesh)
+        glyphs = self._add_frames(i, g, m, nm)
+        if mesh.uvs is not None and self.show_seams.isChecked():
+            seams = self._seams(i, mesh)
+            if len(seams):
+                self._add(f"seams{i}", _segments(p[seams[:, 0]], p[seams[:, 1]]),
+                          color="#ffd60a", line_width=3)
+        if mesh.uvs is not None and self.show_flips.isChecked():
+            flips = tbn.flipped_triangles(frames)
+            self.drawn_flips[i] = flips
+            if len(flips):
+                f = tri[flips]
+                ff = np.hstack([np.full((len(f), 1), 3, np.int64), f]).ravel()
+                self._add(f"flips{i}", pv.PolyData(p.astype(np.float32), faces=ff),
+                          color="#ff2dd4", opacity=0.85)
+        self._obj_info[i] = {"name": obj.name, "radius": radius, "glyphs": glyphs,
+                             "described": g.describe(), "short": g.short(),
+                             "actor": actor if shown_colour is not None else None,
+                             "colour": shown_colour}
+
+    def _seams(self, i: int, mesh) -> np.ndarray:
+        """UV seam edges of object i, cached by mesh content."""
+        hit = self._seams_cache.get(i)
+        if hit is None or hit[0] != mesh.content_hash:
+            hit = (mesh.content_hash, tbn.uv_seam_edges(mesh))
+            self._seams_cache[i] = hit
+        return hit[1]
 
     def _frames(self, i, obj, mesh):
         """(TangentFrames, Glyphs) of object i, cached by mesh content, mode and placement."""
@@ -416,4 +538,5 @@ class PreviewWidget(QWidget):
         """Release the VTK render window (call before the widget goes away)."""
         self._rebuild_timer.stop()
         self._camera_timer.stop()
+        self._vtk_timer.stop()
         self.plotter.close()
