@@ -9,8 +9,10 @@ last good scene stays on screen.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import re
+import threading
 import warnings
 from pathlib import Path
 
@@ -82,6 +84,13 @@ def is_mesh_json(path: Path) -> bool:
     return isinstance(data, dict) and data.get("format") == MESH_JSON_FORMAT
 
 
+def _import_preview() -> None:
+    import importlib
+
+    with contextlib.suppress(Exception):  # the GUI thread's import reports any error
+        importlib.import_module("ui.preview")
+
+
 class MainWindow(QMainWindow):
     """The studio window.
 
@@ -110,6 +119,11 @@ class MainWindow(QMainWindow):
         self.resize(1600, 1000)
         self.setAcceptDrops(True)
 
+        # Import VTK / pyvista (seconds) off the GUI thread while the window comes up;
+        # the preview widget itself is made on the GUI thread once the import is done.
+        self._preview_import = threading.Thread(target=_import_preview, name="import-vtk",
+                                                daemon=True)
+        self._preview_import.start()
         scene, scene_path = self._initial_scene(path)
         self.doc = QtDocument(scene, scene_path, self)
         self.selection = ObjectSelection(self)
@@ -195,6 +209,17 @@ class MainWindow(QMainWindow):
                 self._startup_error = str(exc)
         return load_scene(DEFAULT_PRESET), None
 
+    def _create_preview_after_paint(self) -> None:
+        """Create the preview once the window has been painted and VTK imported (in a
+        background thread): both take seconds on a loaded machine, and meanwhile the user
+        sees the window, its "loading" placeholder and the first render."""
+        self._preview_tries += 1
+        waiting = not self.panel.view.painted or self._preview_import.is_alive()
+        if waiting and self._preview_tries < 2000:  # at most about 30 s, then block
+            QTimer.singleShot(15, self._create_preview_after_paint)
+            return
+        self._create_preview()
+
     def _create_preview(self) -> None:
         if self.preview is not None or self._closing:
             return
@@ -210,7 +235,8 @@ class MainWindow(QMainWindow):
     def showEvent(self, event) -> None:  # noqa: N802
         super().showEvent(event)
         if self.preview is None:
-            QTimer.singleShot(0, self._create_preview)
+            self._preview_tries = 0
+            QTimer.singleShot(0, self._create_preview_after_paint)
         if self._default_layout:
             self._default_layout = False
             self.resizeDocks([self.object_dock, self.material_dock], [340, 360],

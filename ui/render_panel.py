@@ -45,6 +45,7 @@ class ImageView(QWidget):
         self.fit_mode = True
         self._drag: QPointF | None = None
         self.message = ""
+        self.painted = False  # set by the first paint (the main window waits for it)
 
     # --- state ---------------------------------------------------------------------------
 
@@ -89,6 +90,7 @@ class ImageView(QWidget):
     # --- events --------------------------------------------------------------------------
 
     def paintEvent(self, event) -> None:  # noqa: N802
+        self.painted = True
         p = QPainter(self)
         p.fillRect(self.rect(), QColor(32, 33, 36))
         # A checker so the image edge is visible on dark backgrounds.
