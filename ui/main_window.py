@@ -714,6 +714,7 @@ class MainWindow(QMainWindow):
         """Stop every thread and release the VTK window (idempotent)."""
         self._render_timer.stop()
         self.worker.stop()
+        self.panel.stop()
         self.presets_dock.stop()
         self.inspector_dock.stop()
         for job in list(self.exports):

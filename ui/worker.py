@@ -14,6 +14,7 @@ import threading
 import time
 import traceback
 import weakref
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -57,7 +58,9 @@ class RenderedFrame:
     elapsed_ms: float
     final: bool
     generation: int
-    aovs: dict = field(default_factory=dict)  # depth, normal, object_id (final frames only)
+    #: The render's AOVs (depth, normal, shadow, object_id), computed when first read
+    #: (see :class:`renderer.frame.AOVs`); empty for the coarse preview pass.
+    aovs: Mapping = field(default_factory=dict)
 
 
 class RenderWorker(QThread):
@@ -160,9 +163,10 @@ class RenderWorker(QThread):
                                             cancel=token):
                 if token.cancelled:
                     break
-                aovs = {}
-                if frame.final:
-                    aovs = {k: np.array(frame.aovs[k]) for k in ("depth", "normal", "object_id")}
+                # The AOVs stay lazy (the renderer computes normal / shadow / object id
+                # when first read): the render panel reads them off the GUI thread, and
+                # only when the cursor asks, so rendering never waits for them.
+                aovs = frame.aovs if len(frame.aovs) else {}
                 self.frameReady.emit(
                     RenderedFrame(rgb_to_qimage(frame.rgb), np.array(frame.rgb), frame.pass_name,
                                   frame.samples, frame.total_samples, frame.elapsed_ms,
