@@ -13,6 +13,7 @@ import contextlib
 import json
 import re
 import threading
+import time
 import warnings
 from pathlib import Path
 
@@ -109,6 +110,10 @@ class MainWindow(QMainWindow):
     def __init__(self, path: str | None = None, *, settings: QSettings | None = None,
                  warm_up: bool = True, confirm_close: bool = True):
         super().__init__()
+        self._t0 = time.perf_counter()
+        #: Seconds after construction began: "painted" (first paint of the render panel),
+        #: "preview" (the 3D preview made), "first_frame", "final_frame".
+        self.startup: dict[str, float] = {}
         self.setObjectName("CrystalStudioMainWindow")
         self.settings = settings or QSettings("crystal-studio", "Crystal Studio")
         self.confirm_close = confirm_close
@@ -214,6 +219,8 @@ class MainWindow(QMainWindow):
         background thread): both take seconds on a loaded machine, and meanwhile the user
         sees the window, its "loading" placeholder and the first render."""
         self._preview_tries += 1
+        if self.panel.view.painted and "painted" not in self.startup:
+            self._mark("painted")
         waiting = not self.panel.view.painted or self._preview_import.is_alive()
         if waiting and self._preview_tries < 2000:  # at most about 30 s, then block
             QTimer.singleShot(15, self._create_preview_after_paint)
@@ -231,6 +238,13 @@ class MainWindow(QMainWindow):
         self.splitter.replaceWidget(0, self.preview)
         self._preview_placeholder.deleteLater()
         self.splitter.setSizes(sizes)
+        self._mark("preview")
+        self.log.log("info", "window painted {painted:.2f} s, 3D preview ready {preview:.2f} s "
+                     "after start".format(painted=self.startup.get("painted", float("nan")),
+                                          preview=self.startup["preview"]))
+
+    def _mark(self, what: str) -> None:
+        self.startup.setdefault(what, time.perf_counter() - self._t0)
 
     def showEvent(self, event) -> None:  # noqa: N802
         super().showEvent(event)
@@ -338,6 +352,9 @@ class MainWindow(QMainWindow):
     def _frame(self, f: RenderedFrame) -> None:
         if f.generation != self.worker.generation:
             return
+        self._mark("first_frame")
+        if f.final:
+            self._mark("final_frame")
         self.panel.show_frame(f)
 
     def _render_failed(self, generation: int, message: str) -> None:
