@@ -68,6 +68,7 @@ def fld(
     unit: str | None = None,
     step: float | None = None,
     widget: str | None = None,
+    feature: str | None = None,
     **kwargs: Any,
 ) -> Any:
     """A pydantic ``Field`` with a description and UI hints.
@@ -80,10 +81,14 @@ def fld(
         One line shown as the control's tooltip.
     unit, step, widget : optional
         Hints stored in ``json_schema_extra`` for generated UI controls.
+    feature : str, optional
+        The :class:`~crystal_studio.scene.Shading` switch this field is a parameter of
+        (e.g. ``"crystal"``); the studio shows it in that feature's group.
     **kwargs
         Passed to :func:`pydantic.Field` (``ge``, ``le``, ``default_factory`` ...).
     """
-    extra = {k: v for k, v in (("unit", unit), ("step", step), ("widget", widget)) if v is not None}
+    extra = {k: v for k, v in (("unit", unit), ("step", step), ("widget", widget),
+                               ("feature", feature)) if v is not None}
     if extra:  # left out when empty, so a type's own hints (widget "color") stay
         kwargs["json_schema_extra"] = extra
     if "default_factory" in kwargs:

@@ -78,7 +78,8 @@ def field_info(model_cls: type[BaseModel]) -> list[dict]:
         Keys: ``name``, ``type`` (``"float"``, ``"int"``, ``"bool"``, ``"str"``,
         ``"choice"``, ``"vector3"``, a model name ...), ``default`` (JSON-like),
         ``required``, ``ge``, ``gt``, ``le``, ``lt`` (None when unbounded),
-        ``unit``, ``step``, ``widget`` (None when not set), ``description``,
+        ``unit``, ``step``, ``widget``, ``feature`` (the shading switch the field is a
+        parameter of; None when not set), ``description``,
         ``choices`` (tuple for Literal fields, else None) and ``model`` (the
         sub-model class for nested models and lists of them, else None).
     """
@@ -104,6 +105,7 @@ def field_info(model_cls: type[BaseModel]) -> list[dict]:
                 "unit": extra.get("unit"),
                 "step": extra.get("step"),
                 "widget": extra.get("widget") or ("choice" if choices else None),
+                "feature": extra.get("feature"),
                 "description": field.description or "",
                 "choices": choices,
                 "model": _model_class(field.annotation),

@@ -23,7 +23,8 @@ class DirectionalLight(SceneModel):
     )
     color: RGB = fld((1.0, 1.0, 1.0), "Linear RGB colour of the light.")
     intensity: Number = fld(1.0, "Multiplier on the colour.", ge=0, step=0.05, widget="slider")
-    shadows: Flag = fld(False, "Cast shadows from this light (shadow mapping).")
+    shadows: Flag = fld(False, "Cast shadows from this light (shadow mapping).",
+                        feature="shadows")
 
 
 class PointLight(SceneModel):
@@ -36,7 +37,7 @@ class PointLight(SceneModel):
     falloff: Literal["inverse_square", "none"] = fld(
         "inverse_square", "How intensity falls off with distance."
     )
-    shadows: Flag = fld(False, "Cast shadows from this light.")
+    shadows: Flag = fld(False, "Cast shadows from this light.", feature="shadows")
 
 
 class AmbientLight(SceneModel):

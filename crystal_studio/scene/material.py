@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BeforeValidator, Field, model_serializer, model_validator
+from pydantic import BeforeValidator, model_serializer, model_validator
 from pydantic_core import PydanticCustomError
 
 from ..textures.voronoi import VoronoiMap
@@ -169,9 +169,12 @@ class Material(SceneModel):
         step=1.0,
         widget="slider",
     )
-    texture: TextureRef = fld(None, "Colour texture (sRGB image), or null.")
-    normal_map: TextureRef = fld(None, "Tangent-space normal map, or null.")
-    specular_map: TextureRef = fld(None, "Specular-strength map (red channel), or null.")
+    texture: TextureRef = fld(None, "Colour texture (sRGB image), or null.",
+                              feature="texture_mapping")
+    normal_map: TextureRef = fld(None, "Tangent-space normal map, or null.",
+                                 feature="normal_mapping")
+    specular_map: TextureRef = fld(None, "Specular-strength map (red channel), or null.",
+                                   feature="specular_mapping")
     normal_strength: Number = fld(
         1.0,
         "Normal-map strength; negative pushes the surface in.",
@@ -179,11 +182,16 @@ class Material(SceneModel):
         le=2,
         step=0.05,
         widget="slider",
+        feature="normal_mapping",
     )
     normal_map_convention: Literal["opengl", "directx"] = fld(
-        "opengl", "Green channel convention of the normal map (DirectX flips green)."
+        "opengl", "Green channel convention of the normal map (DirectX flips green).",
+        feature="normal_mapping",
     )
-    crystal: Crystal = Field(default_factory=Crystal, description="Crystal shading.")
-    facets: SolidFacets = Field(
-        default_factory=SolidFacets, description="3D Voronoi facets in object space."
+    crystal: Crystal = fld(
+        default_factory=Crystal, description="Crystal shading.", feature="crystal"
+    )
+    facets: SolidFacets = fld(
+        default_factory=SolidFacets, description="3D Voronoi facets in object space.",
+        feature="solid_facets",
     )

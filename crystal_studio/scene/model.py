@@ -192,8 +192,8 @@ class Scene(SceneModel):
     )
     objects: list[SceneObject] = Field(default_factory=list, description="The objects.")
     shading: Shading = Field(default_factory=Shading, description="Shading switches and AA.")
-    environment: Environment = Field(
-        default_factory=Environment, description="What crystals reflect."
+    environment: Environment = fld(
+        default_factory=Environment, description="What crystals reflect.", feature="crystal"
     )
 
     _base_dir: Path | None = PrivateAttr(default=None)

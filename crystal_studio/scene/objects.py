@@ -144,6 +144,7 @@ class SceneObject(SceneModel):
     transform: Transform = Field(default_factory=Transform, description="Placement in the world.")
     material: Material = Field(default_factory=Material, description="Surface appearance.")
     tangents: Literal["seed", "per_fragment", "mikktspace"] = fld(
-        "mikktspace", "How tangent frames are computed for normal mapping."
+        "mikktspace", "How tangent frames are computed for normal mapping.",
+        feature="normal_mapping",
     )
     visible: Flag = fld(True, "Render this object.")
