@@ -325,6 +325,49 @@ class StrEditor(FieldEditor):
             self.edit.setText("" if v is None else str(v))
 
 
+class FileEditor(FieldEditor):
+    """A file path (``widget="file"``): the file's name, Browse and, when the field may
+    be null, Clear. Relative paths stay as written (they resolve against the scene)."""
+
+    def __init__(self, doc, path, info, parent=None):
+        super().__init__(doc, path, info, parent)
+        self.optional = "null" in info["type"]
+        self.name = QLabel()
+        self.name.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+        browse = QToolButton()
+        browse.setText("…")
+        browse.setToolTip("Choose a file")
+        browse.clicked.connect(self._browse)
+        lay = QHBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.addWidget(self.name, 1)
+        lay.addWidget(browse)
+        self.clear = None
+        if self.optional:
+            self.clear = QToolButton()
+            self.clear.setText("✕")
+            self.clear.setToolTip("Back to the default (null)")
+            self.clear.clicked.connect(lambda: self.commit(None))
+            lay.addWidget(self.clear)
+        self.refresh()
+
+    def _browse(self) -> None:
+        name, _ = QFileDialog.getOpenFileName(self, "Choose a file", "", IMAGE_FILTER)
+        if name:
+            self.commit(name)
+
+    def refresh(self) -> None:
+        v = self.value()
+        if v:
+            self.name.setText(Path(str(v)).name)
+            self.name.setToolTip(str(v))
+        else:
+            self.name.setText("<i>default</i>" if self.optional else "<i>none</i>")
+            self.name.setToolTip(self.info.get("description", ""))
+        if self.clear is not None:
+            self.clear.setEnabled(bool(v))
+
+
 class VectorEditor(FieldEditor):
     """N spin boxes in a row (or, with ``sliders``, one slider row per component)."""
 
@@ -607,6 +650,55 @@ class TextureSlotEditor(FieldEditor):
         super().on_changed(paths)
 
 
+class OptionalModelEditor(FieldEditor):
+    """A sub-model that may be null: "none" with a Set button, or its form and a remove
+    button. Set asks for a file when the model needs one (a background image), else
+    takes the model's defaults."""
+
+    def __init__(self, doc, path, info, parent=None):
+        super().__init__(doc, path, info, parent)
+        self.model = info["model"]
+        self.file_field = next((fi["name"] for fi in field_info(self.model)
+                                if fi["required"] and fi.get("widget") == "file"), None)
+        lay = QVBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        row = QHBoxLayout()
+        self.state = QLabel()
+        self.set_button = QToolButton()
+        self.set_button.setText("Set…" if self.file_field else "Add")
+        self.set_button.clicked.connect(self._set)
+        self.remove = QToolButton()
+        self.remove.setText("✕")
+        self.remove.setToolTip("Remove (null)")
+        self.remove.clicked.connect(lambda: self.commit(None))
+        row.addWidget(self.state, 1)
+        row.addWidget(self.set_button)
+        row.addWidget(self.remove)
+        lay.addLayout(row)
+        self.form = Form(doc, self.model, path)
+        lay.addWidget(self.form)
+        self.refresh()
+
+    def _set(self) -> None:
+        if self.file_field:
+            name, _ = QFileDialog.getOpenFileName(self, "Choose a file", "", IMAGE_FILTER)
+            if name:
+                self.commit({self.file_field: name})
+        else:
+            self.commit(self.model().model_dump(mode="json"))
+
+    def refresh(self) -> None:
+        v = self.value()
+        has = v is not None
+        self.state.setText("" if has else "<i>none</i>")
+        self.set_button.setVisible(not has)
+        self.remove.setVisible(has)
+        self.form.setVisible(has)
+        if has:
+            for ed in self.form.all_editors():
+                ed.refresh()
+
+
 def make_editor(doc: QtDocument, path: str, info: dict, **kw) -> FieldEditor | None:
     """The editor for one field, chosen by its type and widget hint (None: not editable here)."""
     t, w = info["type"], info.get("widget")
@@ -616,6 +708,8 @@ def make_editor(doc: QtDocument, path: str, info: dict, **kw) -> FieldEditor | N
         return ScaleEditor(doc, path, info)
     if info.get("model") is not None and "TextureMap" in t:
         return TextureSlotEditor(doc, path, info)
+    if w == "file" and t in ("str", "str | null"):
+        return FileEditor(doc, path, info)
     if t == "choice":
         if len(info.get("choices") or ()) <= 1:
             return None  # a fixed tag such as a light's kind
@@ -654,8 +748,13 @@ class Form(QWidget):
             if fi.get("model") is not None and "TextureMap" not in fi["type"] and not fi[
                 "type"
             ].startswith("list"):
-                if " | " in fi["type"]:
-                    continue  # optional sub-model (e.g. background image): not generated
+                if " | " in fi["type"]:  # an optional sub-model (e.g. background image)
+                    ed = OptionalModelEditor(doc, path, fi)
+                    self.editors.append(ed)
+                    lbl = QLabel(label_text(name))
+                    lbl.setToolTip(ed.toolTip())
+                    lay.addRow(lbl, ed)
+                    continue
                 box = QGroupBox(label_text(name))
                 box.setToolTip(fi.get("description", ""))
                 inner = QVBoxLayout(box)

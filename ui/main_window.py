@@ -154,7 +154,8 @@ class MainWindow(QMainWindow):
         self.camera_dock = CameraDock(self.doc, self)
         self.lights_dock = LightsDock(self.doc, self)
         self.material_dock = MaterialDock(self.doc, self.selection, self)
-        self.shading_dock = ShadingDock(self.doc, self)
+        self.shading_dock = ShadingDock(self.doc, self.selection, self)
+        self.material_dock.showFeature.connect(self.shading_dock.show_feature)
         self.presets_dock = PresetsDock(self)
         self.inspector_dock = InspectorDock(self.doc, self.selection, self)
         left = Qt.DockWidgetArea.LeftDockWidgetArea
