@@ -51,7 +51,7 @@ IMAGE_FILTER = "Images (*.png *.jpg *.jpeg *.tga *.tif *.tiff *.bmp *.exr);;All 
 def label_text(name: str) -> str:
     """``fov_y_deg`` → ``FOV y``; ``base_color`` → ``Base color``."""
     words = name.replace("_deg", "").split("_")
-    special = {"fov": "FOV", "aa": "AA", "uv": "UV", "xtoon": "X-Toon"}
+    special = {"fov": "FOV", "aa": "AA", "uv": "UV", "xtoon": "X-Toon", "ior": "IOR"}
     out = [special.get(w, w) for w in words]
     text = " ".join(out)
     return text[:1].upper() + text[1:]
@@ -576,6 +576,7 @@ class TextureSlotEditor(FieldEditor):
         self.name.setWordWrap(True)
         # a long path must not widen the dock: the file name here, the path in the tooltip
         self.name.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+        self.name.setMinimumWidth(self.name.fontMetrics().horizontalAdvance("none") + 6)
         browse = QToolButton()
         browse.setText("…")
         browse.setToolTip("Choose an image")
@@ -740,6 +741,8 @@ class Form(QWidget):
         lay = QFormLayout(self)
         lay.setContentsMargins(4, 4, 4, 4)
         lay.setFieldGrowthPolicy(QFormLayout.FieldGrowthPolicy.AllNonFixedFieldsGrow)
+        # In a narrow dock a long label puts its field on the next line, not off the edge.
+        lay.setRowWrapPolicy(QFormLayout.RowWrapPolicy.WrapLongRows)
         for fi in field_info(model_cls):
             name = fi["name"]
             if name in skip:

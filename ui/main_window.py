@@ -158,26 +158,12 @@ class MainWindow(QMainWindow):
         self.material_dock.showFeature.connect(self.shading_dock.show_feature)
         self.presets_dock = PresetsDock(self)
         self.inspector_dock = InspectorDock(self.doc, self.selection, self)
-        left = Qt.DockWidgetArea.LeftDockWidgetArea
-        right = Qt.DockWidgetArea.RightDockWidgetArea
-        bottom = Qt.DockWidgetArea.BottomDockWidgetArea
-        self.addDockWidget(left, self.object_dock)
-        self.tabifyDockWidget(self.object_dock, self.camera_dock)
-        self.tabifyDockWidget(self.camera_dock, self.lights_dock)
-        self.addDockWidget(right, self.material_dock)
-        self.addDockWidget(right, self.shading_dock)
-        self.addDockWidget(bottom, self.presets_dock)
-        self.splitDockWidget(self.presets_dock, self.inspector_dock, Qt.Orientation.Horizontal)
-        self.tabifyDockWidget(self.inspector_dock, self.log)
-        self.object_dock.raise_()
-        self.inspector_dock.raise_()
         self.docks = [self.presets_dock, self.object_dock, self.camera_dock, self.lights_dock,
                       self.material_dock, self.shading_dock, self.inspector_dock, self.log]
         for d in (self.object_dock, self.camera_dock, self.lights_dock, self.material_dock,
                   self.shading_dock):
-            d.setMinimumWidth(300)
-        self.setCorner(Qt.Corner.BottomLeftCorner, left)
-        self.setCorner(Qt.Corner.BottomRightCorner, right)
+            d.setMinimumWidth(240)
+        self._arrange_docks()
         self._default_layout = True
 
         # --- worker ----------------------------------------------------------------------
@@ -247,6 +233,41 @@ class MainWindow(QMainWindow):
     def _mark(self, what: str) -> None:
         self.startup.setdefault(what, time.perf_counter() - self._t0)
 
+    def _arrange_docks(self) -> None:
+        """The default layout: Object / Camera / Lights tabs over the Material on the left,
+        the Shading dock the full height on the right, Presets beside the Mesh inspector
+        and Log tabs at the bottom."""
+        left = Qt.DockWidgetArea.LeftDockWidgetArea
+        right = Qt.DockWidgetArea.RightDockWidgetArea
+        bottom = Qt.DockWidgetArea.BottomDockWidgetArea
+        for d in self.docks:
+            self.removeDockWidget(d)
+        self.addDockWidget(left, self.object_dock)
+        # split before tabifying: splitting a tabbed dock would add a tab instead
+        self.splitDockWidget(self.object_dock, self.material_dock, Qt.Orientation.Vertical)
+        self.tabifyDockWidget(self.object_dock, self.camera_dock)
+        self.tabifyDockWidget(self.camera_dock, self.lights_dock)
+        self.addDockWidget(right, self.shading_dock)
+        self.addDockWidget(bottom, self.presets_dock)
+        self.splitDockWidget(self.presets_dock, self.inspector_dock, Qt.Orientation.Horizontal)
+        self.tabifyDockWidget(self.inspector_dock, self.log)
+        for d in self.docks:
+            d.setFloating(False)
+            d.show()
+        self.object_dock.raise_()
+        self.inspector_dock.raise_()
+        self.setCorner(Qt.Corner.BottomLeftCorner, left)
+        self.setCorner(Qt.Corner.BottomRightCorner, right)
+
+    def _size_docks(self) -> None:
+        self.resizeDocks([self.object_dock, self.shading_dock], [340, 360],
+                         Qt.Orientation.Horizontal)
+        self.resizeDocks([self.object_dock, self.material_dock], [440, 560],
+                         Qt.Orientation.Vertical)
+        self.resizeDocks([self.presets_dock], [300], Qt.Orientation.Vertical)
+        self.resizeDocks([self.presets_dock, self.inspector_dock], [290, 1000],
+                         Qt.Orientation.Horizontal)
+
     def showEvent(self, event) -> None:  # noqa: N802
         super().showEvent(event)
         if self.preview is None:
@@ -254,11 +275,7 @@ class MainWindow(QMainWindow):
             QTimer.singleShot(0, self._create_preview_after_paint)
         if self._default_layout:
             self._default_layout = False
-            self.resizeDocks([self.object_dock, self.material_dock], [340, 360],
-                             Qt.Orientation.Horizontal)
-            self.resizeDocks([self.presets_dock], [330], Qt.Orientation.Vertical)
-            self.resizeDocks([self.presets_dock, self.inspector_dock], [260, 1000],
-                             Qt.Orientation.Horizontal)
+            self._size_docks()
         if self._startup_error:
             msg, self._startup_error = self._startup_error, None
             QTimer.singleShot(0, lambda: self.show_error("Cannot open", msg))
@@ -403,9 +420,9 @@ class MainWindow(QMainWindow):
         s.sync()
 
     def reset_layout(self) -> None:
-        for d in self.docks:
-            d.setFloating(False)
-            d.show()
+        """Every dock back in its default place and size."""
+        self._arrange_docks()
+        self._size_docks()
         self.splitter.setSizes([1, 1])
 
     def toggle_theme(self) -> None:

@@ -133,6 +133,7 @@ class PreviewWidget(QWidget):
         self.placement.setSizeAdjustPolicy(
             QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
         self.placement.setMinimumContentsLength(8)
+        self.placement.setVisible(False)
         self.placement.addItem("per-fragment: face frames", "centroids")
         self.placement.addItem("per-fragment: seed vertices", "vertices")
         self.placement.setToolTip(
@@ -398,7 +399,8 @@ class PreviewWidget(QWidget):
                      for x in infos]
         self.frames_label.setText(" · ".join(x["short"] for x in infos))
         self.frames_label.setToolTip("<br>".join(described))
-        self.placement.setEnabled(any(o.tangents == "per_fragment" for o in scene.objects))
+        # Only per_fragment objects have a choice of where their frames are shown.
+        self.placement.setVisible(any(o.tangents == "per_fragment" for o in scene.objects))
         self.rebuild_count += 1
         if not self._camera_initialised:
             self._camera_initialised = True

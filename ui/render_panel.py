@@ -20,6 +20,8 @@ from renderer.color import to_srgb8
 
 from .worker import LatestWorker, RenderedFrame
 
+READOUT_HINT = "point at the image: colour, depth, normal, light, object"
+
 
 class ImageView(QWidget):
     """Shows one QImage; wheel zooms about the cursor, drag pans; fit or 1:1.
@@ -188,7 +190,7 @@ class RenderPanel(QWidget):
 
         self.status = QLabel("waiting for the renderer…")
         self.status.setObjectName("renderStatus")
-        self.readout = QLabel(" ")
+        self.readout = QLabel(READOUT_HINT)
         self.readout.setObjectName("pixelReadout")
         self.readout.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         for lbl in (self.status, self.readout):
@@ -298,7 +300,7 @@ class RenderPanel(QWidget):
         f = self.frame
         v = self.readout_values(x, y) if x >= 0 else None
         if v is None:
-            self.readout.setText(" ")
+            self.readout.setText(READOUT_HINT)
             return
         self._ensure_aovs(f)
         rgb = v["rgb"]

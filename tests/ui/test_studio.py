@@ -62,7 +62,9 @@ def test_clicking_a_preset_applies_it_at_once(qtbot, studio, small_scene):
     w = studio(small_scene())
     assert w.doc.scene.image.width == 96
     lst = w.presets_dock.list
-    item = next(lst.item(k) for k in range(lst.count()) if lst.item(k).text() == "crystal-sphere")
+    item = w.presets_dock.items["bundled:crystal-sphere"]
+    assert item.text().replace("\u200b", "") == "crystal-sphere"
+    lst.scrollToItem(item)
     rect = lst.visualItemRect(item)
     qtbot.mouseClick(lst.viewport(), Qt.MouseButton.LeftButton, pos=rect.center())
     assert w.doc.scene == cs.load_scene("crystal-sphere")

@@ -102,6 +102,7 @@ class PresetsDock(QDockWidget):
         lay.setContentsMargins(2, 2, 2, 2)
         lay.addWidget(self.list)
         self.setWidget(holder)
+        self.setMinimumWidth(2 * (THUMB + 28) + 30)  # two columns and a scroll bar
         self.thread_: ThumbnailThread | None = None
         self.items: dict[str, QListWidgetItem] = {}
         self.reload()
@@ -122,7 +123,8 @@ class PresetsDock(QDockWidget):
         placeholder.fill(QColor("#303238"))
         todo = []
         for key, label, path in self.entries():
-            item = QListWidgetItem(QIcon(placeholder), label)
+            # a zero-width space after each hyphen lets long names wrap there
+            item = QListWidgetItem(QIcon(placeholder), label.replace("-", "-\u200b"))
             item.setData(Qt.ItemDataRole.UserRole, (key, str(path)))
             desc = preset_description(label) if key.startswith("bundled:") else ""
             item.setToolTip(f"<b>{label}</b><br>{desc}<br><i>{path}</i>")
