@@ -21,9 +21,7 @@ from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
     QDoubleSpinBox,
-    QHBoxLayout,
     QLabel,
-    QSizePolicy,
     QSpinBox,
     QVBoxLayout,
     QWidget,
@@ -36,6 +34,7 @@ from renderer.transforms import model_matrix, normal_matrix
 
 from . import tbn
 from .document import QtDocument, new_drag_id
+from .flow import FlowLayout
 
 #: Paths whose change alters what the preview draws.
 GEOMETRY_KEYS = ("objects", "lights", "camera", "image")
@@ -102,9 +101,10 @@ class PreviewWidget(QWidget):
         #: Per object index: the handedness-flipped triangles drawn.
         self.drawn_flips: dict[int, np.ndarray] = {}
 
-        bar = QHBoxLayout()
-        bar.setContentsMargins(6, 2, 6, 2)
-        bar.setSpacing(6)
+        # One tool bar that wraps onto more rows when the preview is narrow.
+        self.toolbar = QWidget()
+        self.toolbar.setObjectName("previewToolbar")
+        bar = FlowLayout(self.toolbar, spacing=6, margins=(6, 2, 6, 2))
         bar.addWidget(QLabel("<b>Preview</b>"))
         self.style_box = QComboBox()
         self.style_box.addItems(["shaded", "wireframe", "shaded + edges"])
@@ -140,10 +140,7 @@ class PreviewWidget(QWidget):
             "Objects in per_fragment mode get their frame per pixel from the triangle's "
             "dP/du, dP/dv: show that per-face frame at each triangle's centroid, or the "
             "seed vertex frames (what a mesh JSON export of this mode stores)")
-        bar.addStretch(1)
-        bar2 = QHBoxLayout()
-        bar2.setContentsMargins(6, 0, 6, 2)
-        bar2.setSpacing(6)
+        bar2 = bar
         self.show_seams = self._check(bar2, "seams", "UV seams (yellow)", True, "#ffd60a")
         self.show_flips = self._check(bar2, "flips", "Triangles with mirrored UVs (magenta)",
                                       True, "#ff2dd4")
@@ -153,12 +150,12 @@ class PreviewWidget(QWidget):
         self.frames_label.setObjectName("framesLabel")
         self.frames_label.setToolTip("Which tangent frames the glyphs show, per object")
         self.frames_label.setStyleSheet("color: #aab;")
-        self.frames_label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
-        bar2.addWidget(self.placement)
-        bar2.addWidget(self.frames_label, 1)
+        self.frames_label.setMinimumWidth(40)
         self.sync = self._check(bar2, "sync camera",
                                 "Orbiting the preview moves the render camera, and vice versa",
                                 False)
+        bar2.addWidget(self.placement)
+        bar2.addWidget(self.frames_label)
 
         self.plotter = QtInteractor(self, auto_update=False)
         self.plotter.setAcceptDrops(False)  # drops go to the main window
@@ -169,8 +166,7 @@ class PreviewWidget(QWidget):
         lay = QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.setSpacing(0)
-        lay.addLayout(bar)
-        lay.addLayout(bar2)
+        lay.addWidget(self.toolbar)
         lay.addWidget(self.plotter.interactor, 1)
 
         self._rebuild_timer = QTimer(self, singleShot=True, interval=40)

@@ -195,6 +195,8 @@ class RenderPanel(QWidget):
         self.readout.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         for lbl in (self.status, self.readout):
             lbl.setContentsMargins(6, 1, 6, 1)
+            # a narrow panel cuts a long line short instead of holding the window wide
+            lbl.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
             f = lbl.font()
             f.setFamily("monospace")
             f.setStyleHint(f.StyleHint.Monospace)
