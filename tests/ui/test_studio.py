@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +29,9 @@ def qimage_array(img) -> np.ndarray:
         .reshape(h, w, 3).copy()
 
 
-def test_default_preset_final_frame_equals_cli_render(qtbot, studio):
+def test_default_preset_final_frame_equals_cli_render(qtbot, studio, tmp_path):
+    from PIL import Image
+
     w = studio()
     assert w.doc.scene == cs.load_scene("crystal-sphere")
     final = wait_final(qtbot, w, timeout=120000)
@@ -39,12 +43,23 @@ def test_default_preset_final_frame_equals_cli_render(qtbot, studio):
     shown = qimage_array(w.panel.view.image)
     np.testing.assert_array_equal(shown, to_srgb8(np.clip(ref.rgb, 0, 1)))
     assert shown.std() > 5  # not a blank image
+    # … and the command line's render of the same preset, pixel for pixel.
+    out = tmp_path / "cli.png"
+    subprocess.run([sys.executable, "-c", "import sys; from crystal_studio.cli import main; "
+                    "sys.exit(main())", "render", "crystal-sphere", "-o", str(out),
+                    "--aov", "depth", "--quiet"], check=True, timeout=600)
+    with Image.open(out) as im:
+        np.testing.assert_array_equal(shown, np.asarray(im.convert("RGB")))
+    np.testing.assert_array_equal(final.aovs["depth"], np.load(tmp_path / "cli.depth.npy"))
 
 
 def test_toggling_a_shading_flag_cancels_and_rerenders(qtbot, studio, small_scene):
     w = studio(small_scene(samples=256, width=200, height=150))
+    cancelled = []
+    w.worker.cancelled.connect(cancelled.append)
     qtbot.waitUntil(lambda: bool(w.panel.frames_shown), timeout=60000)
     first = w.worker.generation
+    assert w.panel.final_frame is None  # still rendering its 256 samples
     group = w.shading_dock.groups["shadows"]
     assert group.isChecked()
     group.setChecked(False)  # what a click on the group's switch does
@@ -53,6 +68,8 @@ def test_toggling_a_shading_flag_cancels_and_rerenders(qtbot, studio, small_scen
     final = wait_final(qtbot, w)
     assert w.worker.cancel_count >= 1
     assert final.generation > first
+    qtbot.waitUntil(lambda: first in cancelled, timeout=5000)  # the old render stopped
+    assert max(n for g, _p, n in w.panel.frames_shown if g == first) < 256
     # Nothing of the cancelled render was shown after the new one started.
     gens = [g for g, _p, _s in w.panel.frames_shown]
     assert gens == sorted(gens)
@@ -66,8 +83,10 @@ def test_clicking_a_preset_applies_it_at_once(qtbot, studio, small_scene):
     assert item.text().replace("\u200b", "") == "crystal-sphere"
     lst.scrollToItem(item)
     rect = lst.visualItemRect(item)
+    gen = w.worker.generation
     qtbot.mouseClick(lst.viewport(), Qt.MouseButton.LeftButton, pos=rect.center())
     assert w.doc.scene == cs.load_scene("crystal-sphere")
+    qtbot.waitUntil(lambda: w.worker.generation > gen, timeout=5000)  # rendering it now
     assert w.doc.model.dirty
     w.doc.undo_stack.undo()
     assert w.doc.scene.image.width == 96
@@ -104,6 +123,12 @@ def test_save_image_at_1600_from_a_small_window(qtbot, studio, small_scene, tmp_
     from PIL import Image
 
     w = studio(small_scene(), size=(600, 400))
+    for d in w.docks:  # a window that small shows the preview and the render, no docks
+        d.toggleViewAction().trigger()
+    w.layout().activate()  # the new, smaller minimum size first
+    w.resize(600, 400)
+    qtbot.waitUntil(lambda: (w.width(), w.height()) == (600, 400), timeout=5000)
+    assert w.panel.view.width() < 600 and w.panel.view.height() < 400
     out = tmp_path / "big.png"
     job = w.save_image(out, 1600, 1600, 1, show_progress=False)
     with qtbot.waitSignal(job.finished, timeout=120000) as blocker:
@@ -152,11 +177,17 @@ def test_a_malformed_obj_dropped_shows_an_error_and_keeps_the_scene(qtbot, studi
 
 def test_closing_during_a_render_stops_every_thread(qtbot, studio, small_scene):
     w = studio(small_scene(samples=256, width=320, height=240))
-    qtbot.waitUntil(lambda: bool(w.panel.frames_shown), timeout=60000)
-    assert w.worker.isRunning()
+    qtbot.waitUntil(lambda: any(p != "preview" for _g, p, _n in w.panel.frames_shown),
+                    timeout=60000)
+    assert w.worker.isRunning() and w.panel.final_frame is None  # a render in flight
+    w.panel.view.hovered.emit(10, 10)  # the readout's worker thread runs too
+    assert w.panel.aov_worker.isRunning()
     w.close()
     assert not w.worker.isRunning()
     assert w.preview.plotter._closed
+    from ui.worker import LIVE_THREADS
+
+    assert not [t for t in LIVE_THREADS if t.isRunning()]
 
 
 def test_camera_edit_moves_the_preview_when_synced(qtbot, studio, small_scene):
@@ -209,3 +240,22 @@ def test_lights_add_remove_and_export_preset(qtbot, studio, small_scene):
     assert path is not None and path.name == "my-ruby.json"
     assert cs.load_scene(path).description == "a test look"
     assert "user:my-ruby" in w.presets_dock.items
+
+
+def test_dock_layout_is_saved_and_restored(qtbot, studio, small_scene):
+    from PySide6.QtWidgets import QDockWidget
+
+    w = studio(small_scene())
+    names = [d.objectName() for d in w.findChildren(QDockWidget)]
+    assert len(names) == len(set(names)) == len(w.docks) and all(names)
+    assert w.dockWidgetArea(w.shading_dock) == Qt.DockWidgetArea.RightDockWidgetArea
+    w.addDockWidget(Qt.DockWidgetArea.LeftDockWidgetArea, w.shading_dock)
+    w.log.toggleViewAction().trigger()
+    assert not w.log.toggleViewAction().isChecked()
+    w.close()  # saves the layout in the (test's own) QSettings
+    again = studio(small_scene())
+    assert again.dockWidgetArea(again.shading_dock) == Qt.DockWidgetArea.LeftDockWidgetArea
+    assert not again.log.toggleViewAction().isChecked()
+    again.reset_layout()
+    assert again.dockWidgetArea(again.shading_dock) == Qt.DockWidgetArea.RightDockWidgetArea
+    assert all(d.toggleViewAction().isChecked() for d in again.docks)
