@@ -50,7 +50,7 @@ from .docks import (
     ShadingDock,
 )
 from .docks.object import ObjectSelection
-from .docks.presets import user_preset_dir
+from .docks.presets import square_thumbnail, store_thumbnail, user_preset_dir
 from .document import QtDocument
 from .render_panel import RenderPanel
 from .theme import apply_theme
@@ -656,12 +656,26 @@ class MainWindow(QMainWindow):
         except (CrystalStudioError, OSError) as exc:
             self.show_error("Cannot export preset", str(exc))
             return None
+        thumb = self.current_thumbnail()
+        if thumb is not None:
+            try:
+                store_thumbnail(load_scene(target).content_hash(), thumb)
+            except CrystalStudioError:
+                pass  # the dock renders one
         self.presets_dock.reload()
         self.log.log("info", f"exported preset {target}")
         return target
 
+    def current_thumbnail(self):
+        """A preset thumbnail from the render on screen, if it shows the current scene."""
+        f = self.panel.frame
+        if f is None or f.generation != self.worker.generation or f.pass_name == "preview":
+            return None
+        return square_thumbnail(f.image)
+
     def export_preset_dialog(self) -> None:
-        d = ExportPresetDialog(self.doc.scene.description, str(user_preset_dir()), self)
+        d = ExportPresetDialog(self.doc.scene.description, str(user_preset_dir()), self,
+                               thumbnail=self.current_thumbnail())
         if not d.exec():
             return
         path = None

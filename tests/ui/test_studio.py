@@ -236,10 +236,27 @@ def test_lights_add_remove_and_export_preset(qtbot, studio, small_scene):
     w.doc.undo_stack.undo()
     w.doc.undo_stack.undo()
     assert len(w.doc.scene.lights) == n
+    wait_final(qtbot, w)
+    from ui.dialogs import ExportPresetDialog
+    from ui.docks.presets import THUMB, thumbnail_cache_dir
+
+    d = ExportPresetDialog("", "somewhere", w, thumbnail=w.current_thumbnail())
+    assert d.thumbnail.pixmap().width() == THUMB  # the render on screen, shown
+    d.deleteLater()
     path = w.export_preset("My Ruby", "a test look")
     assert path is not None and path.name == "my-ruby.json"
-    assert cs.load_scene(path).description == "a test look"
+    saved = cs.load_scene(path)
+    assert saved.description == "a test look"
     assert "user:my-ruby" in w.presets_dock.items
+    # its thumbnail is the render on screen, cached where the dock looks first
+    from PySide6.QtGui import QImage
+
+    thumb = QImage(str(thumbnail_cache_dir() / f"{saved.content_hash()}_{THUMB}.png"))
+    assert (thumb.width(), thumb.height()) == (THUMB, THUMB)
+    shown = w.panel.frame.image
+    assert thumb.pixelColor(THUMB // 2, THUMB // 2).isValid()
+    assert abs(thumb.pixelColor(THUMB // 2, THUMB // 2).red()
+               - shown.pixelColor(shown.width() // 2, shown.height() // 2).red()) < 40
 
 
 def test_dock_layout_is_saved_and_restored(qtbot, studio, small_scene):

@@ -1,10 +1,13 @@
 """Export Preset: a name and description; written atomically to the user preset folder
-(or, with "Export to file…", anywhere). The thumbnail is rendered by the Presets dock."""
+(or, with "Export to file…", anywhere). Its thumbnail is the render on screen (when it is of
+the current scene), cached for the Presets dock; otherwise the dock renders one."""
 
 from __future__ import annotations
 
 import re
 
+from PySide6.QtCore import Qt
+from PySide6.QtGui import QPixmap
 from PySide6.QtWidgets import (
     QDialog,
     QDialogButtonBox,
@@ -21,10 +24,22 @@ def slug(name: str) -> str:
 
 
 class ExportPresetDialog(QDialog):
-    def __init__(self, description: str, folder: str, parent=None):
+    """Name, description and the thumbnail the preset will get (the shown render)."""
+
+    def __init__(self, description: str, folder: str, parent=None, thumbnail=None):
         super().__init__(parent)
         self.setWindowTitle("Export Preset")
         form = QFormLayout(self)
+        self.thumbnail = QLabel()
+        self.thumbnail.setObjectName("presetThumbnail")
+        self.thumbnail.setFixedSize(96, 96)
+        self.thumbnail.setStyleSheet("border: 1px solid #555; background: #222; color: #888;")
+        self.thumbnail.setAlignment(Qt.AlignmentFlag.AlignCenter)
+        if thumbnail is not None and not thumbnail.isNull():
+            self.thumbnail.setPixmap(QPixmap.fromImage(thumbnail))
+        else:
+            self.thumbnail.setText("rendered\nlater")
+        form.addRow("Thumbnail", self.thumbnail)
         self.name = QLineEdit()
         self.name.setPlaceholderText("my-crystal")
         self.description = QLineEdit(description)

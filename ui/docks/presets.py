@@ -34,6 +34,29 @@ def thumbnail_cache_dir() -> Path:
     return Path(base or Path.home() / ".cache" / "crystal-studio") / "thumbnails"
 
 
+def square_thumbnail(image: QImage, size: int = THUMB) -> QImage:
+    """The centre square of ``image`` scaled to ``size`` × ``size``."""
+    side = min(image.width(), image.height())
+    crop = image.copy((image.width() - side) // 2, (image.height() - side) // 2, side, side)
+    return crop.scaled(size, size, Qt.AspectRatioMode.IgnoreAspectRatio,
+                       Qt.TransformationMode.SmoothTransformation)
+
+
+def store_thumbnail(scene_hash: str, image: QImage) -> Path | None:
+    """Put a preset's thumbnail in the cache the dock reads (atomically); None on failure."""
+    cache = thumbnail_cache_dir()
+    png = cache / f"{scene_hash}_{THUMB}.png"
+    tmp = png.with_suffix(".tmp.png")
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+        if not square_thumbnail(image).save(str(tmp), "PNG"):
+            return None
+        os.replace(tmp, png)
+    except OSError:
+        return None
+    return png
+
+
 class ThumbnailThread(QThread):
     """Renders small previews of presets one after the other; ``ready(key, QImage)``."""
 
