@@ -121,7 +121,7 @@ class MainWindow(QMainWindow):
         self.last_error: str | None = None
         self._error_box: QMessageBox | None = None
         self.exports: list[ImageExport] = []
-        self.resize(1600, 1000)
+        self._fit_to_screen(1600, 1000)
         self.setAcceptDrops(True)
 
         # Import VTK / pyvista (seconds) off the GUI thread while the window comes up;
@@ -233,6 +233,19 @@ class MainWindow(QMainWindow):
     def _mark(self, what: str) -> None:
         self.startup.setdefault(what, time.perf_counter() - self._t0)
 
+    def _fit_to_screen(self, width: int, height: int) -> None:
+        """Start at ``width`` × ``height``, or the screen's free area if that is smaller
+        (a restored geometry replaces this)."""
+        screen = QApplication.primaryScreen()
+        if screen is None:
+            self.resize(width, height)
+            return
+        free = screen.availableGeometry()
+        w, h = min(width, free.width()), min(height, free.height())
+        self.resize(w, h)
+        if w < width or h < height:
+            self.move(free.topLeft())
+
     def _arrange_docks(self) -> None:
         """The default layout: Object / Camera / Lights tabs over the Material on the left,
         the Shading dock the full height on the right, Presets beside the Mesh inspector
@@ -267,6 +280,7 @@ class MainWindow(QMainWindow):
         self.resizeDocks([self.presets_dock], [300], Qt.Orientation.Vertical)
         self.resizeDocks([self.presets_dock, self.inspector_dock], [290, 1000],
                          Qt.Orientation.Horizontal)
+        self.splitter.setSizes([10000, 10000])  # preview and render half and half
 
     def showEvent(self, event) -> None:  # noqa: N802
         super().showEvent(event)

@@ -20,6 +20,7 @@ from PySide6.QtWidgets import (
     QDockWidget,
     QHBoxLayout,
     QLabel,
+    QSizePolicy,
     QSplitter,
     QToolButton,
     QTreeWidget,
@@ -33,6 +34,7 @@ from crystal_studio.mesh import load_mesh, mesh_stats
 from crystal_studio.mesh.tangents import tangent_stats
 
 from .. import tbn
+from ..flow import FlowLayout
 from ..uv_view import UVView, layout_paths, map_placement, uv_layout
 from ..worker import LatestWorker
 
@@ -178,7 +180,7 @@ class InspectorDock(QDockWidget):
                 QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
             combo.setMinimumContentsLength(10)
         left = QWidget()
-        left.setMinimumWidth(280)
+        left.setMinimumWidth(200)
         lv = QVBoxLayout(left)
         lv.setContentsMargins(0, 0, 0, 0)
         lv.setSpacing(2)
@@ -197,8 +199,8 @@ class InspectorDock(QDockWidget):
         self.background.setToolTip("The image under the UV layout, placed as the renderer "
                                    "samples it (the map's scale, offset and rotation)")
         self.layer_boxes = {}
-        bar = QHBoxLayout()
-        bar.setContentsMargins(2, 0, 2, 0)
+        uv_bar = QWidget()  # wraps onto a second row when the dock is narrow
+        bar = FlowLayout(uv_bar, spacing=6, margins=(2, 0, 2, 0))
         bar.addWidget(QLabel("<b>UV layout</b>"))
         bar.addWidget(self.background)
         for key, text, colour, tip in (
@@ -219,14 +221,14 @@ class InspectorDock(QDockWidget):
         fit.setToolTip("Fit the layout (double-click or F in the view)")
         fit.clicked.connect(self.uv.fit)
         bar.addWidget(fit)
-        bar.addStretch(1)
         self.legend = QLabel("")
+        self.legend.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
         self.legend.setStyleSheet("color: #aab;")
         right = QWidget()
         rv = QVBoxLayout(right)
         rv.setContentsMargins(0, 0, 0, 0)
         rv.setSpacing(2)
-        rv.addLayout(bar)
+        rv.addWidget(uv_bar)
         rv.addWidget(self.uv, 1)
         rv.addWidget(self.legend)
 

@@ -53,7 +53,7 @@ class MaterialDock(SceneDock):
         lay = QVBoxLayout(box)
         lay.addWidget(self.form)
         if moved:
-            colour = self.palette().color(self.palette().ColorRole.Link).name()
+            colour = "#5b9bff"  # readable on the dark and the light theme
             links = ", ".join(f'<a style="color: {colour}" href="{fi["feature"]}">'
                               f'{label_text(fi["name"])}</a>' for fi in moved)
             note = QLabel(f"{links}: with their switches in the Shading dock")
