@@ -6,6 +6,7 @@ data images (specular, normal maps) are kept as stored values in [0, 1].
 
 from __future__ import annotations
 
+import io
 import os
 import warnings
 from pathlib import Path
@@ -18,7 +19,7 @@ from renderer.inputs import Texture8
 
 from .atomic import atomic_path
 from .cache import LRUCache
-from .errors import ImageError
+from .errors import ImageError, os_reason
 
 #: Refuse images with more pixels than this (decompression-bomb guard).
 MAX_PIXELS = 64 * 1024 * 1024
@@ -96,8 +97,8 @@ def load_image(path: str | os.PathLike, colorspace: str = "srgb") -> np.ndarray:
     p = Path(path)
     try:
         st = p.stat()
-    except OSError as e:
-        raise ImageError(f"cannot open: {e.strerror or e}", source=p) from None
+    except (OSError, ValueError) as e:
+        raise ImageError(f"cannot open: {os_reason(e)}", source=p) from None
     key = (str(p.resolve()), st.st_mtime_ns, st.st_size, colorspace)
     return _cache.get(key, lambda: _read(p, colorspace))
 
@@ -116,8 +117,8 @@ def load_texture(path: str | os.PathLike, colorspace: str = "srgb"):
     p = Path(path)
     try:
         st = p.stat()
-    except OSError as e:
-        raise ImageError(f"cannot open: {e.strerror or e}", source=p) from None
+    except (OSError, ValueError) as e:
+        raise ImageError(f"cannot open: {os_reason(e)}", source=p) from None
     key = (str(p.resolve()), st.st_mtime_ns, st.st_size, colorspace, "texture")
     return _cache.get(key, lambda: _read(p, colorspace, keep_bytes=True))
 
@@ -136,12 +137,13 @@ def _read(p: Path, colorspace: str, keep_bytes: bool = False):
                 arr = _decode(im, colorspace, keep_bytes)
     except ImageError:
         raise
-    except (
-        UnidentifiedImageError,
-        Image.DecompressionBombError,
-        Image.DecompressionBombWarning,
-    ) as e:
+    except (Image.DecompressionBombError, Image.DecompressionBombWarning) as e:
+        raise ImageError(f"image too large (decompression-bomb guard): {e}; expected at most "
+                         f"{MAX_PIXELS} pixels", source=p) from None
+    except UnidentifiedImageError as e:
         raise ImageError(f"not a readable image ({e.__class__.__name__})", source=p) from None
+    except MemoryError:
+        raise ImageError("not enough memory to decode the image", source=p) from None
     except (OSError, ValueError, SyntaxError, EOFError) as e:
         raise ImageError(f"cannot decode image: {e}", source=p) from None
     texture = arr if isinstance(arr, Texture8) else None
@@ -200,7 +202,14 @@ def write_rgb8(path: str | os.PathLike, rgb8: np.ndarray, formats: dict, what: s
             source=p,
         )
     im = Image.fromarray(np.ascontiguousarray(rgb8, np.uint8), "RGB")
-    return _write(p, lambda tmp: im.save(tmp, format=fmt))
+    # Encode in memory, then write the bytes ourselves: Pillow's TIFF writer ignores a
+    # failed write (a full disk left a truncated file that replaced the old one).
+    def write(tmp: Path) -> None:
+        buf = io.BytesIO()
+        im.save(buf, format=fmt)
+        tmp.write_bytes(buf.getbuffer())
+
+    return _write(p, write)
 
 
 def save_array(path: str | os.PathLike, array: np.ndarray) -> Path:
@@ -217,6 +226,6 @@ def _write(p: Path, write) -> Path:
     try:
         with atomic_path(p) as tmp:
             write(tmp)
-    except OSError as e:
-        raise ImageError(f"cannot write: {e.strerror or e}", source=p) from None
+    except (OSError, ValueError) as e:
+        raise ImageError(f"cannot write: {os_reason(e)}", source=p) from None
     return p

@@ -41,7 +41,7 @@ def _cache_dir(base: str, stamp: str) -> str:
 # NUMBA_CACHE_DIR is read when numba is first imported; set it before that import.
 _STAMP = _sources_stamp()
 os.environ["NUMBA_CACHE_DIR"] = _cache_dir(
-    os.environ.get("NUMBA_CACHE_DIR") or _default_cache_dir(), _STAMP
+    os.path.abspath(os.environ.get("NUMBA_CACHE_DIR") or _default_cache_dir()), _STAMP
 )
 try:
     os.makedirs(os.environ["NUMBA_CACHE_DIR"], exist_ok=True)
@@ -52,6 +52,39 @@ except OSError:  # read-only home: fall back to a temp folder
         tempfile.gettempdir(), "crystal-studio-numba", _STAMP
     )
     os.makedirs(os.environ["NUMBA_CACHE_DIR"], exist_ok=True)
+
+#: Cache folders of other source versions unused for this long are removed.
+CACHE_KEEP_DAYS = 30
+
+
+def prune_cache(folder: str, keep_days: float = CACHE_KEEP_DAYS) -> list[str]:
+    """Mark ``folder`` (this version's cache) as used; remove stale sibling versions.
+
+    A version folder counts as used when its mtime is recent (each start touches
+    its own), so caches of other installed versions in use survive. Returns the
+    removed folders.
+    """
+    import shutil
+    import time
+
+    removed = []
+    try:
+        os.utime(folder)
+        parent = os.path.dirname(os.path.normpath(folder))
+        cutoff = time.time() - keep_days * 86400.0
+        for entry in os.scandir(parent):
+            name = entry.name
+            stale = len(name) == 12 and all(c in "0123456789abcdef" for c in name)
+            if stale and entry.path != os.path.normpath(folder) and entry.is_dir():
+                if entry.stat().st_mtime < cutoff:
+                    shutil.rmtree(entry.path, ignore_errors=True)
+                    removed.append(entry.path)
+    except OSError:  # a read-only or vanished cache: nothing to tidy
+        pass
+    return removed
+
+
+prune_cache(os.environ["NUMBA_CACHE_DIR"])
 
 import numba  # noqa: E402
 
@@ -152,9 +185,27 @@ TEX_U8 = 1
 LIGHT_AMBIENT = 0
 LIGHT_DIRECTIONAL = 1
 LIGHT_POINT = 2
-# [kind, r, g, b, x, y, z, falloff]: rgb = colour * intensity; xyz = direction the
-# light travels (directional, unit) or position (point); falloff 1 = inverse square.
-LIGHT_STRIDE = 8
+# [kind, r, g, b, x, y, z, falloff, shadows, map, -, -]: rgb = colour * intensity; xyz =
+# direction the light travels (directional, unit) or position (point); falloff 1 =
+# inverse square; shadows 1 = casts shadows; map = its shadow map's index (-1 = none,
+# filled in per render by renderer.shadow).
+LIGHT_STRIDE = 12
+LIGHT_SHADOWS = 8
+LIGHT_MAP = 9
+
+# ---------------------------------------------------------------- shadow maps
+# Settings row (RenderInputs.shadow_settings): [resolution, pcf, bias, slope bias,
+# normal offset, Poisson radius]; biases and offsets in texels of the map.
+SHADOW_SETTINGS = 6
+PCF_OFF = 0
+PCF_3X3 = 1
+PCF_5X5 = 2
+PCF_POISSON = 3
+PCF_KINDS = {"off": PCF_OFF, "3x3": PCF_3X3, "5x5": PCF_5X5, "poisson": PCF_POISSON}
+# Per-map row: [0:16] light clip matrix M = P V (row-major), [16:20] the depth row
+# (eye depth along the light = -V[2]·[p, 1]), [20] size S, [21] pcf, [22] texel size
+# (world), [23] bias, [24] slope bias, [25] normal offset, [26] Poisson radius.
+SHADOW_ROW = 28
 
 # ---------------------------------------------------------------- background (float32 row)
 BG_COLOR = 0

@@ -24,7 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from ..atomic import atomic_write_text
-from ..errors import MeshError, SceneWarning
+from ..errors import MeshError, SceneWarning, os_reason
+from . import limits
 from .model import Mesh
 from .normals import vertex_normals
 
@@ -80,8 +81,17 @@ def save_mesh_json(path: str | os.PathLike, mesh: Mesh, frames=None) -> None:
     mesh : Mesh
     frames : TangentFrames, optional
         See :func:`mesh_json_text`.
+
+    Raises
+    ------
+    MeshError
+        The file cannot be written (the old file, if any, is left intact).
     """
-    atomic_write_text(path, mesh_json_text(mesh, frames))
+    text = mesh_json_text(mesh, frames)
+    try:
+        atomic_write_text(path, text)
+    except (OSError, ValueError) as exc:
+        raise MeshError(f"cannot save: {os_reason(exc)}", source=path) from None
 
 
 def _kind(x) -> str:
@@ -100,7 +110,7 @@ def _rows(doc: dict, key: str, width: int, src: str, integer: bool = False) -> n
         raise MeshError(f"expected a list of [{width} {what}] rows, found {_kind(value)}",
                         source=src, location=key)
     try:
-        arr = np.array(value) if value else np.zeros((0, width))
+        arr = np.array(value) if value else np.zeros((0, width), np.int64 if integer else float)
     except (ValueError, TypeError):  # ragged
         arr = None
     kinds = "iu" if integer else "iuf"
@@ -186,6 +196,8 @@ def parse_mesh_json(text: str, src: str = "<mesh json>", name: str = "mesh") -> 
     for key in ("positions", "triangles"):
         if key not in doc:
             raise MeshError(f"missing required key '{key}'", source=src)
+    if isinstance(doc["triangles"], list):
+        limits.check_triangles(len(doc["triangles"]), src)
     pos = _rows(doc, "positions", 3, src)
     n = len(pos)
     arrays = {"positions": pos}
@@ -204,6 +216,9 @@ def parse_mesh_json(text: str, src: str = "<mesh json>", name: str = "mesh") -> 
             raise MeshError(f"expected {n} entries like positions, found {len(arr)}",
                             source=src, location=key)
     tri = _rows(doc, "triangles", 3, src, integer=True)
+    if len(tri) == 0:
+        raise MeshError("contains no triangles; expected at least one [i, j, k] row",
+                        source=src, location="triangles")
     bad = (tri < 0) | (tri >= n)
     if bad.any():
         i, j = (int(x) for x in np.argwhere(bad)[0])
@@ -236,9 +251,7 @@ def read_mesh_json(path: str | os.PathLike) -> Mesh:
     """
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as e:
-        raise MeshError(f"cannot read: {e.strerror or e}", source=p) from None
+        text = limits.read_limited(p, verb="read").decode("utf-8")
     except UnicodeDecodeError as e:
         raise MeshError(f"expected UTF-8 text ({e.reason} at byte {e.start})",
                         source=p) from None

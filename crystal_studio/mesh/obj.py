@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MeshError, SceneWarning
+from . import limits
 from .model import Mesh, MtlMaterial
 from .mtl import read_mtl
 from .normals import vertex_normals
@@ -38,6 +39,7 @@ _IGNORED = frozenset(
 )
 
 _K_SKIP, _K_V, _K_VT, _K_VN, _K_F, _K_SPECIAL = range(6)
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
 _WS = np.zeros(256, dtype=bool)
 _WS[[9, 10, 32]] = True
 _FACE_TO_SPACES = bytes.maketrans(b"/f", b"  ")
@@ -132,6 +134,9 @@ def _coords(tokens: list[str], need: int, take: int, src: str, lineno: int) -> l
         if not math.isfinite(x):
             raise MeshError(f"'{tokens[0]}': non-finite coordinate '{tok}'; expected a finite "
                             "number", source=src, location=lineno)
+        if abs(x) > _FLOAT32_MAX:
+            raise MeshError(f"'{tokens[0]}': coordinate '{tok}' is beyond float32 range; "
+                            "expected a number below about 3.4e38", source=src, location=lineno)
         out.append(x)
     return out
 
@@ -290,8 +295,8 @@ def _floats(text: bytes, nrows: int, ncols: int) -> np.ndarray:
                          ndmin=2, comments="#")
     except ValueError:
         raise _Fallback from None
-    if arr.shape != (nrows, ncols) or not np.isfinite(arr).all():
-        raise _Fallback
+    if arr.shape != (nrows, ncols) or not (np.abs(arr) <= _FLOAT32_MAX).all():
+        raise _Fallback  # NaN, inf or beyond float32: the slow path names the line
     return arr
 
 
@@ -632,6 +637,7 @@ def _build(d: _ObjData, src: str) -> Mesh:
     for g in d.groups:
         sizes[g.face_ids] = g.corners.shape[1]
     per_face = sizes - 2
+    limits.check_triangles(int(per_face.sum()), src)
     tri_start = np.cumsum(per_face) - per_face
     single = len(d.groups) == 1 and d.groups[0].corners.shape[1] == 3
     tri = None if single else np.empty((int(per_face.sum()), 3), dtype=np.int64)
@@ -730,6 +736,9 @@ def _parse_bytes(data: bytes, src: str = "<obj>", *, fast: bool = True) -> _ObjD
     """
     _check_text(data, src)
     data = _normalize_text(data)
+    # Every face is at least one triangle: refuse a huge file before parsing it.
+    faces = data.count(b"\nf ") + data.count(b"\nf\t") + data.startswith((b"f ", b"f\t"))
+    limits.check_triangles(faces, src, at_least=True)
     if fast:
         try:
             return _parse_fast(data, src)
@@ -762,8 +771,5 @@ def read_obj(path: str | os.PathLike, *, fast: bool = True) -> Mesh:
         message names the line) or contains no faces.
     """
     src = os.fspath(path)
-    try:
-        data = Path(src).read_bytes()
-    except OSError as exc:
-        raise MeshError(f"cannot open: {exc.strerror or exc}", source=src) from None
+    data = limits.read_limited(src, src)
     return _build(_parse_bytes(data, src, fast=fast), src)
