@@ -310,14 +310,23 @@ class ChoiceEditor(FieldEditor):
 
 
 class StrEditor(FieldEditor):
+    """A line of text; for a field that may be null, an empty line is null."""
+
     def __init__(self, doc, path, info, parent=None):
         super().__init__(doc, path, info, parent)
+        self.optional = "null" in info["type"]
         self.edit = QLineEdit()
+        if self.optional:
+            self.edit.setPlaceholderText("none")
         lay = QHBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.edit)
-        self.edit.editingFinished.connect(lambda: self.commit(self.edit.text()))
+        self.edit.editingFinished.connect(self._edited)
         self.refresh()
+
+    def _edited(self) -> None:
+        text = self.edit.text()
+        self.commit(None if self.optional and not text.strip() else text)
 
     def refresh(self) -> None:
         v = self.value()
@@ -355,6 +364,28 @@ class FileEditor(FieldEditor):
         name, _ = QFileDialog.getOpenFileName(self, "Choose a file", "", IMAGE_FILTER)
         if name:
             self.commit(name)
+
+    def _compact_parent(self) -> str | None:
+        """The parent's path when it is a file reference written as a plain string (a
+        ``{path, url, sha256}`` with only its path reads back as that path)."""
+        parent, _, _name = self.path.rpartition(".")
+        if not parent:
+            return None
+        try:
+            return parent if isinstance(self.doc.get(parent), str) else None
+        except SceneError:
+            return None
+
+    def value(self):
+        compact = self._compact_parent()
+        return self.doc.get(compact) if compact else super().value()
+
+    def commit(self, value) -> None:
+        compact = self._compact_parent()
+        if compact and value is not None:
+            self.doc.set(compact, value, self._drag_id)
+        else:
+            super().commit(value)
 
     def refresh(self) -> None:
         v = self.value()
@@ -660,7 +691,7 @@ class OptionalModelEditor(FieldEditor):
         super().__init__(doc, path, info, parent)
         self.model = info["model"]
         self.file_field = next((fi["name"] for fi in field_info(self.model)
-                                if fi["required"] and fi.get("widget") == "file"), None)
+                                if fi.get("widget") == "file"), None)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
         row = QHBoxLayout()
@@ -721,7 +752,7 @@ def make_editor(doc: QtDocument, path: str, info: dict, **kw) -> FieldEditor | N
         return FloatEditor(doc, path, info, **kw)
     if t == "int":
         return IntEditor(doc, path, info)
-    if t == "str":
+    if t in ("str", "str | null"):
         return StrEditor(doc, path, info)
     if t in ("vector2", "vector3"):
         return VectorEditor(doc, path, info, n=int(t[-1]), **kw)

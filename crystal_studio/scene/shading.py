@@ -64,6 +64,7 @@ class Shading(SceneModel):
     antialiasing: Antialiasing = Field(
         default_factory=Antialiasing, description="Supersampling settings."
     )
-    shadow_map: ShadowMap = Field(
-        default_factory=ShadowMap, description="Shadow map size, filtering and biases."
+    shadow_map: ShadowMap = fld(
+        default_factory=ShadowMap, description="Shadow map size, filtering and biases.",
+        feature="shadows",
     )

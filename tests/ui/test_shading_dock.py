@@ -20,6 +20,7 @@ from crystal_studio.scene import (
     Scene,
     SceneObject,
     Shading,
+    ShadowMap,
     TextureMap,
     Transform,
     field_info,
@@ -30,8 +31,8 @@ from crystal_studio.scene.model import Environment
 from crystal_studio.textures import VoronoiMap
 
 MODELS = (Scene, Image, Background, Gradient, BackgroundImage, Camera, Environment, Shading,
-          Antialiasing, SceneObject, Transform, Material, TextureMap, VoronoiMap, Crystal,
-          SolidFacets, DirectionalLight, PointLight, AmbientLight)
+          Antialiasing, ShadowMap, SceneObject, Transform, Material, TextureMap, VoronoiMap,
+          Crystal, SolidFacets, DirectionalLight, PointLight, AmbientLight)
 
 
 def test_every_feature_tag_names_a_shading_switch():
@@ -85,7 +86,8 @@ def test_each_feature_group_has_its_switch_and_every_parameter(qtbot, studio, sm
     assert f"{m}.specular_map" in _paths(dock.groups["specular_mapping"])
     casters = {f"lights[{k}].shadows" for k, light in enumerate(scene.lights)
                if light.kind != "ambient"}
-    assert casters and _paths(dock.groups["shadows"]) == casters
+    shadow_map = {f"shading.shadow_map.{n}" for n in ShadowMap.model_fields}
+    assert casters and _paths(dock.groups["shadows"]) == casters | shadow_map
     aa = {e.path for e in dock.other_groups["antialiasing"].all_editors()}
     assert aa == {f"shading.antialiasing.{n}" for n in Antialiasing.model_fields}
 
@@ -164,10 +166,19 @@ def test_background_image_and_environment_file_are_editable(qtbot, studio, small
     fit = next(e for e in bg.form.editors if e.path.endswith(".fit"))
     fit.combo.setCurrentIndex(fit.combo.findData("tile"))
     assert w.doc.scene.image.background.image.fit == "tile"
-    env = next(e for e in w.shading_dock.findChildren(FileEditor)
+    # the environment crystals reflect: a file reference (path, backup URL, checksum)
+    env = next(e for e in w.shading_dock.groups["crystal"].findChildren(OptionalModelEditor)
                if e.path == "environment.image")
-    assert "default" in env.name.text()
-    env.commit(str(png))
-    assert w.doc.scene.environment.image == str(png) and env.name.text() == "bg.png"
-    env.clear.click()
+    assert w.doc.scene.environment.image is None and env.form.isHidden()
+    env.commit({"path": str(png)})
+    assert w.doc.scene.environment.image.path == str(png) and not env.form.isHidden()
+    name = next(e for e in env.form.findChildren(FileEditor)
+                if e.path == "environment.image.path")
+    assert name.name.text() == "bg.png"
+    other = tmp_path / "studio.png"
+    PILImage.new("RGB", (8, 4), (20, 20, 90)).save(other)
+    name.commit(str(other))  # what Browse does
+    assert w.doc.scene.environment.image.path == str(other)
+    assert name.name.text() == "studio.png"
+    env.remove.click()
     assert w.doc.scene.environment.image is None
