@@ -51,7 +51,8 @@ IMAGE_FILTER = "Images (*.png *.jpg *.jpeg *.tga *.tif *.tiff *.bmp *.exr);;All 
 def label_text(name: str) -> str:
     """``fov_y_deg`` → ``FOV y``; ``base_color`` → ``Base color``."""
     words = name.replace("_deg", "").split("_")
-    special = {"fov": "FOV", "aa": "AA", "uv": "UV", "xtoon": "X-Toon", "ior": "IOR"}
+    special = {"fov": "FOV", "aa": "AA", "uv": "UV", "xtoon": "X-Toon", "ior": "IOR",
+               "pcf": "PCF"}
     out = [special.get(w, w) for w in words]
     text = " ".join(out)
     return text[:1].upper() + text[1:]
