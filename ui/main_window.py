@@ -9,8 +9,11 @@ last good scene stays on screen.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import re
+import threading
+import time
 import warnings
 from pathlib import Path
 
@@ -47,7 +50,7 @@ from .docks import (
     ShadingDock,
 )
 from .docks.object import ObjectSelection
-from .docks.presets import user_preset_dir
+from .docks.presets import square_thumbnail, store_thumbnail, user_preset_dir
 from .document import QtDocument
 from .render_panel import RenderPanel
 from .theme import apply_theme
@@ -82,6 +85,13 @@ def is_mesh_json(path: Path) -> bool:
     return isinstance(data, dict) and data.get("format") == MESH_JSON_FORMAT
 
 
+def _import_preview() -> None:
+    import importlib
+
+    with contextlib.suppress(Exception):  # the GUI thread's import reports any error
+        importlib.import_module("ui.preview")
+
+
 class MainWindow(QMainWindow):
     """The studio window.
 
@@ -100,6 +110,10 @@ class MainWindow(QMainWindow):
     def __init__(self, path: str | None = None, *, settings: QSettings | None = None,
                  warm_up: bool = True, confirm_close: bool = True):
         super().__init__()
+        self._t0 = time.perf_counter()
+        #: Seconds after construction began: "painted" (first paint of the render panel),
+        #: "preview" (the 3D preview made), "first_frame", "final_frame".
+        self.startup: dict[str, float] = {}
         self.setObjectName("CrystalStudioMainWindow")
         self.settings = settings or QSettings("crystal-studio", "Crystal Studio")
         self.confirm_close = confirm_close
@@ -107,9 +121,14 @@ class MainWindow(QMainWindow):
         self.last_error: str | None = None
         self._error_box: QMessageBox | None = None
         self.exports: list[ImageExport] = []
-        self.resize(1600, 1000)
+        self._fit_to_screen(1600, 1000)
         self.setAcceptDrops(True)
 
+        # Import VTK / pyvista (seconds) off the GUI thread while the window comes up;
+        # the preview widget itself is made on the GUI thread once the import is done.
+        self._preview_import = threading.Thread(target=_import_preview, name="import-vtk",
+                                                daemon=True)
+        self._preview_import.start()
         scene, scene_path = self._initial_scene(path)
         self.doc = QtDocument(scene, scene_path, self)
         self.selection = ObjectSelection(self)
@@ -135,29 +154,16 @@ class MainWindow(QMainWindow):
         self.camera_dock = CameraDock(self.doc, self)
         self.lights_dock = LightsDock(self.doc, self)
         self.material_dock = MaterialDock(self.doc, self.selection, self)
-        self.shading_dock = ShadingDock(self.doc, self)
+        self.shading_dock = ShadingDock(self.doc, self.selection, self)
+        self.material_dock.showFeature.connect(self.shading_dock.show_feature)
         self.presets_dock = PresetsDock(self)
         self.inspector_dock = InspectorDock(self.doc, self.selection, self)
-        left = Qt.DockWidgetArea.LeftDockWidgetArea
-        right = Qt.DockWidgetArea.RightDockWidgetArea
-        bottom = Qt.DockWidgetArea.BottomDockWidgetArea
-        self.addDockWidget(left, self.object_dock)
-        self.tabifyDockWidget(self.object_dock, self.camera_dock)
-        self.tabifyDockWidget(self.camera_dock, self.lights_dock)
-        self.addDockWidget(right, self.material_dock)
-        self.addDockWidget(right, self.shading_dock)
-        self.addDockWidget(bottom, self.presets_dock)
-        self.splitDockWidget(self.presets_dock, self.inspector_dock, Qt.Orientation.Horizontal)
-        self.tabifyDockWidget(self.inspector_dock, self.log)
-        self.object_dock.raise_()
-        self.inspector_dock.raise_()
         self.docks = [self.presets_dock, self.object_dock, self.camera_dock, self.lights_dock,
                       self.material_dock, self.shading_dock, self.inspector_dock, self.log]
         for d in (self.object_dock, self.camera_dock, self.lights_dock, self.material_dock,
                   self.shading_dock):
-            d.setMinimumWidth(300)
-        self.setCorner(Qt.Corner.BottomLeftCorner, left)
-        self.setCorner(Qt.Corner.BottomRightCorner, right)
+            d.setMinimumWidth(240)
+        self._arrange_docks()
         self._default_layout = True
 
         # --- worker ----------------------------------------------------------------------
@@ -195,6 +201,19 @@ class MainWindow(QMainWindow):
                 self._startup_error = str(exc)
         return load_scene(DEFAULT_PRESET), None
 
+    def _create_preview_after_paint(self) -> None:
+        """Create the preview once the window has been painted and VTK imported (in a
+        background thread): both take seconds on a loaded machine, and meanwhile the user
+        sees the window, its "loading" placeholder and the first render."""
+        self._preview_tries += 1
+        if self.panel.view.painted and "painted" not in self.startup:
+            self._mark("painted")
+        waiting = not self.panel.view.painted or self._preview_import.is_alive()
+        if waiting and self._preview_tries < 2000:  # at most about 30 s, then block
+            QTimer.singleShot(15, self._create_preview_after_paint)
+            return
+        self._create_preview()
+
     def _create_preview(self) -> None:
         if self.preview is not None or self._closing:
             return
@@ -206,18 +225,71 @@ class MainWindow(QMainWindow):
         self.splitter.replaceWidget(0, self.preview)
         self._preview_placeholder.deleteLater()
         self.splitter.setSizes(sizes)
+        self._mark("preview")
+        self.log.log("info", "window painted {painted:.2f} s, 3D preview ready {preview:.2f} s "
+                     "after start".format(painted=self.startup.get("painted", float("nan")),
+                                          preview=self.startup["preview"]))
+
+    def _mark(self, what: str) -> None:
+        self.startup.setdefault(what, time.perf_counter() - self._t0)
+
+    def _fit_to_screen(self, width: int, height: int) -> None:
+        """Start at ``width`` × ``height``, or the screen's free area if that is smaller
+        (a restored geometry replaces this)."""
+        screen = QApplication.primaryScreen()
+        if screen is None:
+            self.resize(width, height)
+            return
+        free = screen.availableGeometry()
+        w, h = min(width, free.width()), min(height, free.height())
+        self.resize(w, h)
+        if w < width or h < height:
+            self.move(free.topLeft())
+
+    def _arrange_docks(self) -> None:
+        """The default layout: Object / Camera / Lights tabs over the Material on the left,
+        the Shading dock the full height on the right, Presets beside the Mesh inspector
+        and Log tabs at the bottom."""
+        left = Qt.DockWidgetArea.LeftDockWidgetArea
+        right = Qt.DockWidgetArea.RightDockWidgetArea
+        bottom = Qt.DockWidgetArea.BottomDockWidgetArea
+        for d in self.docks:
+            self.removeDockWidget(d)
+        self.addDockWidget(left, self.object_dock)
+        # split before tabifying: splitting a tabbed dock would add a tab instead
+        self.splitDockWidget(self.object_dock, self.material_dock, Qt.Orientation.Vertical)
+        self.tabifyDockWidget(self.object_dock, self.camera_dock)
+        self.tabifyDockWidget(self.camera_dock, self.lights_dock)
+        self.addDockWidget(right, self.shading_dock)
+        self.addDockWidget(bottom, self.presets_dock)
+        self.splitDockWidget(self.presets_dock, self.inspector_dock, Qt.Orientation.Horizontal)
+        self.tabifyDockWidget(self.inspector_dock, self.log)
+        for d in self.docks:
+            d.setFloating(False)
+            d.show()
+        self.object_dock.raise_()
+        self.inspector_dock.raise_()
+        self.setCorner(Qt.Corner.BottomLeftCorner, left)
+        self.setCorner(Qt.Corner.BottomRightCorner, right)
+
+    def _size_docks(self) -> None:
+        self.resizeDocks([self.object_dock, self.shading_dock], [340, 360],
+                         Qt.Orientation.Horizontal)
+        self.resizeDocks([self.object_dock, self.material_dock], [440, 560],
+                         Qt.Orientation.Vertical)
+        self.resizeDocks([self.presets_dock], [300], Qt.Orientation.Vertical)
+        self.resizeDocks([self.presets_dock, self.inspector_dock], [290, 1000],
+                         Qt.Orientation.Horizontal)
+        self.splitter.setSizes([10000, 10000])  # preview and render half and half
 
     def showEvent(self, event) -> None:  # noqa: N802
         super().showEvent(event)
         if self.preview is None:
-            QTimer.singleShot(0, self._create_preview)
+            self._preview_tries = 0
+            QTimer.singleShot(0, self._create_preview_after_paint)
         if self._default_layout:
             self._default_layout = False
-            self.resizeDocks([self.object_dock, self.material_dock], [340, 360],
-                             Qt.Orientation.Horizontal)
-            self.resizeDocks([self.presets_dock], [330], Qt.Orientation.Vertical)
-            self.resizeDocks([self.presets_dock, self.inspector_dock], [260, 1000],
-                             Qt.Orientation.Horizontal)
+            self._size_docks()
         if self._startup_error:
             msg, self._startup_error = self._startup_error, None
             QTimer.singleShot(0, lambda: self.show_error("Cannot open", msg))
@@ -304,11 +376,17 @@ class MainWindow(QMainWindow):
         return gen
 
     def rerender(self) -> None:
+        """Render again from scratch (files on disk may have changed): the preview too."""
+        if self.preview is not None:
+            self.preview.invalidate()
         self.request_render()
 
     def _frame(self, f: RenderedFrame) -> None:
         if f.generation != self.worker.generation:
             return
+        self._mark("first_frame")
+        if f.final:
+            self._mark("final_frame")
         self.panel.show_frame(f)
 
     def _render_failed(self, generation: int, message: str) -> None:
@@ -356,9 +434,9 @@ class MainWindow(QMainWindow):
         s.sync()
 
     def reset_layout(self) -> None:
-        for d in self.docks:
-            d.setFloating(False)
-            d.show()
+        """Every dock back in its default place and size."""
+        self._arrange_docks()
+        self._size_docks()
         self.splitter.setSizes([1, 1])
 
     def toggle_theme(self) -> None:
@@ -592,12 +670,26 @@ class MainWindow(QMainWindow):
         except (CrystalStudioError, OSError) as exc:
             self.show_error("Cannot export preset", str(exc))
             return None
+        thumb = self.current_thumbnail()
+        if thumb is not None:
+            try:
+                store_thumbnail(load_scene(target).content_hash(), thumb)
+            except CrystalStudioError:
+                pass  # the dock renders one
         self.presets_dock.reload()
         self.log.log("info", f"exported preset {target}")
         return target
 
+    def current_thumbnail(self):
+        """A preset thumbnail from the render on screen, if it shows the current scene."""
+        f = self.panel.frame
+        if f is None or f.generation != self.worker.generation or f.pass_name == "preview":
+            return None
+        return square_thumbnail(f.image)
+
     def export_preset_dialog(self) -> None:
-        d = ExportPresetDialog(self.doc.scene.description, str(user_preset_dir()), self)
+        d = ExportPresetDialog(self.doc.scene.description, str(user_preset_dir()), self,
+                               thumbnail=self.current_thumbnail())
         if not d.exec():
             return
         path = None
@@ -685,6 +777,7 @@ class MainWindow(QMainWindow):
         """Stop every thread and release the VTK window (idempotent)."""
         self._render_timer.stop()
         self.worker.stop()
+        self.panel.stop()
         self.presets_dock.stop()
         self.inspector_dock.stop()
         for job in list(self.exports):

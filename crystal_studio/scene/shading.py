@@ -65,8 +65,9 @@ class Shading(SceneModel):
     antialiasing: Antialiasing = Field(
         default_factory=Antialiasing, description="Supersampling settings."
     )
-    shadow_map: ShadowMap = Field(
-        default_factory=ShadowMap, description="Shadow map size, filtering and biases."
+    shadow_map: ShadowMap = fld(
+        default_factory=ShadowMap, description="Shadow map size, filtering and biases.",
+        feature="shadows",
     )
     toon_style: ToonStyle = Field(
         default_factory=ToonStyle, description="Toon bands and the specular band."

@@ -34,6 +34,29 @@ def thumbnail_cache_dir() -> Path:
     return Path(base or Path.home() / ".cache" / "crystal-studio") / "thumbnails"
 
 
+def square_thumbnail(image: QImage, size: int = THUMB) -> QImage:
+    """The centre square of ``image`` scaled to ``size`` × ``size``."""
+    side = min(image.width(), image.height())
+    crop = image.copy((image.width() - side) // 2, (image.height() - side) // 2, side, side)
+    return crop.scaled(size, size, Qt.AspectRatioMode.IgnoreAspectRatio,
+                       Qt.TransformationMode.SmoothTransformation)
+
+
+def store_thumbnail(scene_hash: str, image: QImage) -> Path | None:
+    """Put a preset's thumbnail in the cache the dock reads (atomically); None on failure."""
+    cache = thumbnail_cache_dir()
+    png = cache / f"{scene_hash}_{THUMB}.png"
+    tmp = png.with_suffix(".tmp.png")
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+        if not square_thumbnail(image).save(str(tmp), "PNG"):
+            return None
+        os.replace(tmp, png)
+    except OSError:
+        return None
+    return png
+
+
 class ThumbnailThread(QThread):
     """Renders small previews of presets one after the other; ``ready(key, QImage)``."""
 
@@ -102,6 +125,7 @@ class PresetsDock(QDockWidget):
         lay.setContentsMargins(2, 2, 2, 2)
         lay.addWidget(self.list)
         self.setWidget(holder)
+        self.setMinimumWidth(2 * (THUMB + 28) + 30)  # two columns and a scroll bar
         self.thread_: ThumbnailThread | None = None
         self.items: dict[str, QListWidgetItem] = {}
         self.reload()
@@ -122,7 +146,8 @@ class PresetsDock(QDockWidget):
         placeholder.fill(QColor("#303238"))
         todo = []
         for key, label, path in self.entries():
-            item = QListWidgetItem(QIcon(placeholder), label)
+            # a zero-width space after each hyphen lets long names wrap there
+            item = QListWidgetItem(QIcon(placeholder), label.replace("-", "-\u200b"))
             item.setData(Qt.ItemDataRole.UserRole, (key, str(path)))
             desc = preset_description(label) if key.startswith("bundled:") else ""
             item.setToolTip(f"<b>{label}</b><br>{desc}<br><i>{path}</i>")
