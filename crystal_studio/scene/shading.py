@@ -69,12 +69,14 @@ class Shading(SceneModel):
         default_factory=ShadowMap, description="Shadow map size, filtering and biases.",
         feature="shadows",
     )
-    toon_style: ToonStyle = Field(
-        default_factory=ToonStyle, description="Toon bands and the specular band."
+    toon_style: ToonStyle = fld(
+        default_factory=ToonStyle, description="Toon bands and the specular band.",
+        feature="toon",
     )
-    xtoon_style: XToonStyle = Field(
-        default_factory=XToonStyle, description="X-Toon texture and detail."
+    xtoon_style: XToonStyle = fld(
+        default_factory=XToonStyle, description="X-Toon texture and detail.", feature="xtoon"
     )
-    outlines: Outlines = Field(
-        default_factory=Outlines, description="Outlines with toon and X-Toon shading."
+    outlines: Outlines = fld(
+        default_factory=Outlines, description="Outlines (drawn with toon and X-Toon shading).",
+        feature="toon",
     )
