@@ -59,6 +59,12 @@ def _in_cache(dispatcher) -> bool:
         return True
 
 
+def _shade_kernel():
+    from .shade import _shade
+
+    return _shade
+
+
 def shading_cached() -> bool:
     """Are the shading kernels in the Numba cache?"""
     from .shade import _shade, _surface_aovs
@@ -70,11 +76,13 @@ def start() -> bool:
     """Start compiling the shading kernels in a second process if the cache lacks them.
 
     Returns True when a child was started. Does nothing with one renderer thread
-    (nothing to overlap), when the kernels are cached, or when a child already runs.
+    (nothing to overlap), when the shading kernel is cached, or when a child runs.
     """
     global _child
     with _lock:
-        if _child is not None or N_THREADS < 2 or shading_cached():
+        # Only for the shading kernel: the AOV kernel alone is not worth a process (a
+        # CLI render without AOVs stops the child before it has compiled that one).
+        if _child is not None or N_THREADS < 2 or _in_cache(_shade_kernel()):
             return False
         _child = subprocess.Popen(
             [sys.executable, "-m", "renderer.warm"],
@@ -143,11 +151,12 @@ def warm_up() -> float:
     from .progressive import render_progressive
 
     t0 = time.perf_counter()
-    start()
-    # Kernels that run after shading compile here while the child compiles the shading.
-    _warm_aa()
-    _warm_crystal()
-    _warm_toon()
+    if start():
+        # Kernels that run after shading compile here while the child compiles the
+        # shading. On a warm cache they load when first used (tens of ms each).
+        _warm_aa()
+        _warm_crystal()
+        _warm_toon()
     for _ in render_progressive(tiny_inputs(), 16, 16, 2):
         pass
     return time.perf_counter() - t0

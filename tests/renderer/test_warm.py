@@ -53,9 +53,11 @@ def test_cold_cache_shading_kernel_comes_from_the_child(tmp_path):
 
 
 def test_warm_cache_starts_no_child():
-    warm.warm_up()  # a child may compile the AOV kernel, if no test has used it yet
-    warm.wait("aovs")
-    assert warm.shading_cached()
+    from renderer.shade import _shade
+
+    warm.warm_up()  # the test session's cache now holds the shading kernel
+    warm.wait("aovs")  # a child this started on a cold cache finishes
+    assert warm._in_cache(_shade)
     assert warm.start() is False
     assert warm._child is None
 
