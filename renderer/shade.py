@@ -25,7 +25,7 @@ from .crystal import composite, uses_crystal, view_of
 from .facets import solid_facet
 from .frame import cancel_flag
 from .shadow import ShadowMaps, shadow_maps, visibility
-from .surface import norm3, original_barycentrics, surface
+from .surface import light_toward, norm3, original_barycentrics, surface
 from .tangent import normal_mapped
 from .texture import fetch, same_footprint, slot_footprint
 from .threads import claim, parallel_items
@@ -302,16 +302,9 @@ def _shade(
                     cg += ka * lg * ag
                     cb += ka * lb * ab
                     continue
-                if kind == C.LIGHT_DIRECTIONAL:
-                    lx, ly, lz = -lights[li, 4], -lights[li, 5], -lights[li, 6]
-                    att = _1
-                else:
-                    dx, dy, dz = lights[li, 4] - px, lights[li, 5] - py, lights[li, 6] - pz
-                    d2 = dx * dx + dy * dy + dz * dz
-                    if d2 == 0.0:
-                        continue
-                    lx, ly, lz = norm3(dx, dy, dz)
-                    att = _1 / d2 if lights[li, 7] != 0.0 else _1
+                lx, ly, lz, att = light_toward(lights, li, px, py, pz)
+                if att == 0.0:
+                    continue
                 ndl = nx * lx + ny * ly + nz * lz
                 if ndl <= 0.0:
                     continue

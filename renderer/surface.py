@@ -71,3 +71,20 @@ def surface(b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho):
     if nx == 0.0 and ny == 0.0 and nz == 0.0:
         nx, ny, nz = norm3(gx, gy, gz)
     return px, py, pz, nx, ny, nz, vx, vy, vz, fl, gx, gy, gz
+
+
+@njit(**C.INLINE)
+def light_toward(lights, li, px, py, pz):
+    """Unit direction l from p toward light ``li`` and its attenuation (0 = no light).
+
+    Directional: l = -d, attenuation 1. Point: l = (q - p)/|q - p|, attenuation
+    1/|q - p|² (or 1 without falloff), 0 at the light's own position.
+    """
+    if lights[li, 0] == C.LIGHT_DIRECTIONAL:
+        return -lights[li, 4], -lights[li, 5], -lights[li, 6], _1
+    dx, dy, dz = lights[li, 4] - px, lights[li, 5] - py, lights[li, 6] - pz
+    d2 = dx * dx + dy * dy + dz * dz
+    if d2 == 0.0:
+        return _0, _0, _1, _0
+    lx, ly, lz = norm3(dx, dy, dz)
+    return lx, ly, lz, (_1 / d2 if lights[li, 7] != 0.0 else _1)

@@ -32,7 +32,7 @@ from .aa import NO_JITTER
 from .crystal import view_of
 from .frame import cancel_flag
 from .shadow import visibility
-from .surface import norm3, original_barycentrics, surface
+from .surface import light_toward, norm3, original_barycentrics, surface
 from .texture import sample_bilinear
 from .threads import claim, parallel_items
 
@@ -126,16 +126,9 @@ def _stylize(
                     cg += ka * lg * ag
                     cb += ka * lb * ab
                     continue
-                if k == C.LIGHT_DIRECTIONAL:
-                    lx, ly, lz = -lights[li, 4], -lights[li, 5], -lights[li, 6]
-                    att = _1
-                else:
-                    dx, dy, dz = lights[li, 4] - px, lights[li, 5] - py, lights[li, 6] - pz
-                    d2 = dx * dx + dy * dy + dz * dz
-                    if d2 == 0.0:
-                        continue
-                    lx, ly, lz = norm3(dx, dy, dz)
-                    att = _1 / d2 if lights[li, 7] != 0.0 else _1
+                lx, ly, lz, att = light_toward(lights, li, px, py, pz)
+                if att == 0.0:
+                    continue
                 ndl = nx * lx + ny * ly + nz * lz
                 m = int(lights[li, C.LIGHT_MAP])
                 vis = _1
