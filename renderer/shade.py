@@ -182,6 +182,7 @@ def _shade(
     tan,
     xf,
     smaps,
+    sblocks,
     srows,
     all_gbuf,
     nbuf,
@@ -310,7 +311,7 @@ def _shade(
                     continue
                 m = int(lights[li, C.LIGHT_MAP])
                 if m >= 0:  # shadowed: this light's share scales by the lit fraction
-                    vis = visibility(smaps, srows, m, px, py, pz, gx, gy, gz, lx, ly, lz)
+                    vis = visibility(smaps, sblocks, srows, m, px, py, pz, gx, gy, gz, lx, ly, lz)
                     if vis <= 0.0:
                         continue
                     att *= vis
@@ -427,6 +428,7 @@ def shade(
         inputs.tangents,
         inputs.object_xf,
         shadows.maps,
+        shadows.blocks,
         shadows.rows,
         toon,
         nbuf,
@@ -471,6 +473,7 @@ def _surface_aovs(
     fwd,
     ortho,
     smaps,
+    sblocks,
     srows,
     s_map,
     s_dir,
@@ -540,7 +543,7 @@ def _surface_aovs(
             obj[y, x] = o
             # The first shadowed light's lit fraction (1 without one).
             shadow[y, x] = (
-                visibility(smaps, srows, s_map, px, py, pz, gx, gy, gz, s_dir[0], s_dir[1],
+                visibility(smaps, sblocks, srows, s_map, px, py, pz, gx, gy, gz, s_dir[0], s_dir[1],
                            s_dir[2])
                 if s_map >= 0
                 else _1
@@ -593,6 +596,7 @@ def surface_aovs(vbuf, tris, inputs, shadows: ShadowMaps | None = None) -> dict:
         fwd,
         bool(inputs.camera.orthographic),
         shadows.maps,
+        shadows.blocks,
         shadows.rows,
         s_map,
         np.ascontiguousarray(s_dir),

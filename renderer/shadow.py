@@ -54,16 +54,20 @@ POISSON = np.array(
 #: No shadow maps: a 1×1×1 map and one row (never read).
 NO_MAPS = np.full((1, 1, 1), np.inf, np.float32)
 NO_ROWS = np.zeros((1, C.SHADOW_ROW), np.float32)
+#: Edge of the blocks whose depth range lets PCF skip its taps (see :func:`block_ranges`).
+BLOCK = 8
+NO_BLOCKS = np.zeros((1, 1, 1, 2), np.float32)
 
 
 class ShadowMaps:
-    """The maps of one render: ``maps`` (n, S, S) float32, ``rows`` (n, SHADOW_ROW) and
-    ``lights``: the light rows with each shadowed light's map index filled in."""
+    """The maps of one render: ``maps`` (n, S, S) float32, their ``blocks`` (depth range
+    per BLOCK², see :func:`block_ranges`), ``rows`` (n, SHADOW_ROW) and ``lights``: the
+    light rows with each shadowed light's map index filled in."""
 
-    __slots__ = ("maps", "rows", "lights")
+    __slots__ = ("maps", "blocks", "rows", "lights")
 
-    def __init__(self, maps, rows, lights):
-        self.maps, self.rows, self.lights = maps, rows, lights
+    def __init__(self, maps, rows, lights, blocks=NO_BLOCKS):
+        self.maps, self.rows, self.lights, self.blocks = maps, rows, lights, blocks
 
     def __len__(self) -> int:
         return 0 if self.maps is NO_MAPS else len(self.maps)
@@ -125,6 +129,25 @@ def _near_of(proj) -> float:
     return float((proj[2, 3] + 1.0) / proj[2, 2])
 
 
+def block_ranges(maps: np.ndarray) -> np.ndarray:
+    """(min, max) depth of every BLOCK × BLOCK block of each map: (n, S/B, S/B, 2).
+
+    A filter whose taps all fall in blocks with max < z - bias… is decided without
+    them: every tap of a receiver at depth z ≤ min is lit, and every tap with z > max
+    is shadowed, so PCF can skip its taps and stay exact.
+    """
+    n, s, _ = maps.shape
+    b = -(-s // BLOCK)
+    pad = np.full((n, b * BLOCK, b * BLOCK), np.nan, np.float32)
+    pad[:, :s, :s] = maps
+    t = pad.reshape(n, b, BLOCK, b, BLOCK)
+    out = np.empty((n, b, b, 2), np.float32)
+    with np.errstate(invalid="ignore"):
+        out[..., 0] = np.nanmin(t, axis=(2, 4))
+        out[..., 1] = np.nanmax(t, axis=(2, 4))
+    return out
+
+
 def _row(view, proj, size, texel, settings) -> np.ndarray:
     row = np.zeros(C.SHADOW_ROW, np.float32)
     row[0:16] = (proj @ view).reshape(16)
@@ -174,12 +197,12 @@ def shadow_maps(inputs) -> ShadowMaps:
             view, proj, far, texel = light_frame(d, centre, radius, size)
             maps[k] = render_depth(inputs.positions, inputs.triangles, view, proj, size, far)
             rows[k] = _row(view, proj, size, texel, settings)
-        hit = (maps, rows)
+        hit = (maps, rows, block_ranges(maps))
         with _cache_lock:
             _cache.clear()  # one scene's maps at a time: they can be large
             _cache[key] = hit
     lights[idx, C.LIGHT_MAP] = np.arange(len(idx), dtype=np.float32)
-    return ShadowMaps(hit[0], hit[1], lights)
+    return ShadowMaps(hit[0], hit[1], lights, hit[2])
 
 
 @njit(**C.INLINE)
@@ -191,10 +214,34 @@ def _lit(maps, m, size, x, y, z):
 
 
 @njit(**C.INLINE)
-def visibility(maps, rows, m, px, py, pz, gx, gy, gz, lx, ly, lz):
+def _decided(maps, blocks, m, size, x, y, z, reach):
+    # 1 or 0 when every tap within ``reach`` texels of (x, y) is lit, or every one is
+    # shadowed, by the blocks' depth ranges; -1 when the taps must be taken (or one
+    # could fall outside the map).
+    x0, x1 = int(x - reach), int(x + reach)
+    y0, y1 = int(y - reach), int(y + reach)
+    if x - reach < 0.0 or y - reach < 0.0 or x1 >= size or y1 >= size:
+        return -_1
+    lo = np.float32(np.inf)
+    hi = -np.float32(np.inf)
+    for by in range(y0 // BLOCK, y1 // BLOCK + 1):
+        for bx in range(x0 // BLOCK, x1 // BLOCK + 1):
+            lo = min(lo, blocks[m, by, bx, 0])
+            hi = max(hi, blocks[m, by, bx, 1])
+    if z <= lo:
+        return _1
+    if z > hi:
+        return _0
+    return -_1
+
+
+@njit(**C.INLINE)
+def visibility(maps, blocks, rows, m, px, py, pz, gx, gy, gz, lx, ly, lz):
     """Lit fraction in [0, 1] of world point p under shadow map m.
 
     g is the geometric normal (any length), l the unit direction toward the light.
+    ``blocks`` are the maps' block depth ranges (:func:`block_ranges`), or
+    ``NO_BLOCKS`` to take every tap.
     """
     gl = math.sqrt(gx * gx + gy * gy + gz * gz)
     if gl == 0.0:
@@ -218,6 +265,11 @@ def visibility(maps, rows, m, px, py, pz, gx, gy, gz, lx, ly, lz):
     kind = int(rows[m, 21])
     if kind == C.PCF_OFF:
         return _lit(maps, m, size, x, y, z)
+    if blocks.shape[1] > 1:  # all taps one way: decided without them (exact)
+        reach = rows[m, 26] if kind == C.PCF_POISSON else np.float32(1 if kind == C.PCF_3X3 else 2)
+        d = _decided(maps, blocks, m, size, x, y, z, reach)
+        if d >= 0.0:
+            return d
     if kind == C.PCF_POISSON:
         r = rows[m, 26]
         s = _0

@@ -85,6 +85,7 @@ def _stylize(
     meta,
     lights,
     smaps,
+    sblocks,
     srows,
     style,
     eye,
@@ -133,7 +134,7 @@ def _stylize(
                 m = int(lights[li, C.LIGHT_MAP])
                 vis = _1
                 if m >= 0 and ndl > 0.0:
-                    vis = visibility(smaps, srows, m, px, py, pz, gx, gy, gz, lx, ly, lz)
+                    vis = visibility(smaps, sblocks, srows, m, px, py, pz, gx, gy, gz, lx, ly, lz)
                 tone = max(ndl, _0) * vis
                 if xtoon:
                     ndv = nx * vx + ny * vy + nz * vz
@@ -243,6 +244,7 @@ def stylize(vbuf, tris, inputs, shadows, nbuf, abuf, out, *, cancel=None) -> Non
         inputs.textures.meta,
         shadows.lights,
         shadows.maps,
+        shadows.blocks,
         shadows.rows,
         inputs.toon_style,
         eye,

@@ -177,6 +177,30 @@ def test_lookup_outside_the_map_is_lit():
     inputs = compile_scene(_scene((0, -1, 0)))
     sm = shadow_maps(inputs)
     assert len(sm) == 1
-    far_away = visibility(sm.maps, sm.rows, 0, 50.0, 0.0, 50.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0)
-    under_ball = visibility(sm.maps, sm.rows, 0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0)
+    up = (0.0, 1.0, 0.0)
+    far_away = visibility(sm.maps, sm.blocks, sm.rows, 0, 50.0, 0.0, 50.0, *up, *up)
+    under_ball = visibility(sm.maps, sm.blocks, sm.rows, 0, 0.0, 0.0, 0.0, *up, *up)
     assert far_away == 1.0 and under_ball == 0.0
+
+
+@pytest.mark.parametrize("pcf", ["3x3", "5x5", "poisson"])
+def test_block_ranges_decide_pcf_exactly(pcf):
+    # Skipping the taps where the blocks' depth range decides them changes nothing.
+    from crystal_studio.compile import compile_scene
+    from renderer.shadow import NO_BLOCKS, block_ranges
+
+    inputs = compile_scene(_scene((0.6, -1, 0.3), pcf=pcf, resolution=512))
+    sm = shadow_maps(inputs)
+    blocks = block_ranges(sm.maps)
+    assert blocks.shape == (1, 64, 64, 2)
+    rng = np.random.default_rng(9)
+    p = np.c_[rng.uniform(-4, 4, 4000), rng.uniform(0, 2, 4000), rng.uniform(-4, 4, 4000)]
+    p[:2000] = np.c_[rng.uniform(-0.5, 2, 2000), np.zeros(2000), rng.uniform(-0.8, 1.6, 2000)]
+    fast, slow = [], []
+    for x, y, z in p.astype(np.float32):
+        up = (0.0, 1.0, 0.0)
+        fast.append(visibility(sm.maps, blocks, sm.rows, 0, x, y, z, *up, *up))
+        slow.append(visibility(sm.maps, NO_BLOCKS, sm.rows, 0, x, y, z, *up, *up))
+    fast, slow = np.array(fast), np.array(slow)
+    assert np.array_equal(fast, slow)
+    assert ((slow > 0) & (slow < 1)).sum() > 20 and (slow == 0).sum() > 200
