@@ -295,7 +295,8 @@ def _shade(
             cr = _0
             cg = _0
             cb = _0
-            for li in range(lights.shape[0]):
+            # With toon or X-Toon the toon pass relights every sample: no lights here.
+            for li in range(0 if all_gbuf else lights.shape[0]):
                 kind = int(lights[li, 0])
                 lr, lg, lb = lights[li, 1], lights[li, 2], lights[li, 3]
                 if kind == C.LIGHT_AMBIENT:
