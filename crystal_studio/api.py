@@ -9,7 +9,6 @@ from pathlib import Path
 import renderer
 from renderer import CancelToken, Frame
 
-from .compile import compile_scene
 from .errors import SceneError
 from .mesh import Mesh, load_mesh
 from .presets import list_presets, preset_path
@@ -52,6 +51,8 @@ def _resolve(scene, width, height, samples):
         raise SceneError(f"image size: expected 1…16384 pixels a side, found {w}×{h}")
     if n < 1 or n > 4096:
         raise SceneError(f"samples: expected 1…4096, found {n}")
+    from .compile import compile_scene  # imports the Numba kernels: on first render
+
     return compile_scene(scene), w, h, n
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import sys
 from pathlib import Path
 
 
@@ -86,14 +87,17 @@ def prune_cache(folder: str, keep_days: float = CACHE_KEEP_DAYS) -> list[str]:
 
 prune_cache(os.environ["NUMBA_CACHE_DIR"])
 
-import numba  # noqa: E402
-
-if numba.config.CACHE_DIR != os.environ["NUMBA_CACHE_DIR"]:  # numba was imported earlier
-    numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]
-# "threadsafe" = omp or tbb, never workqueue. omp ships with gcc's libgomp.
-numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
+# Threading layer: "threadsafe" = omp or tbb, never workqueue (it aborts on concurrent
+# calls); omp ships with gcc's libgomp. Set through the environment, which Numba reads at
+# import and again before each compile, so importing this module does not import Numba.
+os.environ.setdefault("NUMBA_THREADING_LAYER_PRIORITY", "omp tbb workqueue")
 if os.environ.get("NUMBA_THREADING_LAYER", "default") == "default":
-    numba.config.THREADING_LAYER = "threadsafe"
+    os.environ["NUMBA_THREADING_LAYER"] = "threadsafe"
+if "numba" in sys.modules:  # numba was imported before us: its config is already read
+    _numba_config = sys.modules["numba"].config
+    _numba_config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]
+    _numba_config.THREADING_LAYER_PRIORITY = os.environ["NUMBA_THREADING_LAYER_PRIORITY"].split()
+    _numba_config.THREADING_LAYER = os.environ["NUMBA_THREADING_LAYER"]
 
 #: Options every kernel is compiled with.
 JIT = dict(nogil=True, cache=True, error_model="numpy")
@@ -204,8 +208,12 @@ PCF_POISSON = 3
 PCF_KINDS = {"off": PCF_OFF, "3x3": PCF_3X3, "5x5": PCF_5X5, "poisson": PCF_POISSON}
 # Per-map row: [0:16] light clip matrix M = P V (row-major), [16:20] the depth row
 # (eye depth along the light = -V[2]·[p, 1]), [20] size S, [21] pcf, [22] texel size
-# (world), [23] bias, [24] slope bias, [25] normal offset, [26] Poisson radius.
-SHADOW_ROW = 28
+# (world; for a cube face the texel size per unit of eye depth), [23] bias, [24] slope
+# bias, [25] normal offset, [26] Poisson radius, [27] 1 = a point light's cube face
+# (perspective; its six faces are consecutive maps, +X -X +Y -Y +Z -Z), [28:31] the
+# point light's position.
+SHADOW_ROW = 32
+SHADOW_CUBE = 27
 
 # ---------------------------------------------------------------- background (float32 row)
 BG_COLOR = 0

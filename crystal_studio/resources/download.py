@@ -24,8 +24,6 @@ import time
 from pathlib import Path
 from urllib.parse import unquote, urljoin, urlsplit
 
-import urllib3
-
 from ..atomic import atomic_path
 from ..errors import ResourceError
 from .locations import cache_dir
@@ -45,11 +43,21 @@ _CHUNK = 64 * 1024
 _REDIRECTS = (301, 302, 303, 307, 308)
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
-_pool = urllib3.PoolManager(num_pools=4, maxsize=4, retries=False)
+_pool = None  # the urllib3 PoolManager, made by the first download
 _locks: dict[str, threading.Lock] = {}
 _locks_guard = threading.Lock()
 # (path, mtime_ns, size) -> sha256 of a cached file, so a reused file is hashed once.
 _digests: dict[tuple, str] = {}
+
+
+def _http():
+    """urllib3 and the shared pool, imported on the first download (not at start-up)."""
+    global _pool
+    import urllib3
+
+    if _pool is None:
+        _pool = urllib3.PoolManager(num_pools=4, maxsize=4, retries=False)
+    return urllib3, _pool
 
 
 def offline() -> bool:
@@ -165,6 +173,7 @@ def _mib(n: float) -> str:
 
 
 def _network_error(exc: Exception, timeout: float) -> str:
+    urllib3, _ = _http()
     # NewConnectionError derives from ConnectTimeoutError: test it first.
     if isinstance(exc, urllib3.exceptions.NewConnectionError):
         reason = str(exc).rsplit(": ", 1)[-1]
@@ -181,6 +190,7 @@ def _network_error(exc: Exception, timeout: float) -> str:
 
 
 def _download(url: str, target: Path, sha256: str | None, what: str) -> None:
+    urllib3, pool = _http()
     start = time.monotonic()
     deadline = start + TOTAL_TIMEOUT
     current = url
@@ -195,7 +205,7 @@ def _download(url: str, target: Path, sha256: str | None, what: str) -> None:
         timeout = urllib3.Timeout(connect=min(CONNECT_TIMEOUT, left),
                                   read=min(READ_TIMEOUT, left))
         try:
-            resp = _pool.request("GET", current, headers=headers, preload_content=False,
+            resp = pool.request("GET", current, headers=headers, preload_content=False,
                                  redirect=False, retries=False, timeout=timeout)
         except urllib3.exceptions.HTTPError as exc:
             raise ResourceError(f"{what}: {_network_error(exc, CONNECT_TIMEOUT)}",
@@ -231,6 +241,7 @@ def _download(url: str, target: Path, sha256: str | None, what: str) -> None:
 
 def _save_body(resp, url: str, target: Path, sha256: str | None, what: str,
                deadline: float) -> None:
+    urllib3, _ = _http()
     length_header = resp.headers.get("Content-Length")
     length = None
     if length_header is not None:

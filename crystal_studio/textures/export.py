@@ -7,10 +7,6 @@ from pathlib import Path
 
 import numpy as np
 
-from renderer.voronoi import encode_normals
-
-from ..images import write_rgb8
-
 __all__ = ["NORMAL_MAP_FORMATS", "save_normal_map"]
 
 #: Lossless formats by suffix (a normal map must not go through JPEG).
@@ -35,5 +31,9 @@ def save_normal_map(path: str | os.PathLike, normals: np.ndarray) -> Path:
     arr = np.asarray(normals)
     if arr.ndim != 3 or arr.shape[2] != 3:
         raise ValueError(f"expected an H×W×3 array, found shape {arr.shape}")
+    from renderer.voronoi import encode_normals  # Numba: imported on first use
+
     rgb8 = arr if arr.dtype == np.uint8 else encode_normals(arr)
+    from ..images import write_rgb8  # Pillow: imported on first use
+
     return write_rgb8(path, rgb8, NORMAL_MAP_FORMATS, "normal-map")

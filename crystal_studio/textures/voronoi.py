@@ -20,8 +20,6 @@ import numpy as np
 from annotated_types import Ge, Le
 from pydantic import ValidationError
 
-from renderer.voronoi import bake_voronoi_normals, decode_normals, encode_normals
-
 from ..cache import LRUCache
 from ..scene.base import Integer, Number, SceneModel, fld, validating_nested
 from .export import save_normal_map
@@ -104,6 +102,8 @@ _cache: LRUCache[np.ndarray] = LRUCache(CACHE_SIZE)
 
 def bake_voronoi_normals_exact(params: VoronoiMap) -> np.ndarray:
     """The map's unit normals before 8-bit quantisation: float32 (N, N, 3), not cached."""
+    from renderer.voronoi import bake_voronoi_normals  # Numba: imported on first use
+
     n = params.resolution
     return bake_voronoi_normals(
         params.cells,
@@ -123,6 +123,8 @@ def bake_voronoi_normals_exact(params: VoronoiMap) -> np.ndarray:
 
 
 def _bake_decoded(params: VoronoiMap) -> np.ndarray:
+    from renderer.voronoi import decode_normals, encode_normals
+
     arr = decode_normals(encode_normals(bake_voronoi_normals_exact(params)))
     arr = np.ascontiguousarray(arr, dtype=np.float32)
     arr.setflags(write=False)
@@ -151,6 +153,8 @@ def bake_voronoi_map(params: VoronoiMap) -> np.ndarray:
 
 def encode_normal_map(normals: np.ndarray) -> np.ndarray:
     """Tangent-space normals (components in [-1, 1]) to uint8 H×W×3: round(127 x + 128)."""
+    from renderer.voronoi import encode_normals
+
     return encode_normals(normals)
 
 

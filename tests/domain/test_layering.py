@@ -48,3 +48,34 @@ def test_qt_is_really_unimportable_here_and_rendering_works():
 
     frame = cs.render("crystal-sphere", width=32, height=32, samples=1)
     assert (frame.aovs["object_id"] >= 0).any()
+
+
+def _modules_after(code: str) -> set[str]:
+    """The modules a fresh interpreter holds after running ``code``."""
+    import json
+    import subprocess
+
+    out = subprocess.run(
+        [sys.executable, "-c", code + "\nimport sys, json; print(json.dumps(sorted(sys.modules)))"],
+        cwd=ROOT, capture_output=True, text=True, check=True, timeout=120,
+    ).stdout
+    return set(json.loads(out.splitlines()[-1]))
+
+
+def test_scene_model_and_cli_start_without_numba_pillow_or_urllib3():
+    # The studio window and `crystal-studio schema` need the scene model only; Numba
+    # (0.5 s), Pillow and urllib3 load with the first render, image or download.
+    mods = _modules_after(
+        "import crystal_studio, crystal_studio.cli, crystal_studio.scene, renderer\n"
+        "crystal_studio.load_scene('crystal-sphere')"
+    )
+    assert not {"numba", "PIL", "urllib3"} & mods
+
+
+def test_lazy_entry_points_still_load_the_kernels():
+    mods = _modules_after(
+        "import crystal_studio, renderer\n"
+        "assert callable(renderer.render_progressive) and callable(renderer.warm_up)\n"
+        "from crystal_studio.mesh.tangents import tangent_stats, fallback_tangents"
+    )
+    assert {"numba", "renderer.progressive", "crystal_studio.mesh.tangents.stats"} <= mods

@@ -36,10 +36,20 @@ import numpy as np
 from ...cache import LRUCache
 from ...errors import MeshError
 from ..model import Mesh
-from .fallback import fallback_tangents, finish_frames, unit_normals
-from .mikktspace import mikktspace_groups, split_vertices
-from .seed import face_derivatives, seed_frames
-from .stats import tangent_stats
+
+# The kernels (fallback, mikktspace, seed, stats: Numba) load on first use, so the scene
+# model and the studio window come up without importing Numba.
+_LAZY = {"fallback_tangents": "fallback", "tangent_stats": "stats"}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
     "MODES",
@@ -124,6 +134,8 @@ def face_tangents(mesh: Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         :mod:`crystal_studio.mesh.stats`) or in 3D, and everywhere on a mesh
         without UVs; the renderer then uses the vertex frames.
     """
+    from .seed import face_derivatives
+
     m = mesh.triangle_count
     if mesh.uvs is None:
         z = np.zeros((m, 3), dtype=np.float32)
@@ -132,6 +144,9 @@ def face_tangents(mesh: Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _seed(mesh: Mesh):
+    from .fallback import unit_normals
+    from .seed import seed_frames
+
     n = unit_normals(mesh.normals)
     if mesh.uvs is None:
         t = np.zeros((mesh.vertex_count, 3))
@@ -142,6 +157,9 @@ def _seed(mesh: Mesh):
 
 def _compute(mesh: Mesh, mode: str) -> tuple:
     """(triangles or None, source vertex or None, tangents, bitangents, signs, fallback)."""
+    from .fallback import finish_frames
+    from .mikktspace import mikktspace_groups, split_vertices
+
     if mode in ("seed", "per_fragment"):
         t, s, fb = _seed(mesh)
         return (None, None, *finish_frames(mesh.normals, np.arange(len(t)), t, s, fb))
