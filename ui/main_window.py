@@ -29,7 +29,6 @@ from PySide6.QtWidgets import (
 )
 
 from crystal_studio.api import load_scene
-from crystal_studio.compile import compile_scene
 from crystal_studio.errors import CrystalStudioError
 from crystal_studio.mesh import load_mesh
 from crystal_studio.mesh.meshjson import FORMAT as MESH_JSON_FORMAT
@@ -123,12 +122,17 @@ class MainWindow(QMainWindow):
         self.exports: list[ImageExport] = []
         self._fit_to_screen(1600, 1000)
         self.setAcceptDrops(True)
+        # The theme before any widget exists: a style change afterwards re-polishes every
+        # widget (0.2-0.4 s of start-up).
+        app = QApplication.instance()
+        if app is not None:
+            apply_theme(app, self._dark_setting())
 
-        # Import VTK / pyvista (seconds) off the GUI thread while the window comes up;
+        # Import VTK / pyvista (seconds) off the GUI thread once the window has painted
+        # (an import holds the GIL most of the time, so sooner would delay the window);
         # the preview widget itself is made on the GUI thread once the import is done.
         self._preview_import = threading.Thread(target=_import_preview, name="import-vtk",
                                                 daemon=True)
-        self._preview_import.start()
         scene, scene_path = self._initial_scene(path)
         self.doc = QtDocument(scene, scene_path, self)
         self.selection = ObjectSelection(self)
@@ -157,7 +161,7 @@ class MainWindow(QMainWindow):
         self.shading_dock = ShadingDock(self.doc, self.selection, self)
         self.material_dock.showFeature.connect(self.shading_dock.show_feature)
         self.presets_dock = PresetsDock(self)
-        self.inspector_dock = InspectorDock(self.doc, self.selection, self)
+        self.inspector_dock = InspectorDock(self.doc, self.selection, self, held=True)
         self.docks = [self.presets_dock, self.object_dock, self.camera_dock, self.lights_dock,
                       self.material_dock, self.shading_dock, self.inspector_dock, self.log]
         for d in (self.object_dock, self.camera_dock, self.lights_dock, self.material_dock,
@@ -186,8 +190,7 @@ class MainWindow(QMainWindow):
         self._restore_settings()
         self._update_title()
         self.panel.object_names = [o.name for o in scene.objects]
-        self.worker.start()
-        self.request_render()
+        self.request_render()  # runs once the worker starts, after the first paint
 
     # --- start-up ------------------------------------------------------------------------
 
@@ -208,11 +211,24 @@ class MainWindow(QMainWindow):
         self._preview_tries += 1
         if self.panel.view.painted and "painted" not in self.startup:
             self._mark("painted")
+        if self.panel.view.painted or self._preview_tries > 100:
+            self._start_background()
         waiting = not self.panel.view.painted or self._preview_import.is_alive()
         if waiting and self._preview_tries < 2000:  # at most about 30 s, then block
             QTimer.singleShot(15, self._create_preview_after_paint)
             return
         self._create_preview()
+
+    def _start_background(self) -> None:
+        """Start the render worker (it imports Numba and loads the kernels) and the VTK
+        import, once: after the window's first paint, so neither delays it."""
+        if self._closing:
+            return
+        if not self.worker.isRunning() and not self.worker.isFinished():
+            self.worker.start()
+        self.inspector_dock.worker.release()
+        if self._preview_import.ident is None:
+            self._preview_import.start()
 
     def _create_preview(self) -> None:
         if self.preview is not None or self._closing:
@@ -418,12 +434,10 @@ class MainWindow(QMainWindow):
         split = s.value("window/splitter")
         if split is not None:
             self.splitter.restoreState(split)
-        dark = s.value("view/dark", True)
-        dark = dark in (True, "true", "1", 1)
-        self.dark_action.setChecked(dark)
-        app = QApplication.instance()
-        if app is not None:
-            apply_theme(app, dark)
+        self.dark_action.setChecked(self._dark_setting())
+
+    def _dark_setting(self) -> bool:
+        return self.settings.value("view/dark", True) in (True, "true", "1", 1)
 
     def _save_settings(self) -> None:
         s = self.settings
@@ -483,6 +497,8 @@ class MainWindow(QMainWindow):
             return self._with_mesh(scene, path.resolve(), mesh), None
         if suffix == ".json" or path.is_file():
             scene = load_scene(path)
+            from crystal_studio.compile import compile_scene  # Numba: after the window shows
+
             compile_scene(scene)  # surfaces missing meshes / textures now
             return scene, path
         scene = load_scene(name)  # a preset name
@@ -552,6 +568,8 @@ class MainWindow(QMainWindow):
             scene = load_scene(path)
             if key.startswith("bundled:"):
                 scene = load_scene(key.split(":", 1)[1])
+            from crystal_studio.compile import compile_scene
+
             compile_scene(scene)
         except CrystalStudioError as exc:
             self.show_error("Cannot apply preset", str(exc))

@@ -27,7 +27,6 @@ from crystal_studio.mesh import Mesh
 from crystal_studio.mesh.tangents import (
     TangentFrames,
     face_tangents,
-    fallback_tangents,
     tangent_frames,
 )
 from crystal_studio.mesh.topology import position_classes
@@ -115,6 +114,8 @@ def centroid_frames(mesh: Mesh) -> tuple[np.ndarray, ...]:
     t = _unit_rows(t)
     bad = degenerate | (np.linalg.norm(t, axis=1) == 0)
     if bad.any():
+        from crystal_studio.mesh.tangents import fallback_tangents  # Numba, on first use
+
         t[bad] = fallback_tangents(n[bad])
     signs = np.where(np.einsum("ij,ij->i", np.cross(n, t), dpdv) >= 0, 1.0, -1.0)
     signs[bad] = 1.0

@@ -1,4 +1,9 @@
-"""An optional dark theme (Fusion style with a dark palette)."""
+"""An optional dark theme (Fusion style with a dark palette).
+
+Palette only, no application style sheet: with one, Qt polishes every widget through
+its style-sheet engine, which made building the docks five times slower (0.8 s against
+0.16 s of CPU for the main window).
+"""
 
 from __future__ import annotations
 
@@ -10,7 +15,6 @@ def apply_theme(app: QApplication, dark: bool) -> None:
     app.setStyle("Fusion")
     if not dark:
         app.setPalette(app.style().standardPalette())
-        app.setStyleSheet("")
         return
     p = QPalette()
     base, window, text = QColor(30, 31, 34), QColor(43, 45, 49), QColor(223, 225, 229)
@@ -32,9 +36,3 @@ def apply_theme(app: QApplication, dark: bool) -> None:
                  QPalette.ColorRole.ButtonText):
         p.setColor(QPalette.ColorGroup.Disabled, role, QColor(120, 122, 128))
     app.setPalette(p)
-    app.setStyleSheet(
-        "QDockWidget::title { background: #35373c; padding: 4px; }"
-        "QGroupBox { border: 1px solid #4a4d54; border-radius: 4px; margin-top: 10px; }"
-        "QGroupBox::title { subcontrol-origin: margin; left: 8px; padding: 0 3px; }"
-        "QToolTip { border: 1px solid #555; }"
-    )

@@ -223,20 +223,30 @@ class LatestWorker(QThread):
     done = Signal(object, object)
     error = Signal(object, str)
 
-    def __init__(self, name: str, parent=None):
+    def __init__(self, name: str, parent=None, *, held: bool = False):
         super().__init__(parent)
         self.setObjectName(name)
         self._cond = threading.Condition()
         self._pending = None
         self._stop = False
+        #: While held, jobs wait and the thread is not started (see :meth:`release`).
+        self._held = held
         LIVE_THREADS.add(self)
+
+    def release(self) -> None:
+        """Start running jobs (a worker made with ``held=True`` waits for this)."""
+        self._held = False
+        with self._cond:
+            pending = self._pending is not None
+        if pending and not self.isRunning() and not self._stop:
+            self.start()
 
     def submit(self, key, fn) -> None:
         """Run ``fn()`` off the GUI thread; ``done(key, result)`` when it returns."""
         with self._cond:
             self._pending = (key, fn)
             self._cond.notify_all()
-        if not self.isRunning() and not self._stop:
+        if not self.isRunning() and not self._stop and not self._held:
             self.start()
 
     @property

@@ -31,7 +31,6 @@ from PySide6.QtWidgets import (
 
 from crystal_studio.errors import CrystalStudioError
 from crystal_studio.mesh import load_mesh, mesh_stats
-from crystal_studio.mesh.tangents import tangent_stats
 
 from .. import tbn
 from ..flow import FlowLayout
@@ -124,6 +123,8 @@ def analyse(spec: dict, base_dir, mode: str, maps: dict) -> dict:
     mesh = load_mesh(spec, base_dir)
     stats = mesh_stats(mesh)
     frames = tbn.frames_of(mesh, mode)
+    from crystal_studio.mesh.tangents import tangent_stats  # Numba, on first use
+
     stats.update(tangent_stats(mesh, frames))
     layout = uv_layout(mesh, frames)
     backgrounds = {}
@@ -152,12 +153,13 @@ def _qimage(rgb: np.ndarray | None) -> QImage | None:
 class InspectorDock(QDockWidget):
     """Statistics tree and UV layout of the selected object."""
 
-    def __init__(self, doc, selection=None, parent=None):
+    def __init__(self, doc, selection=None, parent=None, *, held: bool = False):
         super().__init__("Mesh inspector", parent)
         self.setObjectName("dockInspector")
         self.doc = doc
         self.selection = selection
-        self.worker = LatestWorker("InspectorWorker", self)
+        # held: the main window starts the analysis (which loads Numba) after its first paint
+        self.worker = LatestWorker("InspectorWorker", self, held=held)
         self.worker.done.connect(self._done)
         self.worker.error.connect(self._failed)
         self._key = None
