@@ -1,4 +1,4 @@
-"""Shadow maps: a 2048² map of a 1 M-triangle mesh, and teapot-shadows at 800×800.
+"""Shadow maps: a 2048² map of a 1 M-triangle mesh, teapot-shadows and teapot-lamp at 800×800.
 
 Ours: ``renderer.shadow.shadow_maps`` (the renderer's own vertex, clip and raster
 stages from the light), with its scene cache emptied before each run; then the
@@ -78,6 +78,14 @@ def main(argv=None) -> int:
     print(f"teapot-shadows 800x800, 1 spp, 3x3 PCF: {t_warm * 1e3:6.1f} ms with the map cached, "
           f"{t_cold * 1e3:6.1f} ms rebuilding it   goal ≤ 60 ms: "
           f"{'met' if t_cold <= 0.06 else ('cached only' if t_warm <= 0.06 else 'NOT met')}")
+
+    lamp = compile_scene(cs.load_scene("teapot-lamp"))  # a point light: six 1024² faces
+    renderer.render(lamp, 800, 800, 1)
+    l_warm, _ = best_of(lambda: renderer.render(lamp, 800, 800, 1), args.repeat * 3)
+    l_cold, _ = best_of(lambda: renderer.render(lamp, 800, 800, 1), args.repeat,
+                        shadow._cache.clear)
+    print(f"teapot-lamp 800x800, 1 spp, point light (cube map 6x1024², Poisson PCF): "
+          f"{l_warm * 1e3:6.1f} ms with the maps cached, {l_cold * 1e3:6.1f} ms rebuilding them")
     return 0
 
 

@@ -270,6 +270,7 @@ def _lights(scene: Scene) -> np.ndarray:
                     light.intensity,
                     light.position,
                     1.0 if light.falloff == "inverse_square" else 0.0,
+                    shadows=light.shadows,
                 )
             )
     return np.array(rows, np.float32).reshape(-1, RC.LIGHT_STRIDE)

@@ -477,7 +477,7 @@ def _surface_aovs(
     sblocks,
     srows,
     s_map,
-    s_dir,
+    s_light,
     normal,
     obj,
     shadow,
@@ -543,12 +543,13 @@ def _surface_aovs(
             normal[y, x, 0], normal[y, x, 1], normal[y, x, 2] = nx, ny, nz
             obj[y, x] = o
             # The first shadowed light's lit fraction (1 without one).
-            shadow[y, x] = (
-                visibility(smaps, sblocks, srows, s_map, px, py, pz, gx, gy, gz, s_dir[0], s_dir[1],
-                           s_dir[2])
-                if s_map >= 0
-                else _1
-            )
+            vis = _1
+            if s_map >= 0:
+                lx, ly, lz, att = light_toward(s_light, 0, px, py, pz)
+                if att != 0.0:
+                    vis = visibility(smaps, sblocks, srows, s_map, px, py, pz, gx, gy, gz,
+                                     lx, ly, lz)
+            shadow[y, x] = vis
 
 
 def surface_aovs(vbuf, tris, inputs, shadows: ShadowMaps | None = None) -> dict:
@@ -565,7 +566,8 @@ def surface_aovs(vbuf, tris, inputs, shadows: ShadowMaps | None = None) -> dict:
         shadows = shadow_maps(inputs)
     mapped = np.flatnonzero(shadows.lights[:, C.LIGHT_MAP] >= 0)
     s_map = int(shadows.lights[mapped[0], C.LIGHT_MAP]) if len(mapped) else -1
-    s_dir = (-shadows.lights[mapped[0], 4:7] if len(mapped) else np.zeros(3)).astype(np.float32)
+    # The first shadowed light's row (a dummy when none: never read).
+    s_light = shadows.lights[mapped[:1]] if len(mapped) else shadows.lights[:1]
     h, w = vbuf.sid.shape
     eye, fwd = view_of(inputs.camera)
     out = {
@@ -600,7 +602,7 @@ def surface_aovs(vbuf, tris, inputs, shadows: ShadowMaps | None = None) -> dict:
         shadows.blocks,
         shadows.rows,
         s_map,
-        np.ascontiguousarray(s_dir),
+        np.ascontiguousarray(s_light, np.float32),
         out["normal"],
         out["object_id"],
         out["shadow"],

@@ -1,4 +1,4 @@
-"""Shadow maps of directional lights: the depth render from the light, and the lookup.
+"""Shadow maps of directional and point lights: the depth render from the light, and the lookup.
 
 Light space. For a light travelling along unit d, an orthographic view fitted to
 the bounding sphere (c, R) of all geometry: eye e = c - 2R' d looking at c, view
@@ -20,6 +20,13 @@ world units and cos θ = |g·l|,
 and percentage-closer filtering averages lit() over taps around (x, y): one
 (off), a 3×3 or 5×5 block one texel apart, or a 16-point Poisson disc of radius
 r texels. Compare, then average: the result is the lit fraction in [0, 1].
+
+Point lights: a cube map of six perspective faces looking down ±X, ±Y, ±Z from the
+light L, each with a field of view a little wider than 90° (tan of the half-angle
+a = S / (S - 2m), m margin texels), so the filter taps of a point near a face's edge
+stay on that face. A point p uses the face of the major axis of p - L; there, eye
+depth z = -V[2]·[p, 1], the texel size is t = (2a / S) z, and x, y come from the
+perspective divide of M q. Everything else is as above.
 """
 
 from __future__ import annotations
@@ -34,7 +41,8 @@ from numba import njit
 from . import config as C
 from .clip import setup_triangles
 from .raster import VisibilityBuffer, bin_triangles, rasterize
-from .transforms import look_at, orthographic
+from .threads import parallel_for
+from .transforms import look_at, orthographic, perspective
 from .vertex import to_clip
 
 _0 = np.float32(0.0)
@@ -110,14 +118,49 @@ def light_frame(direction, centre, radius: float, size: int):
     return view, proj, 3.0 * r_ext, texel
 
 
-def render_depth(positions, triangles, view, proj, size: int, far: float) -> np.ndarray:
+#: The cube faces of a point light, in map order: (forward, up).
+CUBE_FACES = (
+    ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
+    ((-1.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
+    ((0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),
+    ((0.0, -1.0, 0.0), (0.0, 0.0, 1.0)),
+    ((0.0, 0.0, 1.0), (0.0, 1.0, 0.0)),
+    ((0.0, 0.0, -1.0), (0.0, 1.0, 0.0)),
+)
+
+
+def cube_margin(settings) -> int:
+    """Texels each cube face extends past 90°: the filter's reach plus one."""
+    reach = {C.PCF_OFF: 0.0, C.PCF_3X3: 1.0, C.PCF_5X5: 2.0}.get(int(settings[1]), settings[5])
+    return int(math.ceil(reach + settings[4])) + 2
+
+
+def cube_frame(light, face: int, centre, radius: float, size: int, margin: int):
+    """View V, projection P, near, far and texel size per unit depth of one cube face.
+
+    Far reaches the far side of the geometry's bounding sphere (c, R); near is a
+    thousandth of it (a caster closer to the light than that casts nothing).
+    """
+    fwd, up = CUBE_FACES[face]
+    light = np.asarray(light, np.float64)
+    far = float(np.linalg.norm(np.asarray(centre) - light)) + 1.01 * radius + 1e-6
+    near = far * 1e-3
+    a = size / (size - 2.0 * margin)  # tan of the half field of view
+    view = look_at(light, light + np.asarray(fwd), up)
+    proj = perspective(math.degrees(2.0 * math.atan(a)), 1.0, near, far)
+    return view, proj, near, far, 2.0 * a / size
+
+
+def render_depth(positions, triangles, view, proj, size: int, far: float,
+                 near: float | None = None) -> np.ndarray:
     """Eye depth of the nearest surface per texel (inf where none), float32 (S, S).
 
     The renderer's own pipeline: vertex stage, clipping, binning and rasterization
-    at texel centres, with no back-face culling (any face may cast).
+    at texel centres, with no back-face culling (any face may cast). ``near``
+    defaults to the near plane of an orthographic ``proj``.
     """
     clip, depth = to_clip(positions, view, proj)
-    near = _near_of(proj)
+    near = _near_of(proj) if near is None else near
     tris = setup_triangles(clip, depth, triangles, size, size, near, far, False)
     vbuf = VisibilityBuffer(size, size)
     rasterize(tris, bin_triangles(tris), vbuf, far)
@@ -130,25 +173,42 @@ def _near_of(proj) -> float:
 
 
 def block_ranges(maps: np.ndarray) -> np.ndarray:
-    """(min, max) depth of every BLOCK × BLOCK block of each map: (n, S/B, S/B, 2).
+    """(min, max) depth of every BLOCK × BLOCK block of each map: (n, ⌈S/B⌉, ⌈S/B⌉, 2).
 
     A filter whose taps all fall in blocks with max < z - bias… is decided without
     them: every tap of a receiver at depth z ≤ min is lit, and every tap with z > max
-    is shadowed, so PCF can skip its taps and stay exact.
+    is shadowed, so PCF can skip its taps and stay exact. Blocks at the right and
+    bottom edges cover only the texels inside the map.
     """
     n, s, _ = maps.shape
     b = -(-s // BLOCK)
-    pad = np.full((n, b * BLOCK, b * BLOCK), np.nan, np.float32)
-    pad[:, :s, :s] = maps
-    t = pad.reshape(n, b, BLOCK, b, BLOCK)
     out = np.empty((n, b, b, 2), np.float32)
-    with np.errstate(invalid="ignore"):
-        out[..., 0] = np.nanmin(t, axis=(2, 4))
-        out[..., 1] = np.nanmax(t, axis=(2, 4))
+    parallel_for(_block_ranges, n * b, np.ascontiguousarray(maps, np.float32), out)
     return out
 
 
-def _row(view, proj, size, texel, settings) -> np.ndarray:
+@njit(**C.KERNEL)
+def _block_ranges(start, step, maps, out):
+    # One row of blocks per item: min and max over the block's texels.
+    s = maps.shape[1]
+    b = out.shape[1]
+    for item in range(start, maps.shape[0] * b, step):
+        m, by = item // b, item % b
+        y1 = min(s, (by + 1) * BLOCK)
+        for bx in range(b):
+            x1 = min(s, (bx + 1) * BLOCK)
+            lo = np.float32(np.inf)
+            hi = -np.float32(np.inf)
+            for y in range(by * BLOCK, y1):
+                for x in range(bx * BLOCK, x1):
+                    v = maps[m, y, x]
+                    lo = min(lo, v)
+                    hi = max(hi, v)
+            out[m, by, bx, 0] = lo
+            out[m, by, bx, 1] = hi
+
+
+def _row(view, proj, size, texel, settings, light=None) -> np.ndarray:
     row = np.zeros(C.SHADOW_ROW, np.float32)
     row[0:16] = (proj @ view).reshape(16)
     row[16:20] = -view[2]
@@ -156,6 +216,9 @@ def _row(view, proj, size, texel, settings) -> np.ndarray:
     row[21] = settings[1]
     row[22] = texel
     row[23:27] = settings[2:6]
+    if light is not None:  # a point light's cube face
+        row[C.SHADOW_CUBE] = 1.0
+        row[28:31] = light
     return row
 
 
@@ -171,38 +234,65 @@ def _key(inputs, dirs, settings) -> bytes:
 
 
 def shadow_maps(inputs) -> ShadowMaps:
-    """The shadow maps of every directional light that casts shadows, for one render.
+    """The shadow maps of every light that casts shadows, for one render.
 
-    None are made when shadows are off (``FLAG_SHADOWS``) or no light casts them.
-    The last scene's maps are kept: a render that changes only materials, the camera
-    or the image reuses them.
+    A directional light gets one orthographic map, a point light six cube faces
+    (consecutive maps; the light row's ``LIGHT_MAP`` is the first). None are made
+    when shadows are off (``FLAG_SHADOWS``) or no light casts them. The last scene's
+    maps are kept: a render that changes only materials, the camera or the image
+    reuses them.
     """
     lights = inputs.lights.copy()
     lights[:, C.LIGHT_MAP] = -1.0
-    want = (lights[:, 0] == C.LIGHT_DIRECTIONAL) & (lights[:, C.LIGHT_SHADOWS] != 0.0)
+    kinds = lights[:, 0]
+    want = ((kinds == C.LIGHT_DIRECTIONAL) | (kinds == C.LIGHT_POINT)) & (
+        lights[:, C.LIGHT_SHADOWS] != 0.0)
     if not inputs.flags[C.FLAG_SHADOWS] or not want.any() or len(inputs.triangles) == 0:
         return ShadowMaps(NO_MAPS, NO_ROWS, lights)
     settings = inputs.shadow_settings
     size = int(settings[0])
     idx = np.flatnonzero(want)
-    dirs = lights[idx, 4:7].copy()
-    key = _key(inputs, dirs, settings)
+    vectors = lights[idx][:, [0, 4, 5, 6]].copy()  # kind and direction or position
+    count = np.where(kinds[idx] == C.LIGHT_POINT, len(CUBE_FACES), 1)
+    first = np.concatenate([[0], np.cumsum(count)[:-1]])
+    key = _key(inputs, vectors, settings)
     with _cache_lock:
         hit = _cache.get(key)
     if hit is None:
         centre, radius = bounding_sphere(inputs.positions)
-        maps = np.empty((len(idx), size, size), np.float32)
-        rows = np.empty((len(idx), C.SHADOW_ROW), np.float32)
-        for k, d in enumerate(dirs):
-            view, proj, far, texel = light_frame(d, centre, radius, size)
-            maps[k] = render_depth(inputs.positions, inputs.triangles, view, proj, size, far)
-            rows[k] = _row(view, proj, size, texel, settings)
+        maps = np.empty((int(count.sum()), size, size), np.float32)
+        rows = np.empty((len(maps), C.SHADOW_ROW), np.float32)
+        margin = cube_margin(settings)
+        for k, (kind, *v) in enumerate(vectors):
+            m = first[k]
+            if kind == C.LIGHT_DIRECTIONAL:
+                view, proj, far, texel = light_frame(v, centre, radius, size)
+                maps[m] = render_depth(inputs.positions, inputs.triangles, view, proj, size,
+                                       far)
+                rows[m] = _row(view, proj, size, texel, settings)
+                continue
+            for f in range(len(CUBE_FACES)):
+                view, proj, near, far, texel = cube_frame(v, f, centre, radius, size, margin)
+                maps[m + f] = render_depth(inputs.positions, inputs.triangles, view, proj,
+                                           size, far, near)
+                rows[m + f] = _row(view, proj, size, texel, settings, light=v)
         hit = (maps, rows, block_ranges(maps))
         with _cache_lock:
             _cache.clear()  # one scene's maps at a time: they can be large
             _cache[key] = hit
-    lights[idx, C.LIGHT_MAP] = np.arange(len(idx), dtype=np.float32)
+    lights[idx, C.LIGHT_MAP] = first.astype(np.float32)
     return ShadowMaps(hit[0], hit[1], lights, hit[2])
+
+
+@njit(**C.INLINE)
+def _cube_face(dx, dy, dz):
+    # The face of the major axis of d, in CUBE_FACES order (+X -X +Y -Y +Z -Z).
+    ax, ay, az = abs(dx), abs(dy), abs(dz)
+    if ax >= ay and ax >= az:
+        return 0 if dx > 0.0 else 1
+    if ay >= az:
+        return 2 if dy > 0.0 else 3
+    return 4 if dz > 0.0 else 5
 
 
 @njit(**C.INLINE)
@@ -252,12 +342,24 @@ def visibility(maps, blocks, rows, m, px, py, pz, gx, gy, gz, lx, ly, lz):
         gx, gy, gz, c = -gx, -gy, -gz, -c
     c = max(c, np.float32(0.05))
     tan_t = min(math.sqrt(max(_1 - c * c, _0)) / c, np.float32(20.0))
+    cube = rows[m, C.SHADOW_CUBE] != 0.0
     t = rows[m, 22]
+    if cube:  # the face of p - L's major axis; texels grow with eye depth
+        m += _cube_face(px - rows[m, 28], py - rows[m, 29], pz - rows[m, 30])
+        zp = rows[m, 16] * px + rows[m, 17] * py + rows[m, 18] * pz + rows[m, 19]
+        if zp <= 0.0:
+            return _1
+        t *= zp
     off = rows[m, 25] * t
     qx, qy, qz = px + off * gx, py + off * gy, pz + off * gz
     cx = rows[m, 0] * qx + rows[m, 1] * qy + rows[m, 2] * qz + rows[m, 3]
     cy = rows[m, 4] * qx + rows[m, 5] * qy + rows[m, 6] * qz + rows[m, 7]
     z = rows[m, 16] * qx + rows[m, 17] * qy + rows[m, 18] * qz + rows[m, 19]
+    if cube:  # perspective divide: w = eye depth
+        if z <= 0.0:
+            return _1
+        cx /= z
+        cy /= z
     z -= t * (rows[m, 23] + rows[m, 24] * tan_t)
     size = rows[m, 20]
     x = (cx + _1) * np.float32(0.5) * size

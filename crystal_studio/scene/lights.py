@@ -37,7 +37,8 @@ class PointLight(SceneModel):
     falloff: Literal["inverse_square", "none"] = fld(
         "inverse_square", "How intensity falls off with distance."
     )
-    shadows: Flag = fld(False, "Cast shadows from this light.", feature="shadows")
+    shadows: Flag = fld(False, "Cast shadows from this light (a cube of six shadow maps).",
+                        feature="shadows")
 
 
 class AmbientLight(SceneModel):

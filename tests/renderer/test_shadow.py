@@ -15,7 +15,7 @@ BALL_C, BALL_R = np.array([0.0, 1.3, 0.0]), 0.6
 FLOOR = 4.0  # half-size of the floor (a plane of 2 scaled by 4)
 
 
-def _scene(direction, pcf="3x3", objects=("ball", "floor"), ambient=0.1, **shadow):
+def _scene(direction, pcf="3x3", objects=("ball", "floor"), ambient=0.1, light=None, **shadow):
     objs = {
         "ball": {"name": "ball", "mesh": {"primitive": "uv_sphere", "segments": 96, "rings": 48},
                  "transform": {"translate": BALL_C.tolist(), "scale": BALL_R},
@@ -26,7 +26,7 @@ def _scene(direction, pcf="3x3", objects=("ball", "floor"), ambient=0.1, **shado
     return cs.load_scene({
         "image": {"width": W, "height": H, "background": {"color": [0, 0, 0]}},
         "camera": CAM,
-        "lights": [{"kind": "directional", "direction": list(direction), "shadows": True},
+        "lights": [light or {"kind": "directional", "direction": list(direction), "shadows": True},
                    {"kind": "ambient", "intensity": ambient}],
         "objects": [objs[k] for k in objects],
         "shading": {"shadows": True, "shadow_map": {"pcf": pcf, **shadow}},
@@ -204,3 +204,123 @@ def test_block_ranges_decide_pcf_exactly(pcf):
     fast, slow = np.array(fast), np.array(slow)
     assert np.array_equal(fast, slow)
     assert ((slow > 0) & (slow < 1)).sum() > 20 and (slow == 0).sum() > 200
+
+
+# ---------------------------------------------------------------- point lights (cube maps)
+
+
+def _point(position, falloff="none"):
+    return {"kind": "point", "position": list(position), "falloff": falloff, "shadows": True}
+
+
+def _point_oracle(light):
+    """Per pixel: 0 background, 1 lit, 2 shadowed, by exact ray casting toward ``light``."""
+    d, _ = camera_rays(W, H, CAM["position"], CAM["target"], (0, 1, 0), CAM["fov_y_deg"])
+    eye = np.array(CAM["position"], float)
+    L = np.asarray(light, float)
+    t_ball = ray_sphere(eye, d.reshape(-1, 3), BALL_C, BALL_R).reshape(H, W)
+    t_floor = np.where(d[..., 1] < 0, -eye[1] / np.where(d[..., 1] < 0, d[..., 1], -1), np.inf)
+    p_floor = eye + t_floor[..., None] * d
+    on_floor = np.isfinite(t_floor) & (np.abs(p_floor[..., [0, 2]]) <= FLOOR).all(-1)
+    t_floor = np.where(on_floor, t_floor, np.inf)
+    t = np.minimum(t_ball, t_floor)
+    p = eye + np.where(np.isfinite(t), t, 0)[..., None] * d
+    hit_ball = t_ball < t_floor
+    to_l = L - p
+    dist = np.linalg.norm(to_l, axis=-1)
+    u = to_l / np.maximum(dist, 1e-12)[..., None]
+    # The segment p → L meets the ball (floor points); a ball point facing away is dark.
+    oc = p - BALL_C
+    b = (oc * u).sum(-1)
+    c = (oc * oc).sum(-1) - BALL_R**2
+    disc = b * b - c
+    t_hit = -b - np.sqrt(np.maximum(disc, 0))
+    blocked = (disc >= 0) & (t_hit > 1e-6) & (t_hit < dist)
+    n_ball = oc / BALL_R
+    shadowed = np.where(hit_ball, (n_ball * u).sum(-1) < 0, blocked)
+    return np.where(np.isfinite(t), np.where(shadowed, 2, 1), 0)
+
+
+@pytest.mark.parametrize("light", [(0.0, 3.2, 0.0), (1.5, 2.6, 0.8), (-2.5, 1.5, -1.0)])
+def test_point_light_shadow_classification_matches_ray_casting(light):
+    frame = cs.render(_scene(None, light=_point(light)), samples=1)
+    oracle = _point_oracle(light)
+    shadow = frame.aovs["shadow"]
+    judge = (oracle > 0) & ~_band(oracle) & np.isfinite(shadow)
+    ours = np.where(shadow < 0.5, 2, 1)
+    assert judge.sum() > 0.3 * W * H
+    assert (oracle[judge] == 2).sum() > 200
+    agree = (ours[judge] == oracle[judge]).mean()
+    assert agree >= 0.995, agree
+
+
+def test_point_light_overhead_casts_the_cone_disk():
+    # L at height h over the ball's centre c: the shadow cone has sin(α) = R / (h - c_y),
+    # so the disk on the floor has radius h·tan(α), larger than the ball (unlike the sun).
+    h = 3.2
+    frame = cs.render(_scene(None, light=_point((0.0, h, 0.0))), samples=1)
+    alpha = np.arcsin(BALL_R / (h - BALL_C[1]))
+    radius = h * np.tan(alpha)
+    floor = frame.aovs["object_id"] == 1
+    d, _ = camera_rays(W, H, CAM["position"], CAM["target"], (0, 1, 0), CAM["fov_y_deg"])
+    eye = np.array(CAM["position"], float)
+    p = eye + (-eye[1] / np.minimum(d[..., 1], -1e-9))[..., None] * d
+    r = np.hypot(p[..., 0], p[..., 2])
+    dark = floor & (frame.aovs["shadow"] < 0.5)
+    ring = floor & (np.abs(r - radius) > 0.06)
+    assert radius > BALL_R + 0.2
+    assert np.array_equal(dark[ring], (r < radius)[ring])
+
+
+@pytest.mark.parametrize("pcf", ["off", "5x5", "poisson"])
+def test_point_light_low_over_a_plane_lights_it_all_across_the_cube_seams(pcf):
+    # 0.4 over a floor 8 wide: the floor is seen through the -Y face and all four side
+    # faces; no acne and no seam between faces may darken it.
+    scene = _scene(None, pcf=pcf, objects=("floor",), light=_point((0.3, 0.4, -0.2)))
+    frame = cs.render(scene, samples=1)
+    floor = frame.aovs["object_id"] == 0
+    assert floor.sum() > 0.3 * W * H
+    assert np.all(frame.aovs["shadow"][floor] == 1.0)
+
+
+def test_point_light_maps_are_six_faces_and_every_direction_has_its_face():
+    from crystal_studio.compile import compile_scene
+    from renderer import config as C
+
+    inputs = compile_scene(_scene(None, light=_point((0.5, 3.0, 0.2))))
+    sm = shadow_maps(inputs)
+    assert len(sm) == 6 and sm.lights[0, C.LIGHT_MAP] == 0
+    assert np.all(sm.rows[:, C.SHADOW_CUBE] == 1.0)
+    assert np.allclose(sm.rows[:, 28:31], (0.5, 3.0, 0.2))
+    # Points all round the light: a point just outside the ball, seen from the light
+    # through the ball, is dark; the same direction with the point in front is lit.
+    rng = np.random.default_rng(4)
+    L = np.array([0.5, 3.0, 0.2])
+    lit_all = []
+    for _ in range(300):
+        u = rng.normal(size=3)
+        u /= np.linalg.norm(u)
+        q = (L + 0.05 * u).astype(np.float32)  # nearer the light than any caster
+        g = (-u).astype(np.float32)
+        lit_all.append(visibility(sm.maps, sm.blocks, sm.rows, 0, *q, *g, *g))
+    assert np.all(np.array(lit_all) == 1.0)
+    behind = (BALL_C + (BALL_C - L) / np.linalg.norm(BALL_C - L) * (BALL_R + 0.3))
+    g = ((L - behind) / np.linalg.norm(L - behind)).astype(np.float32)
+    assert visibility(sm.maps, sm.blocks, sm.rows, 0, *behind.astype(np.float32), *g, *g) == 0.0
+
+
+@pytest.mark.parametrize("size", [64, 61])
+def test_block_ranges_equal_the_numpy_reduction(size):
+    from renderer.shadow import BLOCK, block_ranges
+
+    rng = np.random.default_rng(size)
+    maps = rng.uniform(1, 5, (3, size, size)).astype(np.float32)
+    maps[rng.random(maps.shape) < 0.3] = np.inf  # texels no surface covers
+    got = block_ranges(maps)
+    b = -(-size // BLOCK)
+    pad = np.full((3, b * BLOCK, b * BLOCK), np.nan, np.float32)
+    pad[:, :size, :size] = maps
+    t = pad.reshape(3, b, BLOCK, b, BLOCK)
+    assert got.shape == (3, b, b, 2)
+    assert np.array_equal(got[..., 0], np.nanmin(t, axis=(2, 4)))
+    assert np.array_equal(got[..., 1], np.nanmax(t, axis=(2, 4)))
