@@ -49,6 +49,9 @@ __all__ = [
     "perlin3",
     "fractal2",
     "fractal3",
+    "noise3",
+    "octaves",
+    "perlin3_grad",
     "pnoise2",
     "pnoise3",
 ]
@@ -98,6 +101,13 @@ _15 = np.float32(15.0)
 def _fade(t):
     # f(t) = t³ (t (6t - 15) + 10): f(0) = 0, f(1) = 1, f' = f'' = 0 at both ends.
     return t * t * t * (t * (t * _6 - _15) + _10)
+
+
+@njit(**C.INLINE)
+def _dfade(t):
+    # f'(t) = 30 t² (t - 1)².
+    m = t - _1
+    return np.float32(30.0) * t * t * m * m
 
 
 @njit(**C.INLINE)
@@ -228,40 +238,91 @@ def perlin3(x, y, z, repeatx, repeaty, repeatz, base):
 
 
 @njit(**C.INLINE)
-def fractal2(x, y, octaves, persistence, lacunarity, repeatx, repeaty, base):
-    """Octaves of :func:`perlin2`, normalised by Σ amplitudes (``noise.pnoise2`` semantics).
-
-    Octave k samples (l^k x, l^k y) with period l^k · repeat and weight p^k,
-    l = ``lacunarity``, p = ``persistence``; ``octaves`` ≥ 1.
-    """
-    x = np.float32(x)
-    y = np.float32(y)
-    if octaves == 1:
-        return perlin2(x, y, repeatx, repeaty, base)
-    rx = np.float32(repeatx)
-    ry = np.float32(repeaty)
-    pers = np.float32(persistence)
-    lac = np.float32(lacunarity)
-    freq = _1
-    amp = _1
-    total = _0
-    top = _0
-    for _ in range(octaves):
-        total += perlin2(x * freq, y * freq, rx * freq, ry * freq, base) * amp
-        top += amp
-        freq *= lac
-        amp *= pers
-    return total / top
+def _blend_axis(ax, fx, fy, fz, h000, h100, h010, h110, h001, h101, h011, h111):
+    # Component ax of the eight corner gradients, blended like the corner values.
+    return _lerp(
+        fz,
+        _lerp(fy, _lerp(fx, GRAD3[h000 & 15, ax], GRAD3[h100 & 15, ax]),
+              _lerp(fx, GRAD3[h010 & 15, ax], GRAD3[h110 & 15, ax])),
+        _lerp(fy, _lerp(fx, GRAD3[h001 & 15, ax], GRAD3[h101 & 15, ax]),
+              _lerp(fx, GRAD3[h011 & 15, ax], GRAD3[h111 & 15, ax])),
+    )  # fmt: skip
 
 
 @njit(**C.INLINE)
-def fractal3(x, y, z, octaves, persistence, lacunarity, repeatx, repeaty, repeatz, base):
-    """Octaves of :func:`perlin3` (``noise.pnoise3`` semantics; periods truncated to ints)."""
+def perlin3_grad(x, y, z, repeatx, repeaty, repeatz, base):
+    """:func:`perlin3` (the same float32 value) and its analytic gradient ∂n/∂(x, y, z).
+
+    With corner values c_ijk, fade weights u = f(x_f), v, w and n the trilinear
+    blend of the c_ijk by (u, v, w): ∂n/∂x = f'(x_f) ∂n/∂u + Σ weight_ijk g_ijk,x
+    (the corner gradients blended like the values), f'(t) = 30 t² (t - 1)².
+    """
     x = np.float32(x)
     y = np.float32(y)
     z = np.float32(z)
-    if octaves == 1:
-        return perlin3(x, y, z, repeatx, repeaty, repeatz, base)
+    i, ii = _cell(x, float(np.float32(repeatx)), base)
+    j, jj = _cell(y, float(np.float32(repeaty)), base)
+    k, kk = _cell(z, float(np.float32(repeatz)), base)
+    x = x - np.float32(math.floor(x))
+    y = y - np.float32(math.floor(y))
+    z = z - np.float32(math.floor(z))
+    fx = _fade(x)
+    fy = _fade(y)
+    fz = _fade(z)
+    a = PERM[i]
+    aa = PERM[a + j]
+    ab = PERM[a + jj]
+    b = PERM[ii]
+    ba = PERM[b + j]
+    bb = PERM[b + jj]
+    x1 = x - _1
+    y1 = y - _1
+    z1 = z - _1
+    h000, h100, h010, h110 = PERM[aa + k], PERM[ba + k], PERM[ab + k], PERM[bb + k]
+    h001, h101, h011, h111 = PERM[aa + kk], PERM[ba + kk], PERM[ab + kk], PERM[bb + kk]
+    c000, c100 = _grad3(h000, x, y, z), _grad3(h100, x1, y, z)
+    c010, c110 = _grad3(h010, x, y1, z), _grad3(h110, x1, y1, z)
+    c001, c101 = _grad3(h001, x, y, z1), _grad3(h101, x1, y, z1)
+    c011, c111 = _grad3(h011, x, y1, z1), _grad3(h111, x1, y1, z1)
+    a00, a10 = _lerp(fx, c000, c100), _lerp(fx, c010, c110)
+    a01, a11 = _lerp(fx, c001, c101), _lerp(fx, c011, c111)
+    b0, b1 = _lerp(fy, a00, a10), _lerp(fy, a01, a11)
+    value = _lerp(fz, b0, b1)
+    # ∂n/∂u, ∂n/∂v, ∂n/∂w of the blend, times the fades' slopes.
+    du = _lerp(fz, _lerp(fy, c100 - c000, c110 - c010), _lerp(fy, c101 - c001, c111 - c011))
+    dv = _lerp(fz, a10 - a00, a11 - a01)
+    dw = b1 - b0
+    g0 = _blend_axis(0, fx, fy, fz, h000, h100, h010, h110, h001, h101, h011, h111)
+    g1 = _blend_axis(1, fx, fy, fz, h000, h100, h010, h110, h001, h101, h011, h111)
+    g2 = _blend_axis(2, fx, fy, fz, h000, h100, h010, h110, h001, h101, h011, h111)
+    return (
+        value,
+        _dfade(x) * du + g0,
+        _dfade(y) * dv + g1,
+        _dfade(z) * dw + g2,
+    )
+
+
+#: What :func:`octaves` samples: 2D noise, 3D noise, 3D noise with its gradient.
+DIM2 = 2
+DIM3 = 3
+DIM3_GRAD = 4
+
+
+@njit(**C.INLINE)
+def octaves(dims, x, y, z, n, persistence, lacunarity, repeatx, repeaty, repeatz, base,
+            turbulent):
+    """Fractal sum of ``n`` octaves and its gradient: fBm, or turbulence when ``turbulent``.
+
+    fBm = Σ_k p^k s(l^k q, l^k R) / Σ_k p^k (``noise.pnoise2`` / ``pnoise3``
+    semantics: the 3D periods l^k R are truncated to integers, the 2D ones are
+    not); turbulence sums |s| instead. The gradient is Σ_k p^k l^k ∇s / Σ_k p^k
+    (zero unless ``dims`` is DIM3_GRAD). ``dims`` picks s: DIM2 (z unused),
+    DIM3 or DIM3_GRAD. Returns (value, ∂/∂x, ∂/∂y, ∂/∂z).
+    """
+    x = np.float32(x)
+    y = np.float32(y)
+    z = np.float32(z)
     rx = np.float32(repeatx)
     ry = np.float32(repeaty)
     rz = np.float32(repeatz)
@@ -271,47 +332,69 @@ def fractal3(x, y, z, octaves, persistence, lacunarity, repeatx, repeaty, repeat
     amp = _1
     total = _0
     top = _0
-    for _ in range(octaves):
-        total += (
-            perlin3(
-                x * freq, y * freq, z * freq,
-                int(rx * freq), int(ry * freq), int(rz * freq), base,
+    gx = gy = gz = _0
+    for _ in range(n):
+        dx = dy = dz = _0
+        if dims == DIM2:
+            s = perlin2(x * freq, y * freq, rx * freq, ry * freq, base)
+        elif dims == DIM3:
+            s = perlin3(x * freq, y * freq, z * freq,
+                        int(rx * freq), int(ry * freq), int(rz * freq), base)  # fmt: skip
+        else:
+            s, dx, dy, dz = perlin3_grad(
+                x * freq, y * freq, z * freq, int(rx * freq), int(ry * freq), int(rz * freq), base
             )
-            * amp
-        )  # fmt: skip
+        if turbulent and s < _0:
+            s, dx, dy, dz = -s, -dx, -dy, -dz
+        total += s * amp
         top += amp
+        k = amp * freq
+        gx += dx * k
+        gy += dy * k
+        gz += dz * k
         freq *= lac
         amp *= pers
-    return total / top
+    inv = _1 / top
+    return total / top, gx * inv, gy * inv, gz * inv
+
+
+@njit(**C.INLINE)
+def fractal2(x, y, octaves_, persistence, lacunarity, repeatx, repeaty, base):
+    """Octaves of :func:`perlin2`, normalised by Σ amplitudes (``noise.pnoise2`` semantics).
+
+    Octave k samples (l^k x, l^k y) with period l^k · repeat and weight p^k,
+    l = ``lacunarity``, p = ``persistence``; ``octaves_`` ≥ 1.
+    """
+    return octaves(DIM2, x, y, _0, octaves_, persistence, lacunarity, repeatx, repeaty, _1,
+                   base, False)[0]
+
+
+@njit(**C.INLINE)
+def fractal3(x, y, z, octaves_, persistence, lacunarity, repeatx, repeaty, repeatz, base):
+    """Octaves of :func:`perlin3` (``noise.pnoise3`` semantics; periods truncated to ints)."""
+    return octaves(DIM3, x, y, z, octaves_, persistence, lacunarity, repeatx, repeaty, repeatz,
+                   base, False)[0]
 
 
 @njit(**C.JIT)
-def _pnoise2_rows(counter, x, y, octaves, persistence, lacunarity, repeatx, repeaty, base, out):
-    n = out.shape[0]
+def _noise_rows(counter, dims, x, y, z, n, persistence, lacunarity, repeatx, repeaty, repeatz,
+                base, turbulent, out, grad):
+    # Rows of points claimed one at a time; grad (rows, cols, 3) is written for DIM3_GRAD.
     while True:
         r = claim(counter)
-        if r >= n:
+        if r >= out.shape[0]:
             return
         for c in range(out.shape[1]):
-            out[r, c] = fractal2(
-                x[r, c], y[r, c], octaves, persistence, lacunarity, repeatx, repeaty, base
-            )
-
-
-@njit(**C.JIT)
-def _pnoise3_rows(
-    counter, x, y, z, octaves, persistence, lacunarity, repeatx, repeaty, repeatz, base, out
-):
-    n = out.shape[0]
-    while True:
-        r = claim(counter)
-        if r >= n:
-            return
-        for c in range(out.shape[1]):
-            out[r, c] = fractal3(
-                x[r, c], y[r, c], z[r, c], octaves, persistence, lacunarity,
-                repeatx, repeaty, repeatz, base,
+            v, gx, gy, gz = octaves(
+                dims, x[r, c], y[r, c], z[r, c], n, persistence, lacunarity,
+                repeatx, repeaty, repeatz, base, turbulent,
             )  # fmt: skip
+            out[r, c] = v
+            if dims == DIM3_GRAD:
+                grad[r, c, 0], grad[r, c, 1], grad[r, c, 2] = gx, gy, gz
+
+
+_NO_GRAD = np.zeros((1, 1, 3), np.float32)
 
 
 def _check(octaves, base, repeats):
@@ -338,6 +421,24 @@ def _rows(*arrays):
         p[:n] = a
         padded.append(p.reshape(rows, cols))
     return shape, n, padded
+
+
+def _run(dims, xyz, octaves_, persistence, lacunarity, repeats, base, turbulent):
+    shape, n, rows = _rows(*xyz)
+    x, y = rows[0], rows[1]
+    z = rows[2] if len(rows) > 2 else x
+    out = np.empty(x.shape, np.float32)
+    grad = np.empty(x.shape + (3,), np.float32) if dims == DIM3_GRAD else _NO_GRAD
+    rx, ry = float(repeats[0]), float(repeats[1])
+    rz = float(repeats[2]) if len(repeats) > 2 else 1.0
+    parallel_items(
+        _noise_rows, out.shape[0], dims, x, y, z, int(octaves_), float(persistence),
+        float(lacunarity), rx, ry, rz, int(base), bool(turbulent), out, grad,
+    )  # fmt: skip
+    value = out.reshape(-1)[:n].reshape(shape)
+    if dims != DIM3_GRAD:
+        return value
+    return value, grad.reshape(-1, 3)[:n].reshape(shape + (3,))
 
 
 def pnoise2(
@@ -371,13 +472,47 @@ def pnoise2(
         float32, the broadcast shape of ``x`` and ``y``.
     """
     _check(octaves, base, (("repeatx", repeatx), ("repeaty", repeaty)))
-    shape, n, (xr, yr) = _rows(x, y)
-    out = np.empty(xr.shape, np.float32)
-    parallel_items(
-        _pnoise2_rows, out.shape[0], xr, yr, int(octaves), float(persistence),
-        float(lacunarity), float(repeatx), float(repeaty), int(base), out,
-    )  # fmt: skip
-    return out.reshape(-1)[:n].reshape(shape)
+    return _run(DIM2, (x, y), octaves, persistence, lacunarity, (repeatx, repeaty), base, False)
+
+
+def noise3(
+    x,
+    y,
+    z,
+    octaves: int = 1,
+    persistence: float = 0.5,
+    lacunarity: float = 2.0,
+    repeatx: int = 1024,
+    repeaty: int = 1024,
+    repeatz: int = 1024,
+    base: int = 0,
+    *,
+    turbulence: bool = False,
+    gradient: bool = False,
+):
+    """3D fractal noise over arrays: fBm (``noise.pnoise3``) or turbulence, optionally ∇.
+
+    Parameters
+    ----------
+    x, y, z : array_like
+        Coordinates (broadcast together; float32 precision).
+    octaves, persistence, lacunarity, repeatx, repeaty, repeatz, base
+        As in ``noise.pnoise3`` (integer periods > 0, ``base`` 0…255).
+    turbulence : bool
+        Sum |noise| per octave (Perlin's turbulence) instead of signed noise.
+    gradient : bool
+        Also return the analytic gradient.
+
+    Returns
+    -------
+    numpy.ndarray or (numpy.ndarray, numpy.ndarray)
+        float32 values in the broadcast shape; with ``gradient`` also float32
+        (…, 3) gradients ∂/∂(x, y, z).
+    """
+    _check(octaves, base, (("repeatx", repeatx), ("repeaty", repeaty), ("repeatz", repeatz)))
+    dims = DIM3_GRAD if gradient else DIM3
+    reps = (int(repeatx), int(repeaty), int(repeatz))
+    return _run(dims, (x, y, z), octaves, persistence, lacunarity, reps, base, turbulence)
 
 
 def pnoise3(
@@ -397,11 +532,4 @@ def pnoise3(
     Same parameters as :func:`pnoise2`, with integer periods ``repeatx``,
     ``repeaty``, ``repeatz`` (> 0). Returns float32 in the broadcast shape.
     """
-    _check(octaves, base, (("repeatx", repeatx), ("repeaty", repeaty), ("repeatz", repeatz)))
-    shape, n, (xr, yr, zr) = _rows(x, y, z)
-    out = np.empty(xr.shape, np.float32)
-    parallel_items(
-        _pnoise3_rows, out.shape[0], xr, yr, zr, int(octaves), float(persistence),
-        float(lacunarity), int(repeatx), int(repeaty), int(repeatz), int(base), out,
-    )  # fmt: skip
-    return out.reshape(-1)[:n].reshape(shape)
+    return noise3(x, y, z, octaves, persistence, lacunarity, repeatx, repeaty, repeatz, base)
