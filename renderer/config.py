@@ -136,6 +136,7 @@ FLAG_SHADOWS = 3
 FLAG_CULL_BACK = 4
 FLAG_CRYSTAL = 5
 FLAG_SOLID_FACETS = 6
+FLAG_NOISE = 7
 N_FLAGS = 8
 
 # ---------------------------------------------------------------- materials (float32 rows)
@@ -166,7 +167,45 @@ MAT_TAN_TILT = 22
 MAT_FACET_SEED = 23
 MAT_BEVEL = 24
 MAT_EDGE_DARK = 25
+# Noise materials (renderer.procedural): 1 = the object's row of RenderInputs.noise is used.
+MAT_NOISE = 26
 MAT_STRIDE = 32
+
+# ---------------------------------------------------------------- noise materials (float32 rows)
+# RenderInputs.noise, one row per material: [kind, space, scale, octaves, persistence,
+# lacunarity, base, colour A (3), colour B (3), colour C (3), frequency, warp, sharpness,
+# colour amount, specular variation, bump strength, -, -, world → pattern map (12)].
+NOISE_KIND = 0
+NOISE_NONE = 0
+NOISE_MARBLE = 1
+NOISE_WOOD = 2
+NOISE_GRASS = 3
+NOISE_GRANITE = 4
+NOISE_KINDS = {"none": NOISE_NONE, "marble": NOISE_MARBLE, "wood": NOISE_WOOD,
+               "grass": NOISE_GRASS, "granite": NOISE_GRANITE}
+NOISE_SPACE = 1
+SPACE_OBJECT = 0
+SPACE_UV = 1
+NOISE_SCALE = 2
+NOISE_OCTAVES = 3
+NOISE_PERSISTENCE = 4
+NOISE_LACUNARITY = 5
+NOISE_BASE = 6
+NOISE_COLOR_A = 7  # 7 … 9
+NOISE_COLOR_B = 10  # 10 … 12
+NOISE_COLOR_C = 13  # 13 … 15
+NOISE_FREQUENCY = 16
+NOISE_WARP = 17
+NOISE_SHARPNESS = 18
+NOISE_COLOR_AMOUNT = 19
+NOISE_SPEC_VAR = 20
+NOISE_BUMP = 21
+# World → pattern affine map of object space (rows of [M | m], 12 numbers): the object's
+# world → object map, then the pattern's rotation, offset and scale.
+NOISE_XF = 24  # 24 … 35
+NOISE_STRIDE = 36
+# The per-sample buffer the noise pass writes: albedo (3), specular factor, ∇h (3, world).
+NOISE_SAMPLE = 8
 
 # Texture slots of a material: each row is [tex_index, a, b, c, d, e, f, wrap] where the
 # UV transform is (u', v') = (a u + b v + c, d u + e v + f).

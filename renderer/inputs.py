@@ -172,6 +172,9 @@ class RenderInputs:
     shadow_settings: np.ndarray | None = None
     #: (TOON_STRIDE,) float32 toon / X-Toon / outline row (see renderer.toon); None = off.
     toon_style: np.ndarray | None = None
+    #: (n_obj, NOISE_STRIDE) float32 noise-material rows (see renderer.procedural); used
+    #: where a material's MAT_NOISE is set; None = zeros.
+    noise: np.ndarray | None = None
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -208,6 +211,10 @@ class RenderInputs:
         set_(self, "object_xf", _f32(xf, (12,), "object_xf"))
         if len(self.object_xf) != n_obj:
             raise ValueError("object_xf must have one row per material")
+        nz = np.zeros((n_obj, C.NOISE_STRIDE), np.float32) if self.noise is None else self.noise
+        set_(self, "noise", _f32(nz, (C.NOISE_STRIDE,), "noise"))
+        if len(self.noise) != n_obj:
+            raise ValueError("noise must have one row per material")
         env = self.environment
         env = np.float32([-1, 0, 1, 0]) if env is None else env
         set_(self, "environment", np.ascontiguousarray(env, np.float32).reshape(C.ENV_STRIDE))
@@ -327,6 +334,46 @@ def background_row(
     return row
 
 
+def noise_row(
+    kind=C.NOISE_MARBLE,
+    space=C.SPACE_OBJECT,
+    scale=2.0,
+    octaves=4,
+    persistence=0.5,
+    lacunarity=2.0,
+    base=0,
+    color_a=(0.9, 0.9, 0.88),
+    color_b=(0.75, 0.74, 0.72),
+    color_c=(0.25, 0.25, 0.3),
+    frequency=1.0,
+    warp=2.0,
+    sharpness=4.0,
+    color_amount=1.0,
+    specular_variation=0.0,
+    bump=0.0,
+    xf=None,
+) -> np.ndarray:
+    """One noise-material row (see :mod:`renderer.procedural` for what each value does).
+
+    ``xf`` is the world → pattern affine map (12 numbers, rows of [M | m]) of object
+    space; None = ``scale`` times the identity.
+    """
+    row = np.zeros(C.NOISE_STRIDE, np.float32)
+    row[C.NOISE_KIND], row[C.NOISE_SPACE], row[C.NOISE_SCALE] = kind, space, scale
+    row[C.NOISE_OCTAVES], row[C.NOISE_PERSISTENCE] = octaves, persistence
+    row[C.NOISE_LACUNARITY], row[C.NOISE_BASE] = lacunarity, base
+    row[C.NOISE_COLOR_A : C.NOISE_COLOR_A + 3] = color_a
+    row[C.NOISE_COLOR_B : C.NOISE_COLOR_B + 3] = color_b
+    row[C.NOISE_COLOR_C : C.NOISE_COLOR_C + 3] = color_c
+    row[C.NOISE_FREQUENCY], row[C.NOISE_WARP], row[C.NOISE_SHARPNESS] = frequency, warp, sharpness
+    row[C.NOISE_COLOR_AMOUNT], row[C.NOISE_SPEC_VAR] = color_amount, specular_variation
+    row[C.NOISE_BUMP] = bump
+    if xf is None:
+        xf = np.float32(scale) * np.float32([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0])
+    row[C.NOISE_XF : C.NOISE_XF + 12] = np.asarray(xf, np.float32).reshape(12)
+    return row
+
+
 def default_flags(**on) -> np.ndarray:
     """Flag array with texture and specular mapping on unless overridden."""
     f = np.zeros(C.N_FLAGS, np.int32)
@@ -335,4 +382,5 @@ def default_flags(**on) -> np.ndarray:
     f[C.FLAG_NORMAL_MAP] = on.get("normal_map", 1)
     f[C.FLAG_SHADOWS] = on.get("shadows", 1)
     f[C.FLAG_CULL_BACK] = on.get("cull_back", 0)
+    f[C.FLAG_NOISE] = on.get("noise", 1)
     return f

@@ -24,6 +24,7 @@ from .background import background_at
 from .crystal import composite, uses_crystal, view_of
 from .facets import solid_facet
 from .frame import cancel_flag
+from .procedural import bump, noise_samples, uses_noise
 from .shadow import ShadowMaps, shadow_maps, visibility
 from .surface import light_toward, norm3, original_barycentrics, surface
 from .tangent import normal_mapped
@@ -187,6 +188,8 @@ def _shade(
     all_gbuf,
     nbuf,
     abuf,
+    use_noise,
+    nzbuf,
     out,
     want_alpha,
     alpha,
@@ -238,6 +241,10 @@ def _shade(
             v = b0 * uv[i0, 1] + b1 * uv[i1, 1] + b2 * uv[i2, 1]
             o = tri_obj[t]
             ar, ag, ab = mats[o, C.MAT_BASE_R], mats[o, C.MAT_BASE_G], mats[o, C.MAT_BASE_B]
+            # A noise material's albedo, specular factor and bump (renderer.procedural).
+            noisy = use_noise and mats[o, C.MAT_NOISE] != 0.0
+            if noisy:
+                ar, ag, ab = nzbuf[y, x, 0], nzbuf[y, x, 1], nzbuf[y, x, 2]
             has_tex = use_tex and slots[o, C.SLOT_DIFFUSE, 0] >= 0.0
             fp = (0, 0, 0, 0, _0, _0, _0, _0)
             if has_tex:
@@ -279,9 +286,13 @@ def _shade(
                 use_nm,
                 use_facets,
             )
+            if noisy:
+                nx, ny, nz = bump(nx, ny, nz, nzbuf[y, x, 4], nzbuf[y, x, 5], nzbuf[y, x, 6])
+                ks = mats[o, C.MAT_SPECULAR] * nzbuf[y, x, 3]
+            else:
+                ks = mats[o, C.MAT_SPECULAR]
             ar, ag, ab = ar * edge, ag * edge, ab * edge
             crystal = use_crystal and mats[o, C.MAT_CRYSTAL] != 0.0
-            ks = mats[o, C.MAT_SPECULAR]
             if use_spec and slots[o, C.SLOT_SPECULAR, 0] >= 0.0:
                 if not (has_tex and spec_shares[o]):  # else the diffuse footprint serves
                     fp = slot_footprint(tex_meta, slots, o, C.SLOT_SPECULAR, u, v)
@@ -393,6 +404,7 @@ def shade(
     toon = uses_toon(inputs)
     nbuf = buffers.empty((h, w, 3), np.float32) if crystal or toon else _DUMMY3
     abuf = buffers.empty((h, w, 3), np.float32) if toon else _DUMMY3
+    nzbuf = noise_samples(vbuf, tris, inputs, flag)
     parallel_items(
         _shade,
         h,
@@ -434,6 +446,8 @@ def shade(
         toon,
         nbuf,
         abuf,
+        uses_noise(inputs),
+        nzbuf,
         out,
         alpha is not None,
         _DUMMYF if alpha is None else alpha,
@@ -478,6 +492,8 @@ def _surface_aovs(
     srows,
     s_map,
     s_dir,
+    use_noise,
+    nzbuf,
     normal,
     obj,
     shadow,
@@ -540,6 +556,8 @@ def _surface_aovs(
                     use_nm,
                     use_facets,
                 )
+            if use_noise and mats[o, C.MAT_NOISE] != 0.0:
+                nx, ny, nz = bump(nx, ny, nz, nzbuf[y, x, 4], nzbuf[y, x, 5], nzbuf[y, x, 6])
             normal[y, x, 0], normal[y, x, 1], normal[y, x, 2] = nx, ny, nz
             obj[y, x] = o
             # The first shadowed light's lit fraction (1 without one).
@@ -601,6 +619,8 @@ def surface_aovs(vbuf, tris, inputs, shadows: ShadowMaps | None = None) -> dict:
         shadows.rows,
         s_map,
         np.ascontiguousarray(s_dir),
+        uses_noise(inputs),
+        noise_samples(vbuf, tris, inputs, cancel_flag(None)),
         out["normal"],
         out["object_id"],
         out["shadow"],

@@ -1,0 +1,298 @@
+"""Procedural noise materials: marble, wood, grass, granite, as a pass before shading.
+
+Per sample of a material that uses noise, the pass evaluates a pattern at a
+point q of pattern space and writes the albedo, a specular factor and the
+world-space gradient of the pattern's height h (its bump) to a buffer the
+shading pass reads. The pass is a kernel of its own: scenes without noise
+never run (or compile) it, and the shading kernel only reads three values.
+
+Pattern space, with scale S (pattern cells per unit):
+
+- object space: q = M p + m = S (R (A p + t) + o), [A | t] the world → object map,
+  R and o the pattern's rotation and offset, so the pattern moves with the object
+  and needs no UVs; ∇_p h = Mᵀ ∇_q h;
+- UV space: q = (S u, S v, z₀) with periods S (a whole S tiles across u, v = 0/1);
+  ∇_p h = S (∂h/∂q_x ∇u + ∂h/∂q_y ∇v), ∇f of a linear f on the triangle being
+  ((f₁ - f₀)(e₂ × ĝ) + (f₂ - f₀)(ĝ × e₁)) / |g|, g = e₁ × e₂.
+
+The bump treats h as a height of h / S object units (UV space: h / S of a UV
+unit's world length), so its look does not change with S. With b the strength
+and G = b ∇(h/S), the shading normal becomes n' = normalize(n - (G - (G·n) n)):
+a constant h leaves n exactly as it was.
+
+Patterns (F = frequency, W = warp, k = sharpness, n = fBm and T = turbulence
+of the material's octaves at q; x_d = (q_x + 0.6 q_y)/S):
+
+- marble: φ = π (F x_d + W T), vein = (1 - |sin φ|)^k; colour lerp(lerp(A, B, T), C, vein),
+  h = vein;
+- wood (rings about the object's y axis): ρ = F √(q_x² + q_z²)/S + W n,
+  ring = ((1 + cos 2πρ)/2)^k; grain g from one octave at (8 q_x, q_y / 2, 8 q_z);
+  colour lerp(lerp(A, B, ring), C, 0.35 g'), h = ring;
+- grass: patches m = clamp(1/2 + W n), blades b = 0.6 s(F q) + 0.4 s(2.7 F q + δ) of
+  single-octave noise s, tips (1/2 + b)^k;
+  colour lerp(lerp(A, B, m), C, tips), h = b;
+- granite: dark speckle d = smoothstep(τ, τ + 0.3/k, n) with τ = 0.25 - 0.4 F, light
+  grains l = smoothstep(τ', τ' + 0.3/k, -n) with τ' = 0.25 - 0.4 W;
+  colour lerp(lerp(A, B, l), C, d), h = d - l/2.
+
+The albedo is lerp(base colour, pattern colour, colour amount) and the specular
+factor max(0, 1 - specular variation · h).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from . import buffers
+from . import config as C
+from .noise import DIM3_GRAD, octaves, perlin3_grad
+from .surface import original_barycentrics
+from .threads import claim, parallel_items
+
+_0 = np.float32(0.0)
+_1 = np.float32(1.0)
+_H = np.float32(0.5)
+_PI = np.float32(math.pi)
+_2PI = np.float32(2.0 * math.pi)
+#: The z of the UV-space pattern plane (off the lattice, where noise would vanish).
+UV_Z = 0.371
+#: Period of object-space noise, in lattice cells (no visible repeat at any sane scale).
+OBJECT_PERIOD = 1024
+
+
+@njit(**C.INLINE)
+def _mix(t, a0, a1, a2, b0, b1, b2):
+    return a0 + t * (b0 - a0), a1 + t * (b1 - a1), a2 + t * (b2 - a2)
+
+
+@njit(**C.INLINE)
+def _clamp01(x):
+    return min(max(x, _0), _1)
+
+
+@njit(**C.INLINE)
+def _smoothstep(e0, e1, x):
+    # s(t) = t² (3 - 2t), t = clamp((x - e0)/(e1 - e0)); returns s and ds/dx.
+    w = e1 - e0
+    t = (x - e0) / w
+    if t <= _0:
+        return _0, _0
+    if t >= _1:
+        return _1, _0
+    return t * t * (3 - 2 * t), 6 * t * (_1 - t) / w
+
+
+@njit(**C.INLINE)
+def pattern(row, qx, qy, qz, rx, ry):
+    """The pattern of noise row ``row`` at q: colour (3), height h and ∇_q h (3).
+
+    ``rx``, ``ry`` are the lattice periods along q_x, q_y (1024 in object space,
+    S in UV space).
+    """
+    kind = int(row[C.NOISE_KIND])
+    s = row[C.NOISE_SCALE]
+    nocts = int(row[C.NOISE_OCTAVES])
+    pers = row[C.NOISE_PERSISTENCE]
+    lac = row[C.NOISE_LACUNARITY]
+    base = int(row[C.NOISE_BASE])
+    f = row[C.NOISE_FREQUENCY]
+    w = row[C.NOISE_WARP]
+    k = row[C.NOISE_SHARPNESS]
+    a0, a1, a2 = row[C.NOISE_COLOR_A], row[C.NOISE_COLOR_A + 1], row[C.NOISE_COLOR_A + 2]
+    b0, b1, b2 = row[C.NOISE_COLOR_B], row[C.NOISE_COLOR_B + 1], row[C.NOISE_COLOR_B + 2]
+    c0, c1, c2 = row[C.NOISE_COLOR_C], row[C.NOISE_COLOR_C + 1], row[C.NOISE_COLOR_C + 2]
+    rz = OBJECT_PERIOD
+    turb = kind == C.NOISE_MARBLE
+    n, nx, ny, nz = octaves(DIM3_GRAD, qx, qy, qz, nocts, pers, lac, rx, ry, rz, base, turb)
+    if kind == C.NOISE_MARBLE:
+        phi = _PI * (f * (qx + np.float32(0.6) * qy) / s + w * n)
+        sp = math.sin(phi)
+        m = _1 - abs(sp)
+        vein = m**k
+        # dvein/dφ = -k m^(k-1) sign(sin φ) cos φ; ∇φ = π (F (1, 0.6, 0)/S + W ∇T).
+        dv = -k * (m ** (k - _1) if m > _0 else _0) * (_1 if sp >= 0 else -_1) * math.cos(phi)
+        dv *= _PI
+        gx = dv * (f / s + w * nx)
+        gy = dv * (f * np.float32(0.6) / s + w * ny)
+        gz = dv * (w * nz)
+        r, g, b = _mix(_clamp01(n), a0, a1, a2, b0, b1, b2)
+        r, g, b = _mix(vein, r, g, b, c0, c1, c2)
+        return r, g, b, vein, gx, gy, gz
+    if kind == C.NOISE_WOOD:
+        rad = math.sqrt(qx * qx + qz * qz)
+        inv = _1 / rad if rad > 0 else _0
+        rho = f * rad / s + w * n
+        cs = math.cos(_2PI * rho)
+        base_ring = _H * (_1 + cs)
+        ring = base_ring**k
+        # dring/dρ = -k base^(k-1) π sin 2πρ; ∇ρ = F (q_x, 0, q_z)/(S |q_xz|) + W ∇n.
+        dr = -k * (base_ring ** (k - _1) if base_ring > _0 else _0) * _PI * math.sin(_2PI * rho)
+        gx = dr * (f * qx * inv / s + w * nx)
+        gy = dr * (w * ny)
+        gz = dr * (f * qz * inv / s + w * nz)
+        grain, _, _, _ = perlin3_grad(
+            np.float32(8.0) * qx, _H * qy, np.float32(8.0) * qz, rz, rz, rz, base
+        )
+        r, g, b = _mix(ring, a0, a1, a2, b0, b1, b2)
+        r, g, b = _mix(np.float32(0.35) * _clamp01(_H + grain), r, g, b, c0, c1, c2)
+        return r, g, b, ring, gx, gy, gz
+    if kind == C.NOISE_GRASS:
+        patch = _clamp01(_H + w * n)
+        # Blades: two octaves of noise, the finer one shifted off the coarser's lattice.
+        bl, bx, by, bz = perlin3_grad(f * qx, f * qy, f * qz, rz, rz, rz, base)
+        f2 = np.float32(2.7) * f
+        o2 = np.float32(17.31)
+        b2l, b2x, b2y, b2z = perlin3_grad(f2 * qx + o2, f2 * qy + o2, f2 * qz, rz, rz, rz, base)
+        bl = np.float32(0.6) * bl + np.float32(0.4) * b2l
+        bx = np.float32(0.6) * f * bx + np.float32(0.4) * f2 * b2x
+        by = np.float32(0.6) * f * by + np.float32(0.4) * f2 * b2y
+        bz = np.float32(0.6) * f * bz + np.float32(0.4) * f2 * b2z
+        tip = _clamp01(_H + bl) ** k
+        r, g, b = _mix(patch, a0, a1, a2, b0, b1, b2)
+        r, g, b = _mix(tip, r, g, b, c0, c1, c2)
+        return r, g, b, bl, bx, by, bz
+    # Granite: dark speckles on the upper tail of n, light grains on the lower.
+    soft = np.float32(0.3) / k
+    td = np.float32(0.25) - np.float32(0.4) * f
+    tl = np.float32(0.25) - np.float32(0.4) * w
+    d, dd = _smoothstep(td, td + soft, n)
+    lt, dl = _smoothstep(tl, tl + soft, -n)
+    r, g, b = _mix(lt, a0, a1, a2, b0, b1, b2)
+    r, g, b = _mix(d, r, g, b, c0, c1, c2)
+    dh = dd + _H * dl  # d(d - l/2)/dn, with dl/dn = -dl
+    return r, g, b, d - _H * lt, dh * nx, dh * ny, dh * nz
+
+
+@njit(**C.INLINE)
+def bump(nx, ny, nz, gx, gy, gz):
+    """n' = normalize(n - (G - (G·n) n)) for a unit n and the bump gradient G (n when G = 0)."""
+    if gx == _0 and gy == _0 and gz == _0:
+        return nx, ny, nz
+    gn = gx * nx + gy * ny + gz * nz
+    rx = nx - (gx - gn * nx)
+    ry = ny - (gy - gn * ny)
+    rz = nz - (gz - gn * nz)
+    k = _1 / math.sqrt(rx * rx + ry * ry + rz * rz)
+    return rx * k, ry * k, rz * k
+
+
+@njit(**C.JIT)
+def patterns_at(row, q):
+    """:func:`pattern` of one noise row at points q (N, 3) in pattern space, object-space
+    periods: float32 (N, 7) colour, h, ∇_q h. For tests."""
+    out = np.empty((q.shape[0], 7), np.float32)
+    per = np.float32(OBJECT_PERIOD)
+    for m in range(q.shape[0]):
+        r, g, b, h, hx, hy, hz = pattern(row, np.float32(q[m, 0]), np.float32(q[m, 1]),
+                                         np.float32(q[m, 2]), per, per)
+        out[m, 0], out[m, 1], out[m, 2], out[m, 3] = r, g, b, h
+        out[m, 4], out[m, 5], out[m, 6] = hx, hy, hz
+    return out
+
+
+@njit(**C.KERNEL)
+def _noise_pass(counter, sid, l1buf, l2buf, st_tri, st_bary, tris, pos, uv, tri_obj, mats, rows,
+                out, cancel):
+    # out[y, x] = albedo (3), specular factor, bump gradient G (3, world), for noise samples.
+    height, width = sid.shape
+    while True:
+        y = claim(counter)
+        if y >= height or cancel[0]:
+            return
+        for x in range(width):
+            s = sid[y, x]
+            if s < 0:
+                continue
+            t, b0, b1, b2 = original_barycentrics(s, l1buf[y, x], l2buf[y, x], st_tri, st_bary)
+            o = tri_obj[t]
+            if mats[o, C.MAT_NOISE] == 0.0:
+                continue
+            row = rows[o]
+            i0, i1, i2 = tris[t, 0], tris[t, 1], tris[t, 2]
+            sc = row[C.NOISE_SCALE]
+            in_uv = int(row[C.NOISE_SPACE]) == C.SPACE_UV
+            if in_uv:
+                u = b0 * uv[i0, 0] + b1 * uv[i1, 0] + b2 * uv[i2, 0]
+                v = b0 * uv[i0, 1] + b1 * uv[i1, 1] + b2 * uv[i2, 1]
+                qx, qy, qz = sc * u, sc * v, np.float32(UV_Z)
+                per = max(_1, np.float32(math.floor(sc + _H)))
+            else:
+                px = b0 * pos[i0, 0] + b1 * pos[i1, 0] + b2 * pos[i2, 0]
+                py = b0 * pos[i0, 1] + b1 * pos[i1, 1] + b2 * pos[i2, 1]
+                pz = b0 * pos[i0, 2] + b1 * pos[i1, 2] + b2 * pos[i2, 2]
+                m = C.NOISE_XF
+                qx = row[m] * px + row[m + 1] * py + row[m + 2] * pz + row[m + 3]
+                qy = row[m + 4] * px + row[m + 5] * py + row[m + 6] * pz + row[m + 7]
+                qz = row[m + 8] * px + row[m + 9] * py + row[m + 10] * pz + row[m + 11]
+                per = np.float32(OBJECT_PERIOD)
+            cr, cg, cb, h, hx, hy, hz = pattern(row, qx, qy, qz, per, per)
+            kb = row[C.NOISE_BUMP]
+            wx = wy = wz = _0
+            if kb == 0.0:
+                pass
+            elif in_uv:
+                # G = b L (h_x ∇u + h_y ∇v), L = √(|g| / |det uv|) the world length of a UV
+                # unit; ∇u, ∇v on the triangle as in the module docstring.
+                e1x, e1y, e1z = (pos[i1, 0] - pos[i0, 0], pos[i1, 1] - pos[i0, 1],
+                                 pos[i1, 2] - pos[i0, 2])
+                e2x, e2y, e2z = (pos[i2, 0] - pos[i0, 0], pos[i2, 1] - pos[i0, 1],
+                                 pos[i2, 2] - pos[i0, 2])
+                gx, gy, gz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+                g2 = gx * gx + gy * gy + gz * gz
+                du1, dv1 = uv[i1, 0] - uv[i0, 0], uv[i1, 1] - uv[i0, 1]
+                du2, dv2 = uv[i2, 0] - uv[i0, 0], uv[i2, 1] - uv[i0, 1]
+                det = abs(du1 * dv2 - du2 * dv1)
+                if g2 > 0.0 and det > 0.0:
+                    # h_x ∇u + h_y ∇v = ((h·Δuv₁)(e₂ × g) + (h·Δuv₂)(g × e₁)) / |g|²
+                    ax, ay, az = e2y * gz - e2z * gy, e2z * gx - e2x * gz, e2x * gy - e2y * gx
+                    bx, by, bz = gy * e1z - gz * e1y, gz * e1x - gx * e1z, gx * e1y - gy * e1x
+                    k = kb * np.float32(math.sqrt(math.sqrt(g2) / det) / g2)
+                    cu = hx * du1 + hy * dv1
+                    cv = hx * du2 + hy * dv2
+                    wx = k * (cu * ax + cv * bx)
+                    wy = k * (cu * ay + cv * by)
+                    wz = k * (cu * az + cv * bz)
+            else:
+                # G = b ∇(h / S) = (b / S) Mᵀ ∇_q h.
+                k = kb / sc
+                m = C.NOISE_XF
+                wx = k * (row[m] * hx + row[m + 4] * hy + row[m + 8] * hz)
+                wy = k * (row[m + 1] * hx + row[m + 5] * hy + row[m + 9] * hz)
+                wz = k * (row[m + 2] * hx + row[m + 6] * hy + row[m + 10] * hz)
+            amt = row[C.NOISE_COLOR_AMOUNT]
+            r, g, b = _mix(amt, mats[o, C.MAT_BASE_R], mats[o, C.MAT_BASE_G],
+                           mats[o, C.MAT_BASE_B], cr, cg, cb)
+            out[y, x, 0], out[y, x, 1], out[y, x, 2] = r, g, b
+            out[y, x, 3] = max(_0, _1 - row[C.NOISE_SPEC_VAR] * h)
+            out[y, x, 4], out[y, x, 5], out[y, x, 6] = wx, wy, wz
+
+
+#: The buffer passed when no material uses noise (the shading pass never reads it).
+NO_NOISE = np.zeros((1, 1, C.NOISE_SAMPLE), np.float32)
+
+
+def uses_noise(inputs) -> bool:
+    """Is the noise feature on and used by some material?"""
+    return bool(inputs.flags[C.FLAG_NOISE]) and bool(
+        np.any(inputs.materials[:, C.MAT_NOISE] != 0.0)
+    )
+
+
+def noise_samples(vbuf, tris, inputs, cancel) -> np.ndarray:
+    """The noise pass over a visibility buffer: float32 (H, W, NOISE_SAMPLE), or NO_NOISE.
+
+    Entries of samples whose material uses no noise are left unset.
+    """
+    if not uses_noise(inputs):
+        return NO_NOISE
+    h, w = vbuf.sid.shape
+    out = buffers.empty((h, w, C.NOISE_SAMPLE), np.float32)
+    parallel_items(
+        _noise_pass, h, vbuf.sid, vbuf.l1, vbuf.l2, tris.tri, tris.bary, inputs.triangles,
+        inputs.positions, inputs.uvs, inputs.tri_object, inputs.materials, inputs.noise,
+        out, cancel,
+    )  # fmt: skip
+    return out
