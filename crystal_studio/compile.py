@@ -29,6 +29,7 @@ from renderer.inputs import (
     background_row,
     default_material,
     light_row,
+    noise_row,
     shadow_settings_row,
     toon_row,
 )
@@ -214,6 +215,7 @@ def _material_rows(obj, mesh: Mesh, scene: Scene, table: _TextureTable, where: s
     row[RC.MAT_FACET_SEED] = fa.seed
     row[RC.MAT_BEVEL] = fa.bevel
     row[RC.MAT_EDGE_DARK] = fa.edge_darkening
+    row[RC.MAT_NOISE] = mat.noise.enabled
     mtl = mesh.materials[0] if mesh.materials else None
     for field, slot, space, channels, mtl_field in _SLOT_FIELDS:
         ref = getattr(mat, field)
@@ -245,6 +247,33 @@ def _material_rows(obj, mesh: Mesh, scene: Scene, table: _TextureTable, where: s
         slots[slot, 1:7] = affine
         slots[slot, 7] = wrap
     return row, slots
+
+
+def _noise_rows(scene: Scene) -> np.ndarray:
+    """One noise-material row per object (zeros where its noise is off or it is hidden)."""
+    rows = np.zeros((max(len(scene.objects), 1), RC.NOISE_STRIDE), np.float32)
+    for i, obj in enumerate(scene.objects):
+        nz = obj.material.noise
+        if not (obj.visible and nz.enabled):
+            continue
+        rows[i] = noise_row(
+            RC.NOISE_KINDS[nz.pattern],
+            RC.SPACE_UV if nz.space == "uv" else RC.SPACE_OBJECT,
+            nz.scale, nz.octaves, nz.persistence, nz.lacunarity, nz.seed,
+            nz.color_a, nz.color_b, nz.color_c, nz.frequency, nz.warp, nz.sharpness,
+            nz.color_amount, nz.specular_variation, nz.bump, _pattern_xf(obj),
+        )  # fmt: skip
+    return rows
+
+
+def _pattern_xf(obj) -> np.ndarray:
+    """World → pattern map of an object's noise: q = S (R (A p + t) + o), 12 numbers."""
+    nz, tr = obj.material.noise, obj.transform
+    world_to_obj = np.linalg.inv(
+        model_matrix(tuple(tr.translate), tuple(tr.rotate_deg), tuple(tr.scale_xyz))
+    )
+    turn = model_matrix(tuple(nz.offset), tuple(nz.rotate_deg), (1.0, 1.0, 1.0))
+    return (nz.scale * (turn @ world_to_obj))[:3].reshape(12)
 
 
 def _lights(scene: Scene) -> np.ndarray:
@@ -409,6 +438,7 @@ def _flags(scene: Scene) -> np.ndarray:
     f[RC.FLAG_CULL_BACK] = s.backface_culling
     f[RC.FLAG_CRYSTAL] = s.crystal
     f[RC.FLAG_SOLID_FACETS] = s.solid_facets
+    f[RC.FLAG_NOISE] = s.noise
     return f
 
 
@@ -474,4 +504,5 @@ def compile_scene(scene: Scene) -> RenderInputs:
         environment=environment,
         shadow_settings=_shadow_settings(scene),
         toon_style=toon,
+        noise=_noise_rows(scene),
     )

@@ -19,12 +19,15 @@ from .model import (
     Image,
     Scene,
 )
+from .noise import NOISE_PATTERNS, NoiseMaterial
 from .objects import PRIMITIVES, FileMesh, MeshSpec, PrimitiveMesh, SceneObject, Transform
 from .paths import parse_path, set_by_path
 from .shading import Antialiasing, Shading, ShadowMap
 from .toon import Outlines, ToonStyle, XToonStyle
 
 __all__ = [
+    "NOISE_PATTERNS",
+    "NoiseMaterial",
     "CURRENT_SCHEMA_VERSION",
     "LIGHT_KINDS",
     "MIGRATIONS",

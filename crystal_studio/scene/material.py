@@ -9,6 +9,7 @@ from pydantic_core import PydanticCustomError
 
 from ..textures.voronoi import VoronoiMap
 from .base import RGB, Flag, Integer, Number, SceneModel, Vec2, fld
+from .noise import NoiseMaterial
 from .resource import SHA256_DESCRIPTION, URL_DESCRIPTION, Sha256, Url, check_file_source
 
 __all__ = ["Crystal", "Material", "SolidFacets", "TextureMap", "TextureRef"]
@@ -204,4 +205,10 @@ class Material(SceneModel):
     facets: SolidFacets = fld(
         default_factory=SolidFacets, description="3D Voronoi facets in object space.",
         feature="solid_facets",
+    )
+    noise: NoiseMaterial = fld(
+        default_factory=NoiseMaterial,
+        description="Perlin-noise pattern (marble, wood, grass, granite) on colour, specular "
+        "and normal.",
+        feature="noise",
     )

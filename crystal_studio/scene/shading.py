@@ -59,6 +59,8 @@ class Shading(SceneModel):
     shadows: Flag = fld(True, "Shadow mapping for lights that cast shadows.")
     crystal: Flag = fld(True, "Crystal shading for the materials that enable it.")
     solid_facets: Flag = fld(True, "3D Voronoi facets for the materials that enable them.")
+    noise: Flag = fld(True, "Noise materials (marble, wood, grass, granite) for the materials "
+                      "that enable them.")
     toon: Flag = fld(False, "Toon bands with outlines.")
     xtoon: Flag = fld(False, "X-Toon shading (Barla et al. 2006).")
     backface_culling: Flag = fld(False, "Skip triangles that face away from the camera.")
