@@ -101,6 +101,12 @@ def build_parser() -> argparse.ArgumentParser:
     tv.add_argument("output", help="output image (.png, .tif)")
     _add_model_options(tv, _voronoi_model(), VORONOI_OPTIONS)
     tv.add_argument("--quiet", action="store_true", help="print nothing on success")
+    tn = tsub.add_parser(
+        "noise", help="write a tileable 2D Perlin noise texture (fBm or turbulence) as a PNG"
+    )
+    tn.add_argument("output", help="output image (.png, .tif)")
+    _add_model_options(tn, _noise_model(), NOISE_OPTIONS)
+    tn.add_argument("--quiet", action="store_true", help="print nothing on success")
     sub.add_parser("presets", help="list the bundled presets")
     sub.add_parser("schema", help="print the scene JSON Schema")
     o = sub.add_parser("open", help="open the studio (default when no command is given)")
@@ -116,6 +122,16 @@ VORONOI_OPTIONS = {
     "tilt_distribution": "--distribution",
     "resolution": "--size",
 }
+
+
+#: Short option names for NoiseTexture fields (colours are not options: grey, 0 to 1).
+NOISE_OPTIONS = {"resolution": "--size"}
+
+
+def _noise_model():
+    from .textures import NoiseTexture
+
+    return NoiseTexture
 
 
 def _voronoi_model():
@@ -150,11 +166,17 @@ def _expected(info: dict) -> str:
     return kind
 
 
-def _add_model_options(parser, model_cls, aliases: dict[str, str]) -> None:
-    """One ``--option`` per field of ``model_cls`` (values are checked by :func:`_model_values`)."""
+def _scalar_fields(model_cls) -> list[dict]:
+    # The fields an option can set: numbers and choices (not vectors such as colours).
     from .scene import field_info
 
-    for info in field_info(model_cls):
+    return [fi for fi in field_info(model_cls) if not fi["type"].startswith("vector")]
+
+
+def _add_model_options(parser, model_cls, aliases: dict[str, str]) -> None:
+    """One ``--option`` per field of ``model_cls`` (values are checked by :func:`_model_values`)."""
+
+    for info in _scalar_fields(model_cls):
         unit = f" {info['unit']}" if info["unit"] else ""
         parser.add_argument(
             *_option_names(info["name"], aliases),
@@ -193,10 +215,9 @@ def _in_range(info: dict, value) -> bool:
 
 def _model_values(args, model_cls, aliases: dict[str, str]):
     """Build ``model_cls`` from the options given; a bad one raises naming the option."""
-    from .scene import field_info
 
     values = {}
-    for info in field_info(model_cls):
+    for info in _scalar_fields(model_cls):
         text = getattr(args, info["name"], None)
         if text is None:
             continue
@@ -389,6 +410,34 @@ def cmd_texture_voronoi(args) -> int:
     return 0
 
 
+def cmd_texture_noise(args) -> int:
+    from .textures import save_noise_texture
+    from .textures.noise import FORMATS
+
+    out = Path(args.output)
+    if out.suffix.lower() not in FORMATS:
+        raise CrystalStudioError(
+            f"unsupported output format '{out.suffix}'; expected one of "
+            f"{', '.join(sorted(FORMATS))}",
+            source=out,
+        )
+    params = _model_values(args, _noise_model(), NOISE_OPTIONS)
+    if not out.parent.exists():
+        raise CrystalStudioError("output folder does not exist", source=out.parent)
+    t0 = time.perf_counter()
+    save_noise_texture(out, params)
+    if not args.quiet:
+        n = params.resolution
+        print(f"wrote {out} ({n}×{n}, {time.perf_counter() - t0:.2f} s)", file=sys.stderr)
+    return 0
+
+
+def cmd_texture(args) -> int:
+    if args.texture_command == "noise":
+        return cmd_texture_noise(args)
+    return cmd_texture_voronoi(args)
+
+
 def cmd_presets(args) -> int:
     from .presets import DEFAULT_PRESET, list_presets, preset_description
 
@@ -438,7 +487,7 @@ def main(argv: list[str] | None = None) -> int:
         "schema": cmd_schema,
         "open": cmd_open,
         "mesh": cmd_mesh,
-        "texture": cmd_texture_voronoi,
+        "texture": cmd_texture,
     }
     try:
         with warnings.catch_warnings():
