@@ -125,3 +125,27 @@ def test_missing_output_is_a_usage_error(capsys):
     with pytest.raises(SystemExit) as e:
         main(["texture", "voronoi"])
     assert e.value.code == 2
+
+
+def test_texture_noise_writes_the_tileable_texture(tmp_path, monkeypatch, capsys):
+    from crystal_studio.textures import NoiseTexture, save_noise_texture
+
+    monkeypatch.setenv("CRYSTAL_STUDIO_TEXTURE_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "n.png"
+    args = ["texture", "noise", str(out), "--frequency", "4", "--octaves", "3", "--seed", "2",
+            "--kind", "turbulence", "--contrast", "2", "--size", "48"]
+    assert main(args) == 0
+    assert "wrote" in capsys.readouterr().err
+    want = save_noise_texture(tmp_path / "want.png", NoiseTexture(
+        frequency=4, octaves=3, seed=2, kind="turbulence", contrast=2, resolution=48))
+    with Image.open(out) as a, Image.open(want) as b:
+        assert a.size == (48, 48)
+        assert np.array_equal(np.asarray(a), np.asarray(b))
+
+
+def test_texture_noise_bad_value_is_one_line(tmp_path, capsys):
+    assert main(["texture", "noise", str(tmp_path / "n.png"), "--lacunarity", "2.5"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "--lacunarity: expected an integer 1…4" in err
+    assert main(["texture", "noise", str(tmp_path / "n.jpg")]) == 1
+    assert "unsupported output format" in capsys.readouterr().err

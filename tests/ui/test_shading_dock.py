@@ -28,18 +28,19 @@ from crystal_studio.scene import (
 from crystal_studio.scene.base import Integer, SceneModel, fld
 from crystal_studio.scene.material import Crystal, SolidFacets
 from crystal_studio.scene.model import Environment
+from crystal_studio.scene.noise import NoiseMaterial
 from crystal_studio.textures import VoronoiMap
 
 MODELS = (Scene, Image, Background, Gradient, BackgroundImage, Camera, Environment, Shading,
           Antialiasing, ShadowMap, SceneObject, Transform, Material, TextureMap, VoronoiMap,
-          Crystal, SolidFacets, DirectionalLight, PointLight, AmbientLight)
+          Crystal, SolidFacets, NoiseMaterial, DirectionalLight, PointLight, AmbientLight)
 
 
 def test_every_feature_tag_names_a_shading_switch():
     from ui.docks.shading import feature_names
 
     switches = set(feature_names())
-    assert {"crystal", "solid_facets", "shadows", "normal_mapping", "toon"} <= switches
+    assert {"crystal", "solid_facets", "shadows", "normal_mapping", "toon", "noise"} <= switches
     tags = {(m.__name__, fi["name"]): fi["feature"] for m in MODELS for fi in field_info(m)
             if fi.get("feature")}
     assert tags, "no field is tagged with a feature"
@@ -80,6 +81,7 @@ def test_each_feature_group_has_its_switch_and_every_parameter(qtbot, studio, sm
     assert {f"environment.{n}" for n in Environment.model_fields} <= crystal
     assert {f"{m}.facets.{n}" for n in SolidFacets.model_fields} == _paths(
         dock.groups["solid_facets"])
+    assert {f"{m}.noise.{n}" for n in NoiseMaterial.model_fields} == _paths(dock.groups["noise"])
     assert {f"{m}.normal_map", f"{m}.normal_strength", f"{m}.normal_map_convention",
             "objects[0].tangents"} <= _paths(dock.groups["normal_mapping"])
     assert f"{m}.texture" in _paths(dock.groups["texture_mapping"])
