@@ -140,7 +140,7 @@ def test_a_corrupt_cache_file_is_baked_again(tmp_path, monkeypatch):
 
 
 def test_image_and_png(tmp_path):
-    p = NoiseTexture(resolution=32, low=(0.1, 0.2, 0.3), high=(0.9, 0.8, 0.7), contrast=40)
+    p = NoiseTexture(resolution=32, low=(0.1, 0.2, 0.3), high=(0.9, 0.8, 0.7), contrast=16)
     img = noise_image(p)
     assert img.shape == (32, 32, 3)
     # A high contrast saturates to the two colours.
