@@ -41,6 +41,7 @@ from numba import njit
 from . import config as C
 from .clip import setup_triangles
 from .raster import VisibilityBuffer, bin_triangles, rasterize
+from .shadow_raster import render_depth_ortho
 from .threads import parallel_for
 from .transforms import look_at, orthographic, perspective
 from .vertex import to_clip
@@ -267,8 +268,9 @@ def shadow_maps(inputs) -> ShadowMaps:
             m = first[k]
             if kind == C.LIGHT_DIRECTIONAL:
                 view, proj, far, texel = light_frame(v, centre, radius, size)
-                maps[m] = render_depth(inputs.positions, inputs.triangles, view, proj, size,
-                                       far)
+                # The frame encloses every vertex: the depth-only path, no clipping.
+                maps[m] = render_depth_ortho(inputs.positions, inputs.triangles, view, proj,
+                                             size)
                 rows[m] = _row(view, proj, size, texel, settings)
                 continue
             for f in range(len(CUBE_FACES)):

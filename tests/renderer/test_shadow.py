@@ -324,3 +324,24 @@ def test_block_ranges_equal_the_numpy_reduction(size):
     assert got.shape == (3, b, b, 2)
     assert np.array_equal(got[..., 0], np.nanmin(t, axis=(2, 4)))
     assert np.array_equal(got[..., 1], np.nanmax(t, axis=(2, 4)))
+
+
+@pytest.mark.parametrize("size", [512, 777])
+def test_depth_only_raster_equals_the_general_pipeline(size):
+    # The orthographic depth-only path (renderer.shadow_raster) against the renderer's
+    # own vertex / clip / raster stages on the same light frame: same texels covered
+    # (same snapping and fill rule), same depths to float32 rounding.
+    from crystal_studio.compile import compile_scene
+    from renderer.shadow import render_depth
+    from renderer.shadow_raster import render_depth_ortho
+
+    inputs = compile_scene(_scene((0.6, -1, 0.3)).copy_with(
+        "objects[0].mesh", {"primitive": "teapot", "level": 6}))
+    c, r = bounding_sphere(inputs.positions)
+    view, proj, far, _ = light_frame((0.6, -1, 0.3), c, r, size)
+    ref = render_depth(inputs.positions, inputs.triangles, view, proj, size, far)
+    got = render_depth_ortho(inputs.positions, inputs.triangles, view, proj, size)
+    assert np.array_equal(np.isfinite(got), np.isfinite(ref))
+    both = np.isfinite(ref)
+    assert both.mean() > 0.3
+    assert np.allclose(got[both], ref[both], rtol=1e-6, atol=1e-6)
