@@ -89,6 +89,9 @@ GRAD3 = np.array(
     dtype=np.float32,
 )  # fmt: skip
 GRAD3.setflags(write=False)
+# The same gradients as signs, one small table per axis: g · p is then a sum of
+# selected ±p components (no float multiply or gather; the same float32 result).
+_GX, _GY, _GZ = (np.ascontiguousarray(GRAD3[:, a], dtype=np.int8) for a in range(3))
 
 _0 = np.float32(0.0)
 _1 = np.float32(1.0)
@@ -116,16 +119,22 @@ def _lerp(t, a, b):
 
 
 @njit(**C.INLINE)
+def _signed(g, v):
+    # g · v for a gradient component g in {-1, 0, 1}.
+    return v if g > 0 else (-v if g < 0 else _0)
+
+
+@njit(**C.INLINE)
 def _grad2(h, x, y):
     # g · (x, y) with g = GRAD3[h & 15] (its first two components).
     k = h & 15
-    return x * GRAD3[k, 0] + y * GRAD3[k, 1]
+    return _signed(_GX[k], x) + _signed(_GY[k], y)
 
 
 @njit(**C.INLINE)
 def _grad3(h, x, y, z):
     k = h & 15
-    return x * GRAD3[k, 0] + y * GRAD3[k, 1] + z * GRAD3[k, 2]
+    return _signed(_GX[k], x) + _signed(_GY[k], y) + _signed(_GZ[k], z)
 
 
 @njit(**C.INLINE)
@@ -154,7 +163,11 @@ def _fmod(a, r):
 def _cell(x, repeat, base):
     # The lattice index of x and of its +1 neighbour, wrapped by repeat as the package
     # does: i = ⌊fmod(x, repeat)⌋, i' = trunc(fmod(i + 1, repeat)).
-    i = int(math.floor(_fmod(float(x), repeat)))
+    xd = float(x)
+    if -repeat < xd < repeat - 1.0:  # the usual case: both fmods are the identity
+        i = int(math.floor(xd))
+        return (i & 255) + base, ((i + 1) & 255) + base
+    i = int(math.floor(_fmod(xd, repeat)))
     ii = int(_fmod(float(i + 1), repeat))
     return (i & 255) + base, (ii & 255) + base
 
