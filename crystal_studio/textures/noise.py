@@ -27,13 +27,15 @@ import platformdirs
 from annotated_types import Ge, Le
 from pydantic import ValidationError
 
-from renderer.noise import noise3
-from renderer.noise import pnoise2 as _pnoise2
-from renderer.noise import pnoise3 as _pnoise3
-
 from ..cache import LRUCache
-from ..images import save_array, write_rgb8
 from ..scene.base import RGB, Integer, Number, SceneModel, fld, validating_nested
+
+
+def _kernels():
+    """renderer.noise (Numba), imported on first use so the scene model loads without it."""
+    from renderer import noise
+
+    return noise
 
 __all__ = [
     "NoiseTexture",
@@ -76,7 +78,8 @@ def pnoise3(x, y, z, octaves=1, persistence=0.5, lacunarity=2.0, repeatx=1024, r
     numpy.ndarray
         float32 values in the broadcast shape, within 1e-6 of the package's.
     """
-    return _pnoise3(x, y, z, octaves, persistence, lacunarity, repeatx, repeaty, repeatz, base)
+    return _kernels().pnoise3(x, y, z, octaves, persistence, lacunarity, repeatx, repeaty,
+                              repeatz, base)
 
 
 def fbm3(x, y, z, octaves=4, persistence=0.5, lacunarity=2.0, base=0, *, gradient=False):
@@ -84,13 +87,14 @@ def fbm3(x, y, z, octaves=4, persistence=0.5, lacunarity=2.0, base=0, *, gradien
 
     Returns float32 values, and with ``gradient`` also their analytic gradient (…, 3).
     """
-    return noise3(x, y, z, octaves, persistence, lacunarity, base=base, gradient=gradient)
+    return _kernels().noise3(x, y, z, octaves, persistence, lacunarity, base=base,
+                             gradient=gradient)
 
 
 def turbulence3(x, y, z, octaves=4, persistence=0.5, lacunarity=2.0, base=0, *,
                 gradient=False):
     """Perlin's turbulence Σ p^k |n(l^k q)| / Σ p^k, in [0, 1), optionally with ∇."""
-    return noise3(x, y, z, octaves, persistence, lacunarity, base=base, turbulence=True,
+    return _kernels().noise3(x, y, z, octaves, persistence, lacunarity, base=base, turbulence=True,
                   gradient=gradient)
 
 
@@ -168,15 +172,16 @@ def noise_texture_values(params: NoiseTexture, x, y) -> np.ndarray:
     f = float(params.frequency)
     x = np.asarray(x, np.float32) * np.float32(f)
     y = np.asarray(y, np.float32) * np.float32(f)
+    pnoise2 = _kernels().pnoise2
     if params.kind == "fbm":
-        return _pnoise2(x, y, params.octaves, params.persistence, params.lacunarity, f, f,
-                        params.seed)
+        return pnoise2(x, y, params.octaves, params.persistence, params.lacunarity, f, f,
+                       params.seed)
     # Turbulence: the octaves one at a time (each tiles with period l^k F).
     total = np.zeros(np.broadcast(x, y).shape, np.float32)
     amp, freq, top = np.float32(1), np.float32(1), np.float32(0)
     for _ in range(params.octaves):
-        total += amp * np.abs(_pnoise2(x * freq, y * freq, 1, 0.5, 2.0, f * float(freq),
-                                       f * float(freq), params.seed))
+        total += amp * np.abs(pnoise2(x * freq, y * freq, 1, 0.5, 2.0, f * float(freq),
+                                      f * float(freq), params.seed))
         top += amp
         freq *= np.float32(params.lacunarity)
         amp *= np.float32(params.persistence)
@@ -204,6 +209,8 @@ def _load_or_bake(params: NoiseTexture) -> np.ndarray:
         pass
     arr = _bake(params)
     try:
+        from ..images import save_array
+
         path.parent.mkdir(parents=True, exist_ok=True)
         save_array(path, arr)  # atomic: a reader never sees a partial file
     except Exception:  # noqa: BLE001 - a read-only cache only costs the next bake
@@ -240,4 +247,6 @@ def save_noise_texture(path: str | os.PathLike, params: NoiseTexture) -> Path:
     and bump sources are read.
     """
     rgb8 = np.round(noise_image(params) * 255.0).astype(np.uint8)
+    from ..images import write_rgb8  # Pillow: imported on first use
+
     return write_rgb8(path, rgb8, FORMATS, "noise texture")
