@@ -2,14 +2,25 @@
 
 36 frames of crystal-sphere at 512×512 (the scene's 4 AA samples), each written as a PNG.
 The sequential loop is what a script would do with the public API: apply the frame's
-overrides, ``cs.render``, ``save_image``. The Dask path runs the same frames on a
-LocalCluster (one single-threaded worker process a core, each render given
-cores / workers threads), timed twice: end to end (cluster start, worker imports and
-kernel loads included) and on a cluster already started and warmed by one batch.
+overrides, ``cs.render`` (all cores), ``save_image``. Timed against it:
+
+- ``Dask, as the CLI runs it``: ``run_batch`` end to end, local cluster start and shut-down
+  included: by default task threads in this process (one per core, each frame on
+  cores / workers renderer threads), no process to spawn, kernels already loaded;
+- ``Dask, worker processes``: the same with ``processes=True`` (``--processes``): one
+  single-threaded worker process a core, each importing the renderer and loading its
+  kernels;
+- ``Dask, cluster warm``: ``run_batch`` on an in-process cluster started (and used for one
+  small batch) before the clock starts.
+
+This machine's speed swings within minutes and it is shared, so the variants run
+interleaved (A B C D, A B C D, …) and the figures are medians; the overhead of each
+variant is the median of its ratios to the sequential loop of the same round.
 
 Goal (issue 9): the Dask path's overhead over the sequential loop ≤ 10 %.
 
-Usage: ``.venv/bin/python bench/bench_batch.py [--frames 36] [--size 512] [--workers N]``
+Usage: ``.venv/bin/python bench/bench_batch.py [--frames 36] [--size 512] [--workers N]
+[--rounds 3]``
 """
 
 from __future__ import annotations
@@ -17,6 +28,7 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -24,7 +36,7 @@ from pathlib import Path
 import crystal_studio as cs
 import renderer
 from crystal_studio.batch import plan_batch, run_batch
-from crystal_studio.batch.cluster import local_cluster
+from crystal_studio.batch.cluster import local_cluster, render_threads
 from crystal_studio.images import save_image
 
 
@@ -42,9 +54,9 @@ def sequential(spec: dict, outdir: Path) -> float:
     return time.perf_counter() - t0
 
 
-def dask_run(spec: dict, outdir: Path, client=None, workers=None) -> float:
+def dask_run(spec: dict, outdir: Path, **options) -> float:
     t0 = time.perf_counter()
-    result = run_batch(spec, outdir, client=client, workers=workers)
+    result = run_batch(spec, outdir, **options)
     seconds = time.perf_counter() - t0
     if not result.ok:
         raise SystemExit(f"batch failed: {[f.error for f in result.failures]}")
@@ -56,36 +68,52 @@ def main(argv=None) -> int:
     ap.add_argument("--frames", type=int, default=36)
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--workers", type=int, default=None, help="default: one per core")
+    ap.add_argument("--rounds", type=int, default=3, help="interleaved rounds (median)")
     args = ap.parse_args(argv)
     spec = {"scene": "crystal-sphere", "width": args.size, "height": args.size,
             "turntable": {"frames": args.frames, "axis": [0, 1, 0], "degrees": 360}}
     n, cores = args.frames, os.cpu_count()
     workers = args.workers or cores
     tmp = Path(tempfile.mkdtemp(prefix="batch-bench-"))
+    names = ("sequential loop", "Dask, as the CLI runs it", "Dask, worker processes",
+             "Dask, cluster warm")
+    times: dict[str, list[float]] = {k: [] for k in names}
+    from distributed import Client
+
     try:
         renderer.warm_up()
         cs.render(cs.load_scene("crystal-sphere"), width=args.size, height=args.size)
-        seq = sequential(spec, tmp / "seq")
-        cold = dask_run(spec, tmp / "cold", workers=workers)
-        from distributed import Client
-
-        with local_cluster(workers) as cluster, Client(cluster, set_as_default=False) as client:
-            dask_run({**spec, "turntable": {"frames": 2 * workers}}, tmp / "warmup",
-                     client=client)
-            warm = dask_run(spec, tmp / "warm", client=client)
-        seq2 = sequential(spec, tmp / "seq2")
+        with (local_cluster(workers, processes=False) as cluster,
+              Client(cluster, set_as_default=False) as client):
+            warm = dict(client=client, render_threads=render_threads(workers))
+            dask_run({**spec, "turntable": {"frames": 2 * workers}}, tmp / "warmup", **warm)
+            for r in range(args.rounds):
+                runs = {
+                    names[0]: lambda d: sequential(spec, d),
+                    names[1]: lambda d: dask_run(spec, d, workers=workers),
+                    names[2]: lambda d: dask_run(spec, d, workers=workers, processes=True),
+                    names[3]: lambda d: dask_run(spec, d, **warm),
+                }
+                for k, (name, fn) in enumerate(runs.items()):
+                    out = tmp / f"r{r}-{k}"
+                    times[name].append(fn(out))
+                    shutil.rmtree(out, ignore_errors=True)
+                print(f"  round {r + 1}: " + ", ".join(f"{t[-1]:.2f} s" for t in
+                                                       times.values()), flush=True)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    base = min(seq, seq2)
     print(f"crystal-sphere turntable, {n} frames {args.size}x{args.size}, "
           f"{cs.load_scene('crystal-sphere').shading.antialiasing.samples} spp, "
-          f"{cores} cores, {workers} Dask workers")
-    print(f"  sequential loop         {seq:7.2f} s, again {seq2:7.2f} s   "
-          f"{n / base:6.2f} frames/s (best)")
-    for name, t in (("Dask, cluster started", cold), ("Dask, cluster warm", warm)):
-        over = 100.0 * (t / base - 1.0)
-        print(f"  {name:<22}  {t:7.2f} s   {n / t:6.2f} frames/s   overhead {over:+6.1f} %"
-              f"   goal ≤ 10 %: {'met' if over <= 10 else 'NOT met'}")
+          f"{cores} cores, {workers} Dask workers, medians of {args.rounds} interleaved rounds")
+    seq = times[names[0]]
+    print(f"  {names[0]:<26}  {statistics.median(seq):7.2f} s   "
+          f"{n / statistics.median(seq):6.2f} frames/s")
+    for name in names[1:]:
+        t = statistics.median(times[name])
+        over = 100.0 * statistics.median(a / b - 1.0 for a, b in zip(times[name], seq,
+                                                                     strict=True))
+        goal = f"   goal ≤ 10 %: {'met' if over <= 10 else 'NOT met'}" if name == names[1] else ""
+        print(f"  {name:<26}  {t:7.2f} s   {n / t:6.2f} frames/s   overhead {over:+6.1f} %{goal}")
     return 0
 
 

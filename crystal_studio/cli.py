@@ -74,7 +74,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="submit to a running Dask scheduler, given by address or scheduler "
                         "file (default: start a local cluster)")
     b.add_argument("--workers", type=_positive, metavar="N",
-                   help="local cluster worker processes (default: one per core)")
+                   help="local cluster: frames rendered at once (default: one per core)")
+    b.add_argument("--processes", action="store_true",
+                   help="local cluster of worker processes (default: task threads in this "
+                        "process, which start at once with the kernels already loaded)")
     b.add_argument("--retries", type=int, choices=range(0, 11), default=1, metavar="0…10",
                    help="further attempts for a failed frame (default 1)")
     b.add_argument("--collect", action="store_true",

@@ -17,7 +17,10 @@ which keeps the cold start short.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import threading
+from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -33,6 +36,32 @@ _pool = (
     if N_THREADS > 1
     else None
 )
+#: Per calling thread: at most this many threads for its kernel calls (see :func:`limit`).
+_local = threading.local()
+
+
+def current_threads() -> int:
+    """Threads a kernel call from this thread may use: N_THREADS, or less under :func:`limit`."""
+    return min(N_THREADS, getattr(_local, "limit", N_THREADS))
+
+
+@contextlib.contextmanager
+def limit(n: int) -> Iterator[None]:
+    """Within the block, kernel calls made *from this thread* use at most ``n`` threads.
+
+    For callers that run several renders at once in one process (a Dask worker with
+    two task threads): each render keeps to its share of the cores. Results do not
+    depend on the thread count.
+    """
+    old = getattr(_local, "limit", None)
+    _local.limit = max(1, int(n))
+    try:
+        yield
+    finally:
+        if old is None:
+            del _local.limit
+        else:
+            _local.limit = old
 
 
 def parallel_for(kernel, n_items: int, *args) -> None:
@@ -47,7 +76,7 @@ def parallel_for(kernel, n_items: int, *args) -> None:
     *args
         Passed through.
     """
-    n = max(1, min(N_THREADS, int(n_items)))
+    n = max(1, min(current_threads(), int(n_items)))
     if n == 1 or _pool is None:
         kernel(0, 1, *args)
         return
@@ -64,12 +93,12 @@ def claim(counter):
 
 
 def parallel_items(kernel, n_items: int, *args) -> None:
-    """Call ``kernel(counter, *args)`` on up to N_THREADS threads and wait.
+    """Call ``kernel(counter, *args)`` on up to :func:`current_threads` threads and wait.
 
     The kernel loops ``i = claim(counter)`` until ``i >= n_items``.
     """
     counter = np.zeros(1, np.int64)
-    n = max(1, min(N_THREADS, int(n_items)))
+    n = max(1, min(current_threads(), int(n_items)))
     if n == 1 or _pool is None:
         kernel(counter, *args)
         return

@@ -66,13 +66,14 @@ def cmd_batch(args) -> int:
     """Run the batch; exit 0 when every frame exists, 1 when some failed."""
     bar = ProgressBar(args.quiet)
     if not args.quiet:
-        where = args.scheduler or (f"a local cluster of {args.workers} workers" if args.workers
-                                   else "a local cluster")
+        kind = "worker processes" if args.processes else "render threads"
+        where = args.scheduler or (f"a local cluster of {args.workers} {kind}" if args.workers
+                                   else f"a local cluster ({kind})")
         print(f"batch {args.spec} on {where} …", file=sys.stderr)
     try:
         result = run_batch(args.spec, args.output, scheduler=args.scheduler,
-                           workers=args.workers, progress=bar, retries=args.retries,
-                           collect=args.collect)
+                           workers=args.workers, processes=args.processes, progress=bar,
+                           retries=args.retries, collect=args.collect)
     finally:
         bar.done()
     total = len(result.plan.jobs)

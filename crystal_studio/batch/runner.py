@@ -7,7 +7,9 @@ callback and a cancel token and returns a :class:`BatchResult`.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import functools
 import os
 import time
 import traceback
@@ -16,6 +18,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from renderer import CancelToken
+
 from ..atomic import atomic_write_bytes
 from .assemble import assemble_outputs
 from .cluster import dask_client
@@ -23,12 +27,14 @@ from .errors import BatchError
 from .manifest import prepare_outdir
 from .plan import FrameJob, Plan, plan_batch
 from .spec import BatchSpec, load_spec
-from .task import FrameResult, render_frame
+from .task import FrameResult, register_cancel, render_frame
 
 __all__ = ["BatchProgress", "BatchResult", "FrameFailure", "resolve_outdir", "run_batch"]
 
 #: How often (seconds) the loop wakes to check the cancel token.
 POLL = 0.1
+#: After a cancel, how long to wait for in-process frames to stop (seconds).
+STOP_WAIT = 30.0
 
 
 @dataclass(frozen=True)
@@ -125,7 +131,9 @@ def run_batch(
     *,
     scheduler: str | None = None,
     workers: int | None = None,
+    processes: bool = False,
     client=None,
+    render_threads: int | None = None,
     progress: Callable[[BatchProgress], None] | None = None,
     cancel=None,
     retries: int = 1,
@@ -146,15 +154,27 @@ def run_batch(
         ``tcp://HOST:PORT`` of a running Dask scheduler, or its scheduler file (.json);
         default: start a LocalCluster.
     workers : int, optional
-        LocalCluster worker processes (default: one per core).
+        Local cluster workers: frames rendered at once (default: one per core).
+    processes : bool
+        Local cluster of single-threaded worker processes (each renderer given
+        cores / workers threads) instead of the default: task threads in this process
+        (no process start-up, kernels already loaded; each frame keeps to cores /
+        workers renderer threads). Frames are the same bit for bit either way.
     client : distributed.Client, optional
         Use this client (neither started nor closed here); overrides ``scheduler``.
+    render_threads : int, optional
+        Renderer threads each frame uses. Default: cores / workers on the local
+        cluster in this process; each worker process's own otherwise (its
+        ``CRYSTAL_STUDIO_THREADS``). Give it with a ``client`` of in-process workers.
     progress : callable, optional
         Called with a :class:`BatchProgress` in the calling thread: once at the start,
         after every frame, and when a failed frame is about to be tried again.
     cancel : CancelToken or threading.Event, optional
-        When set, unfinished frames are cancelled and the call returns within about
-        :data:`POLL` seconds with ``result.cancelled``; frames already written stay.
+        When set, unfinished frames are cancelled and the call returns with
+        ``result.cancelled``: frames rendering in this process (the default local
+        cluster) stop within a wave and write nothing, the others are dropped with
+        the cluster (or, on a scheduler given, finish on their worker); frames
+        already written stay.
     retries : int
         Further attempts for a frame that fails (default 1); then it is reported in
         ``result.failures`` and the other frames go on.
@@ -193,11 +213,16 @@ def run_batch(
         ))
 
     if todo and not _is_cancelled(cancel):
+        run = functools.partial(_run_on, todo=todo, out=out, result=result, state=state,
+                                report=report, cancel=cancel, retries=retries,
+                                collect=collect)
         if client is not None:
-            _run_on(client, todo, out, result, state, report, cancel, retries, collect)
+            run(client, threads=render_threads, in_process=False)
         else:
-            with dask_client(scheduler, workers) as c:
-                _run_on(c, todo, out, result, state, report, cancel, retries, collect)
+            with dask_client(scheduler, workers, processes=processes) as (c, mode):
+                local = mode is not None and not mode.processes
+                run(c, threads=render_threads or (mode.threads if mode else None),
+                    in_process=local)
     elif todo:
         result.cancelled = True
     else:
@@ -210,15 +235,37 @@ def run_batch(
     return result
 
 
-def _run_on(client, todo: list[FrameJob], out: Path, result: BatchResult, state: dict,
-            report, cancel, retries: int, collect: bool) -> None:
-    from distributed import wait
+def _run_on(client, *, threads: int | None, in_process: bool, todo: list[FrameJob],
+            out: Path, result: BatchResult, state: dict, report, cancel, retries: int,
+            collect: bool) -> None:
 
     run = uuid.uuid4().hex[:8]
-    target = None if collect else os.fspath(out.resolve())
+    with register_cancel(run, CancelToken()) as token:
+        _submit_and_wait(client, threads, in_process, run, token, todo, out, result, state,
+                         report, cancel, retries, collect)
 
+
+def _stop(client, in_process: bool, token: CancelToken, pending) -> None:
+    """Cancel a batch: frames rendering in this process see ``token`` and end without
+    writing (waited for, so no render outlives the call); the rest are cancelled."""
+    from distributed import wait
+
+    token.cancel()
+    if in_process:
+        with contextlib.suppress(TimeoutError):
+            wait(list(pending), timeout=STOP_WAIT)
+    client.cancel(list(pending))
+
+
+def _submit_and_wait(client, threads: int | None, in_process: bool, run: str,
+                     token: CancelToken, todo: list[FrameJob], out: Path,
+                     result: BatchResult, state: dict, report, cancel, retries: int,
+                     collect: bool) -> None:
+    from distributed import wait
+
+    target = None if collect else os.fspath(out.resolve())
     def submit(job: FrameJob, attempt: int):
-        return client.submit(render_frame, job, target, pure=False,
+        return client.submit(render_frame, job, target, threads=threads, run=run, pure=False,
                              key=f"crystal-studio-frame-{run}-{job.index}-{attempt}")
 
     state["t0"] = time.perf_counter()
@@ -227,7 +274,7 @@ def _run_on(client, todo: list[FrameJob], out: Path, result: BatchResult, state:
     with client.as_current():
         while pending:
             if _is_cancelled(cancel):
-                client.cancel(list(pending))
+                _stop(client, in_process, token, pending)
                 result.cancelled = True
                 return
             try:

@@ -179,6 +179,34 @@ def test_two_renders_in_parallel_threads_agree(scene):
     assert out[0].tobytes() == out[1].tobytes() == out[2].tobytes()
 
 
+def test_thread_limit_caps_only_the_calling_thread_and_keeps_the_bits(scene):
+    from renderer import threads as T
+
+    seen = {}
+
+    def kernel_threads(counter, tag):  # a stand-in kernel: record which threads ran
+        seen.setdefault(tag, set()).add(threading.get_ident())
+
+    full = renderer.render(scene, 120, 90, 4).rgb
+    other = {}
+    with T.limit(1):
+        assert T.current_threads() == 1
+        T.parallel_items(kernel_threads, 64, "limited")
+        # Another thread keeps the process's count while this one is limited.
+        th = threading.Thread(target=lambda: other.update(n=T.current_threads()))
+        th.start()
+        th.join()
+        one = renderer.render(scene, 120, 90, 4).rgb
+        with T.limit(3):
+            assert T.current_threads() == min(3, T.N_THREADS)
+        assert T.current_threads() == 1
+    assert T.current_threads() == T.N_THREADS and other["n"] == T.N_THREADS
+    assert seen["limited"] == {threading.get_ident()}
+    T.parallel_items(kernel_threads, 64, "free")
+    assert len(seen["free"]) == T.N_THREADS  # the calling thread and the pool's
+    assert one.tobytes() == full.tobytes()  # the thread count never changes a pixel
+
+
 def test_flag_set_before_event_still_counts_as_cancelled(scene):
     # The state a kernel can observe mid-cancel: the flag is set, the event not yet.
     tok = renderer.CancelToken()
