@@ -37,7 +37,15 @@ from crystal_studio.mesh.meshjson import save_mesh_json
 from crystal_studio.presets import DEFAULT_PRESET
 from crystal_studio.scene import Scene, save_scene
 
-from .dialogs import ExportMeshDialog, ExportPresetDialog, ImageExport, SaveImageDialog
+from .dialogs import (
+    ExportMeshDialog,
+    ExportPresetDialog,
+    ImageExport,
+    SaveImageDialog,
+    SweepDialog,
+    TurntableDialog,
+    open_batch_dialog,
+)
 from .dialogs.export_preset import slug
 from .docks import (
     CameraDock,
@@ -353,6 +361,12 @@ class MainWindow(QMainWindow):
             v.addAction(d.toggleViewAction())
         v.addSeparator()
         self._action(v, "Reset &layout", self.reset_layout)
+
+        r = mb.addMenu("&Render")  # batches of the current scene on Dask (ui/dialogs/batch_*)
+        self._action(r, "Render &turntable…", lambda: open_batch_dialog(self, TurntableDialog),
+                     tip="Frames of the objects turning (or the camera orbiting); MP4 / GIF")
+        self._action(r, "Render s&weep…", lambda: open_batch_dialog(self, SweepDialog),
+                     tip="Every combination of scene values by JSON path; a contact sheet")
 
         h = mb.addMenu("&Help")
         self._action(h, "&About", lambda: QMessageBox.about(

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from .errors import BatchError
 
-__all__ = ["LocalMode", "dask_client", "local_cluster", "render_threads"]
+__all__ = ["LocalMode", "check_scheduler", "dask_client", "local_cluster", "render_threads"]
 
 #: The renderer's threads per process (read by renderer.threads when it is imported).
 THREADS_ENV = "CRYSTAL_STUDIO_THREADS"
@@ -68,8 +68,9 @@ def local_cluster(workers: int | None = None, *, processes: bool = True):
     # port rather than 8787 on every interface, which another cluster may hold.
     quiet = dict(dashboard_address=None, silence_logs=logging.ERROR,
                  scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
-    if not processes:
-        return LocalCluster(n_workers=1, threads_per_worker=n, processes=False, **quiet)
+    if not processes:  # a failed frame is reported by run_batch, not logged by Dask again
+        return LocalCluster(n_workers=1, threads_per_worker=n, processes=False,
+                            **{**quiet, "silence_logs": logging.CRITICAL})
     options = dict(n_workers=n, threads_per_worker=1, processes=True, **quiet)
     threads = str(render_threads(n))
     # A spawned worker re-imports the parent's __main__ (and with it the renderer) before
@@ -85,6 +86,22 @@ def local_cluster(workers: int | None = None, *, processes: bool = True):
             os.environ.pop(THREADS_ENV, None)
         else:
             os.environ[THREADS_ENV] = saved
+
+
+def check_scheduler(scheduler: str) -> dict:
+    """The ``distributed.Client`` arguments for a scheduler address or scheduler file.
+
+    Raises
+    ------
+    BatchError
+        Neither ``tcp://HOST:PORT`` (scheme optional) nor an existing ``.json`` file.
+    """
+    if scheduler.endswith(".json") and Path(scheduler).is_file():
+        return {"scheduler_file": scheduler}
+    if not _ADDRESS.fullmatch(scheduler):
+        raise BatchError("expected a scheduler address tcp://HOST:PORT or a scheduler "
+                         "file (.json)", source=scheduler)
+    return {"address": scheduler}
 
 
 @contextlib.contextmanager
@@ -116,12 +133,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None, *,
     except ImportError as exc:
         raise BatchError(f"batch rendering needs dask[distributed] ({exc})") from None
     if scheduler is not None:
-        where = {"address": scheduler}
-        if scheduler.endswith(".json") and Path(scheduler).is_file():
-            where = {"scheduler_file": scheduler}
-        elif not _ADDRESS.fullmatch(scheduler):
-            raise BatchError("expected a scheduler address tcp://HOST:PORT or a scheduler "
-                             "file (.json)", source=scheduler)
+        where = check_scheduler(scheduler)
         try:
             client = Client(**where, timeout=CONNECT_TIMEOUT, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:
