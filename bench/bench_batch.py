@@ -11,7 +11,10 @@ overrides, ``cs.render`` (all cores), ``save_image``. Timed against it:
   single-threaded worker process a core, each importing the renderer and loading its
   kernels;
 - ``Dask, cluster warm``: ``run_batch`` on an in-process cluster started (and used for one
-  small batch) before the clock starts.
+  small batch) before the clock starts;
+- with ``--fresh`` (default on), each in a new Python process, start-up, imports and kernel
+  loads from the cache included: ``python -c <the sequential loop>`` against the command line
+  ``crystal-studio batch SPEC.json`` (as a user runs it).
 
 This machine's speed swings within minutes and it is shared, so the variants run
 interleaved (A B C D, A B C D, …) and the figures are medians; the overhead of each
@@ -26,9 +29,12 @@ Usage: ``.venv/bin/python bench/bench_batch.py [--frames 36] [--size 512] [--wor
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shutil
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -63,12 +69,30 @@ def dask_run(spec: dict, outdir: Path, **options) -> float:
     return seconds
 
 
+#: The sequential loop as a script of its own (argv: spec JSON, output folder).
+SEQUENTIAL_SCRIPT = """
+import json, sys
+from pathlib import Path
+sys.path.insert(0, {bench!r})
+from bench_batch import sequential
+sequential(json.loads(sys.argv[1]), Path(sys.argv[2]))
+"""
+
+
+def fresh(args: list[str]) -> float:
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, *args], check=True, stdout=subprocess.DEVNULL)
+    return time.perf_counter() - t0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=36)
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--workers", type=int, default=None, help="default: one per core")
     ap.add_argument("--rounds", type=int, default=3, help="interleaved rounds (median)")
+    ap.add_argument("--no-fresh", dest="fresh", action="store_false",
+                    help="skip the runs in new processes")
     args = ap.parse_args(argv)
     spec = {"scene": "crystal-sphere", "width": args.size, "height": args.size,
             "turntable": {"frames": args.frames, "axis": [0, 1, 0], "degrees": 360}}
@@ -77,7 +101,13 @@ def main(argv=None) -> int:
     tmp = Path(tempfile.mkdtemp(prefix="batch-bench-"))
     names = ("sequential loop", "Dask, as the CLI runs it", "Dask, worker processes",
              "Dask, cluster warm")
-    times: dict[str, list[float]] = {k: [] for k in names}
+    fresh_names = ("new process: sequential", "new process: CLI batch")
+    times: dict[str, list[float]] = {k: [] for k in names + (fresh_names if args.fresh else ())}
+    spec_file = tmp / "spec.json"
+    spec_file.write_text(json.dumps(spec))
+    seq_script = SEQUENTIAL_SCRIPT.format(bench=str(Path(__file__).parent))
+    cli = ["-c", "import sys; from crystal_studio.cli import main; sys.exit(main())", "batch",
+           str(spec_file), "--workers", str(workers), "--quiet", "-o"]
     from distributed import Client
 
     try:
@@ -94,6 +124,10 @@ def main(argv=None) -> int:
                     names[2]: lambda d: dask_run(spec, d, workers=workers, processes=True),
                     names[3]: lambda d: dask_run(spec, d, **warm),
                 }
+                if args.fresh:
+                    runs[fresh_names[0]] = lambda d: fresh(["-c", seq_script, json.dumps(spec),
+                                                            str(d)])
+                    runs[fresh_names[1]] = lambda d: fresh([*cli, str(d)])
                 for k, (name, fn) in enumerate(runs.items()):
                     out = tmp / f"r{r}-{k}"
                     times[name].append(fn(out))
@@ -105,15 +139,20 @@ def main(argv=None) -> int:
     print(f"crystal-sphere turntable, {n} frames {args.size}x{args.size}, "
           f"{cs.load_scene('crystal-sphere').shading.antialiasing.samples} spp, "
           f"{cores} cores, {workers} Dask workers, medians of {args.rounds} interleaved rounds")
-    seq = times[names[0]]
-    print(f"  {names[0]:<26}  {statistics.median(seq):7.2f} s   "
-          f"{n / statistics.median(seq):6.2f} frames/s")
-    for name in names[1:]:
-        t = statistics.median(times[name])
-        over = 100.0 * statistics.median(a / b - 1.0 for a, b in zip(times[name], seq,
-                                                                     strict=True))
-        goal = f"   goal ≤ 10 %: {'met' if over <= 10 else 'NOT met'}" if name == names[1] else ""
-        print(f"  {name:<26}  {t:7.2f} s   {n / t:6.2f} frames/s   overhead {over:+6.1f} %{goal}")
+    for base, group in ((names[0], names), (fresh_names[0], fresh_names)):
+        if base not in times:
+            continue
+        seq = times[base]
+        print(f"  {base:<26}  {statistics.median(seq):7.2f} s   "
+              f"{n / statistics.median(seq):6.2f} frames/s")
+        for name in group[1:]:
+            t = statistics.median(times[name])
+            over = 100.0 * statistics.median(a / b - 1.0 for a, b in zip(times[name], seq,
+                                                                         strict=True))
+            goal = (f"   goal ≤ 10 %: {'met' if over <= 10 else 'NOT met'}"
+                    if name in (names[1], fresh_names[1]) else "")
+            print(f"  {name:<26}  {t:7.2f} s   {n / t:6.2f} frames/s   overhead {over:+6.1f} %"
+                  f"{goal}")
     return 0
 
 

@@ -238,7 +238,6 @@ def run_batch(
 def _run_on(client, *, threads: int | None, in_process: bool, todo: list[FrameJob],
             out: Path, result: BatchResult, state: dict, report, cancel, retries: int,
             collect: bool) -> None:
-
     run = uuid.uuid4().hex[:8]
     with register_cancel(run, CancelToken()) as token:
         _submit_and_wait(client, threads, in_process, run, token, todo, out, result, state,
@@ -264,6 +263,7 @@ def _submit_and_wait(client, threads: int | None, in_process: bool, run: str,
     from distributed import wait
 
     target = None if collect else os.fspath(out.resolve())
+
     def submit(job: FrameJob, attempt: int):
         return client.submit(render_frame, job, target, threads=threads, run=run, pure=False,
                              key=f"crystal-studio-frame-{run}-{job.index}-{attempt}")

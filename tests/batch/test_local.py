@@ -7,15 +7,18 @@ changes a pixel), and a cancel must stop frames mid-render without leaving a fil
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import threading
 import time
 
 import numpy as np
+import pytest
 from PIL import Image
 
 from crystal_studio.batch import plan_batch, run_batch
 from crystal_studio.batch.cluster import render_threads
+from crystal_studio.cli import main
 from renderer.color import to_srgb8
 
 from .conftest import turntable_spec
@@ -82,3 +85,20 @@ def test_cancel_stops_running_frames_without_writing_them(tmp_path):
     # The next run renders every frame (nothing half-done is taken as finished).
     small = {**spec, "samples": 1, "width": 48, "height": 48}
     assert len(run_batch(small, tmp_path, workers=2).rendered) == 8
+
+
+@pytest.mark.slow
+def test_cli_threads_and_worker_processes_write_the_same_files(tmp_path, capsys):
+    spec = tmp_path / "tt.json"
+    spec.write_text(json.dumps(turntable_spec(frames=3)))
+    assert main(["batch", str(spec), "-o", str(tmp_path / "threads"), "--workers", "2"]) == 0
+    assert "on a local cluster of 2 render threads" in capsys.readouterr().err
+    assert main(["batch", str(spec), "-o", str(tmp_path / "procs"), "--workers", "2",
+                 "--processes"]) == 0
+    err = capsys.readouterr().err
+    assert "on a local cluster of 2 worker processes" in err
+    assert "3 rendered, 0 skipped, 0 failed of 3 frames" in err
+    threads, procs = (sorted((tmp_path / d).glob("frame_*.png")) for d in ("threads", "procs"))
+    assert [p.name for p in threads] == [p.name for p in procs] == [
+        "frame_0001.png", "frame_0002.png", "frame_0003.png"]
+    assert all(a.read_bytes() == b.read_bytes() for a, b in zip(threads, procs, strict=True))
