@@ -41,9 +41,6 @@ from .dialogs import (
     ExportPresetDialog,
     ImageExport,
     SaveImageDialog,
-    SweepDialog,
-    TurntableDialog,
-    open_batch_dialog,
 )
 from .dialogs.export_preset import slug
 from .docks import (
@@ -329,6 +326,12 @@ class MainWindow(QMainWindow):
 
     # --- actions -------------------------------------------------------------------------
 
+    def open_batch(self, dialog: str) -> None:
+        """Open "TurntableDialog" or "SweepDialog" on the current scene (Dask loads now)."""
+        from . import dialogs
+
+        dialogs.open_batch_dialog(self, getattr(dialogs, dialog))
+
     def _action(self, menu, text, slot, shortcut=None, tip="") -> QAction:
         a = QAction(text, self)
         if shortcut is not None:
@@ -379,9 +382,9 @@ class MainWindow(QMainWindow):
         self._action(v, "Reset &layout", self.reset_layout)
 
         r = mb.addMenu("&Render")  # batches of the current scene on Dask (ui/dialogs/batch_*)
-        self._action(r, "Render &turntable…", lambda: open_batch_dialog(self, TurntableDialog),
+        self._action(r, "Render &turntable…", lambda: self.open_batch("TurntableDialog"),
                      tip="Frames of the objects turning (or the camera orbiting); MP4 / GIF")
-        self._action(r, "Render s&weep…", lambda: open_batch_dialog(self, SweepDialog),
+        self._action(r, "Render s&weep…", lambda: self.open_batch("SweepDialog"),
                      tip="Every combination of scene values by JSON path; a contact sheet")
 
         h = mb.addMenu("&Help")
