@@ -15,10 +15,11 @@ BALL_C, BALL_R = np.array([0.0, 1.3, 0.0]), 0.6
 FLOOR = 4.0  # half-size of the floor (a plane of 2 scaled by 4)
 
 
-def _scene(direction, pcf="3x3", objects=("ball", "floor"), ambient=0.1, light=None, **shadow):
+def _scene(direction, pcf="3x3", objects=("ball", "floor"), ambient=0.1, light=None,
+           centre=BALL_C, **shadow):
     objs = {
         "ball": {"name": "ball", "mesh": {"primitive": "uv_sphere", "segments": 96, "rings": 48},
-                 "transform": {"translate": BALL_C.tolist(), "scale": BALL_R},
+                 "transform": {"translate": np.asarray(centre).tolist(), "scale": BALL_R},
                  "material": {"base_color": [0.8, 0.3, 0.3], "specular": 0.0}},
         "floor": {"name": "floor", "mesh": {"primitive": "plane"}, "transform": {"scale": FLOOR},
                   "material": {"base_color": [0.8, 0.8, 0.8], "specular": 0.0}},
@@ -33,12 +34,12 @@ def _scene(direction, pcf="3x3", objects=("ball", "floor"), ambient=0.1, light=N
     })
 
 
-def _oracle(direction):
+def _oracle(direction, centre=BALL_C):
     """Per pixel: 0 background, 1 lit, 2 shadowed, by exact ray casting."""
     d, _ = camera_rays(W, H, CAM["position"], CAM["target"], (0, 1, 0), CAM["fov_y_deg"])
     eye = np.array(CAM["position"], float)
     to_light = -np.asarray(direction, float) / np.linalg.norm(direction)
-    t_ball = ray_sphere(eye, d.reshape(-1, 3), BALL_C, BALL_R).reshape(H, W)
+    t_ball = ray_sphere(eye, d.reshape(-1, 3), centre, BALL_R).reshape(H, W)
     t_floor = np.where(d[..., 1] < 0, -eye[1] / np.where(d[..., 1] < 0, d[..., 1], -1), np.inf)
     p_floor = eye + t_floor[..., None] * d
     on_floor = np.isfinite(t_floor) & (np.abs(p_floor[..., [0, 2]]) <= FLOOR).all(-1)
@@ -48,15 +49,15 @@ def _oracle(direction):
     hit_ball = t_ball < t_floor
     # A ball point is shadowed when it faces away from the light; a floor point when the
     # ray toward the light meets the ball.
-    n_ball = (p - BALL_C) / BALL_R
-    blocked = np.isfinite(_rays_from(p.reshape(-1, 3), to_light)).reshape(H, W)
+    n_ball = (p - centre) / BALL_R
+    blocked = np.isfinite(_rays_from(p.reshape(-1, 3), to_light, centre)).reshape(H, W)
     shadowed = np.where(hit_ball, n_ball @ to_light < 0, blocked)
     return np.where(np.isfinite(t), np.where(shadowed, 2, 1), 0)
 
 
-def _rays_from(points, direction):
+def _rays_from(points, direction, centre=BALL_C):
     # Distance along +direction from each point to the ball (inf on a miss).
-    oc = points - BALL_C
+    oc = points - centre
     b = oc @ direction
     c = (oc * oc).sum(-1) - BALL_R**2
     disc = b * b - c
@@ -345,3 +346,24 @@ def test_depth_only_raster_equals_the_general_pipeline(size):
     both = np.isfinite(ref)
     assert both.mean() > 0.3
     assert np.allclose(got[both], ref[both], rtol=1e-6, atol=1e-6)
+
+
+@pytest.mark.parametrize("direction", [(0.8, -1, 0.3), (-1.2, -0.6, 0.5)])
+def test_ball_resting_on_the_floor_shadow_starts_at_the_contact(direction):
+    # No peter-panning: with the ball touching the floor, the floor's shadow meets the
+    # ball; the classification agrees with ray casting right up to the contact point.
+    centre = np.array([0.0, BALL_R, 0.0])
+    frame = cs.render(_scene(direction, centre=centre), samples=1)
+    oracle = _oracle(direction, centre)
+    shadow = frame.aovs["shadow"]
+    judge = (oracle > 0) & ~_band(oracle) & np.isfinite(shadow)
+    ours = np.where(shadow < 0.5, 2, 1)
+    assert (ours[judge] == oracle[judge]).mean() >= 0.995
+    # Floor pixels near the contact (within 0.35 of it) on the shadow side are dark.
+    d, _ = camera_rays(W, H, CAM["position"], CAM["target"], (0, 1, 0), CAM["fov_y_deg"])
+    eye = np.array(CAM["position"], float)
+    p = eye + (-eye[1] / np.minimum(d[..., 1], -1e-9))[..., None] * d
+    near_contact = (frame.aovs["object_id"] == 1) & (np.hypot(p[..., 0], p[..., 2]) < 0.35)
+    near_contact &= judge & (oracle == 2)
+    assert near_contact.sum() > 20
+    assert np.all(ours[near_contact] == 2)
