@@ -111,7 +111,9 @@ def render_progressive(
     # Clip coordinates depend on the aspect only, so the preview shares them.
     cam = inputs.camera
     clip, depth = to_clip(inputs.positions, cam.view(), cam.projection(width / height))
-    shadows = shadow_maps(inputs)  # camera-independent: every pass shares them
+    shadows = shadow_maps(inputs, flag)  # camera-independent: every pass shares them
+    if token.cancelled:
+        return
 
     if preview and width >= 2 * C.PREVIEW_SCALE and height >= 2 * C.PREVIEW_SCALE:
         t0 = time.perf_counter()

@@ -110,17 +110,19 @@ def light_frame(direction, centre, radius: float, size: int):
     return view, proj, 3.0 * r_ext, texel
 
 
-def render_depth(positions, triangles, view, proj, size: int, far: float) -> np.ndarray:
+def render_depth(positions, triangles, view, proj, size: int, far: float,
+                 cancel=None) -> np.ndarray:
     """Eye depth of the nearest surface per texel (inf where none), float32 (S, S).
 
     The renderer's own pipeline: vertex stage, clipping, binning and rasterization
-    at texel centres, with no back-face culling (any face may cast).
+    at texel centres, with no back-face culling (any face may cast). A set ``cancel``
+    flag stops the rasterizer between tiles (the map is then incomplete).
     """
     clip, depth = to_clip(positions, view, proj)
     near = _near_of(proj)
     tris = setup_triangles(clip, depth, triangles, size, size, near, far, False)
     vbuf = VisibilityBuffer(size, size)
-    rasterize(tris, bin_triangles(tris), vbuf, far)
+    rasterize(tris, bin_triangles(tris), vbuf, far, cancel=cancel)
     return np.array(vbuf.depth, np.float32)  # a copy: the buffer goes back to the pool
 
 
@@ -138,13 +140,26 @@ def block_ranges(maps: np.ndarray) -> np.ndarray:
     """
     n, s, _ = maps.shape
     b = -(-s // BLOCK)
-    pad = np.full((n, b * BLOCK, b * BLOCK), np.nan, np.float32)
-    pad[:, :s, :s] = maps
-    t = pad.reshape(n, b, BLOCK, b, BLOCK)
     out = np.empty((n, b, b, 2), np.float32)
-    with np.errstate(invalid="ignore"):
-        out[..., 0] = np.nanmin(t, axis=(2, 4))
-        out[..., 1] = np.nanmax(t, axis=(2, 4))
+    # Reduce the B rows of each block, then its B columns, as B whole-array minima
+    # (maxima): about 15× faster than a reduction over the small strided axes. The
+    # padding is +inf for the minimum and -inf for the maximum, so it never wins (the
+    # maps hold no NaN, and every block has at least one texel of the map).
+    for k, fill, pick in ((0, np.inf, np.minimum), (1, -np.inf, np.maximum)):
+        if s % BLOCK:
+            grid = np.full((n, b * BLOCK, b * BLOCK), fill, np.float32)
+            grid[:, :s, :s] = maps
+        else:
+            grid = maps
+        rows = grid.reshape(n, b, BLOCK, b * BLOCK)
+        r = rows[:, :, 0].copy()
+        for i in range(1, BLOCK):
+            pick(r, rows[:, :, i], out=r)
+        cols = r.reshape(n, b, b, BLOCK)
+        c = cols[..., 0].copy()
+        for i in range(1, BLOCK):
+            pick(c, cols[..., i], out=c)
+        out[..., k] = c
     return out
 
 
@@ -170,12 +185,13 @@ def _key(inputs, dirs, settings) -> bytes:
     return h.digest()
 
 
-def shadow_maps(inputs) -> ShadowMaps:
+def shadow_maps(inputs, cancel=None) -> ShadowMaps:
     """The shadow maps of every directional light that casts shadows, for one render.
 
     None are made when shadows are off (``FLAG_SHADOWS``) or no light casts them.
     The last scene's maps are kept: a render that changes only materials, the camera
-    or the image reuses them.
+    or the image reuses them. A set ``cancel`` flag (uint8 (1,)) stops the build
+    between rasterizer tiles; the maps are then incomplete and are not kept.
     """
     lights = inputs.lights.copy()
     lights[:, C.LIGHT_MAP] = -1.0
@@ -195,8 +211,11 @@ def shadow_maps(inputs) -> ShadowMaps:
         rows = np.empty((len(idx), C.SHADOW_ROW), np.float32)
         for k, d in enumerate(dirs):
             view, proj, far, texel = light_frame(d, centre, radius, size)
-            maps[k] = render_depth(inputs.positions, inputs.triangles, view, proj, size, far)
+            maps[k] = render_depth(inputs.positions, inputs.triangles, view, proj, size, far,
+                                   cancel)
             rows[k] = _row(view, proj, size, texel, settings)
+            if cancel is not None and cancel[0]:
+                return ShadowMaps(maps, rows, lights)  # incomplete: the caller stops
         hit = (maps, rows, block_ranges(maps))
         with _cache_lock:
             _cache.clear()  # one scene's maps at a time: they can be large

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import crystal_studio as cs
+from renderer import config as C
 from renderer.shadow import bounding_sphere, light_frame, shadow_maps, visibility
 from tests.renderer.oracles import camera_rays, ray_sphere
 
@@ -204,3 +205,38 @@ def test_block_ranges_decide_pcf_exactly(pcf):
     fast, slow = np.array(fast), np.array(slow)
     assert np.array_equal(fast, slow)
     assert ((slow > 0) & (slow < 1)).sum() > 20 and (slow == 0).sum() > 200
+
+
+@pytest.mark.parametrize("size", [64, 61, 8, 3])
+def test_block_ranges_equal_the_per_block_min_and_max(size):
+    # Oracle: nanmin / nanmax of each B×B block, the edge blocks cut by the map's edge.
+    from renderer.shadow import BLOCK, block_ranges
+
+    rng = np.random.default_rng(size)
+    maps = rng.uniform(1, 5, (2, size, size)).astype(np.float32)
+    maps[rng.random(maps.shape) < 0.3] = np.inf  # texels nothing covers
+    maps[1, : size // 2] = np.inf  # whole blocks empty
+    got = block_ranges(maps)
+    b = -(-size // BLOCK)
+    assert got.shape == (2, b, b, 2)
+    for m in range(2):
+        for by in range(b):
+            for bx in range(b):
+                blk = maps[m, by * BLOCK:(by + 1) * BLOCK, bx * BLOCK:(bx + 1) * BLOCK]
+                assert got[m, by, bx, 0] == blk.min() and got[m, by, bx, 1] == blk.max()
+
+
+def test_a_cancelled_build_is_not_kept_and_an_uncancelled_one_is():
+    from crystal_studio.compile import compile_scene
+    from renderer import shadow
+
+    inputs = compile_scene(_scene((0.3, -1, 0.2), resolution=512))
+    shadow._cache.clear()
+    flag = np.ones(1, np.uint8)  # cancelled before the build starts
+    stopped = shadow.shadow_maps(inputs, flag)
+    assert not shadow._cache  # nothing incomplete is kept for the next render
+    # … and no light points at the incomplete map.
+    assert (stopped.lights[:, C.LIGHT_MAP] == -1).all()
+    full = shadow.shadow_maps(inputs, np.zeros(1, np.uint8))
+    assert len(shadow._cache) == 1 and np.isfinite(full.maps).any()
+    assert shadow.shadow_maps(inputs).maps is full.maps  # kept for the next render
