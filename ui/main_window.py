@@ -37,6 +37,7 @@ from crystal_studio.mesh.meshjson import save_mesh_json
 from crystal_studio.presets import DEFAULT_PRESET
 from crystal_studio.scene import Scene, save_scene
 
+from .autosave import Autosaver
 from .dialogs import ExportMeshDialog, ExportPresetDialog, ImageExport, SaveImageDialog
 from .dialogs.export_preset import slug
 from .docks import (
@@ -54,6 +55,7 @@ from .docks.presets import square_thumbnail, store_thumbnail, user_preset_dir
 from .document import QtDocument
 from .render_panel import RenderPanel
 from .theme import apply_theme
+from .unsaved import ask_to_save
 from .worker import RenderedFrame, RenderWorker
 
 SCENE_FILTER = ("Scenes and meshes (*.json *.obj *.ply *.stl);;Scene JSON (*.json);;"
@@ -186,6 +188,8 @@ class MainWindow(QMainWindow):
         self._restore_settings()
         self._update_title()
         self.panel.object_names = [o.name for o in scene.objects]
+        self.autosave = Autosaver(self)  # and, once the event loop runs, the restore offer
+        QTimer.singleShot(0, self.autosave.offer_restore)
         self.worker.start()
         self.request_render()
 
@@ -402,9 +406,13 @@ class MainWindow(QMainWindow):
 
     # --- title, settings -----------------------------------------------------------------
 
-    def _update_title(self) -> None:
+    def document_name(self) -> str:
+        """The document's name as the title shows it: its file's, or its preset's."""
         p = self.doc.model.path
-        name = p.name if p else (self.doc.scene.source or "untitled")
+        return p.name if p else (self.doc.scene.source or "untitled")
+
+    def _update_title(self) -> None:
+        name = self.document_name()
         self.setWindowModified(self.doc.model.dirty)
         self.setWindowTitle(f"{name}[*] — Crystal Studio")
 
@@ -759,15 +767,13 @@ class MainWindow(QMainWindow):
     # --- closing -------------------------------------------------------------------------
 
     def closeEvent(self, event) -> None:  # noqa: N802
-        if self.confirm_close and self.doc.model.dirty:
-            answer = QMessageBox.question(
-                self, "Unsaved changes", "Save the scene before closing?",
-                QMessageBox.StandardButton.Save | QMessageBox.StandardButton.Discard
-                | QMessageBox.StandardButton.Cancel)
-            if answer == QMessageBox.StandardButton.Cancel or (
+        if self.confirm_close and self.doc.model.dirty and not self._closing:
+            answer = ask_to_save(self, self.document_name())
+            if answer not in (QMessageBox.StandardButton.Save,
+                              QMessageBox.StandardButton.Discard) or (
                 answer == QMessageBox.StandardButton.Save and not self.save()
             ):
-                event.ignore()
+                event.ignore()  # Cancel, Escape, or the save did not happen
                 return
         self._save_settings()
         self.shutdown()
@@ -776,6 +782,7 @@ class MainWindow(QMainWindow):
     def shutdown(self) -> None:
         """Stop every thread and release the VTK window (idempotent)."""
         self._render_timer.stop()
+        self.autosave.close()
         self.worker.stop()
         self.panel.stop()
         self.presets_dock.stop()

@@ -17,6 +17,8 @@ from crystal_studio.presets import preset_path
 @pytest.fixture(autouse=True)
 def _user_dirs(tmp_path, monkeypatch):
     monkeypatch.setenv("CRYSTAL_STUDIO_USER_PRESETS", str(tmp_path / "user-presets"))
+    # the user data folder (autosaves): never the real one
+    monkeypatch.setenv("CRYSTAL_STUDIO_DATA", str(tmp_path / "user-data"))
 
 
 @pytest.fixture(autouse=True)
@@ -71,9 +73,9 @@ def studio(qtbot, settings):
 
     windows = []
 
-    def open_window(path=None, size=(1200, 800)):
+    def open_window(path=None, size=(1200, 800), confirm_close=False):
         w = MainWindow(None if path is None else str(path), settings=settings,
-                       confirm_close=False)
+                       confirm_close=confirm_close)
         qtbot.addWidget(w, before_close_func=lambda _w: _w.shutdown())
         w.resize(*size)
         w.show()
