@@ -225,7 +225,9 @@ class RenderPanel(QWidget):
         self.status.setText(text)
 
     def begin(self, generation: int) -> None:
-        self.generation = generation
+        # The worker's queued "started" of an older render can arrive after a newer
+        # request: never go back.
+        self.generation = max(self.generation, generation)
 
     def show_frame(self, f: RenderedFrame) -> None:
         if f.generation < self.generation:
