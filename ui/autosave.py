@@ -38,7 +38,8 @@ class Autosaver(QObject):
 
     def __init__(self, window, interval_s: float | None = None):
         super().__init__(window)
-        self.window = window
+        # The window is this object's Qt parent, not a Python attribute: no reference
+        # cycle keeps a closed window's wrapper alive after Qt deleted it.
         self.doc = window.doc
         if interval_s is None:
             interval_s = float(window.settings.value("autosave/interval_s",
@@ -58,6 +59,10 @@ class Autosaver(QObject):
         self._soon.timeout.connect(self.save_now)
         self.doc.changed.connect(self._doc_changed)
         self.doc.dirtyChanged.connect(self._dirty_changed)
+
+    @property
+    def window(self):
+        return self.parent()
 
     # --- writing -------------------------------------------------------------------------
 
