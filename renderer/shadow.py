@@ -153,18 +153,19 @@ def cube_frame(light, face: int, centre, radius: float, size: int, margin: int):
 
 
 def render_depth(positions, triangles, view, proj, size: int, far: float,
-                 near: float | None = None) -> np.ndarray:
+                 near: float | None = None, cancel=None) -> np.ndarray:
     """Eye depth of the nearest surface per texel (inf where none), float32 (S, S).
 
     The renderer's own pipeline: vertex stage, clipping, binning and rasterization
     at texel centres, with no back-face culling (any face may cast). ``near``
-    defaults to the near plane of an orthographic ``proj``.
+    defaults to the near plane of an orthographic ``proj``. A set ``cancel`` flag
+    stops the rasterizer between tiles (the map is then incomplete).
     """
     clip, depth = to_clip(positions, view, proj)
     near = _near_of(proj) if near is None else near
     tris = setup_triangles(clip, depth, triangles, size, size, near, far, False)
     vbuf = VisibilityBuffer(size, size)
-    rasterize(tris, bin_triangles(tris), vbuf, far)
+    rasterize(tris, bin_triangles(tris), vbuf, far, cancel=cancel)
     return np.array(vbuf.depth, np.float32)  # a copy: the buffer goes back to the pool
 
 
@@ -234,14 +235,15 @@ def _key(inputs, dirs, settings) -> bytes:
     return h.digest()
 
 
-def shadow_maps(inputs) -> ShadowMaps:
+def shadow_maps(inputs, cancel=None) -> ShadowMaps:
     """The shadow maps of every light that casts shadows, for one render.
 
     A directional light gets one orthographic map, a point light six cube faces
     (consecutive maps; the light row's ``LIGHT_MAP`` is the first). None are made
     when shadows are off (``FLAG_SHADOWS``) or no light casts them. The last scene's
     maps are kept: a render that changes only materials, the camera or the image
-    reuses them.
+    reuses them. A set ``cancel`` flag (uint8 (1,)) stops the build between bands or
+    tiles; the maps are then incomplete and are not kept.
     """
     lights = inputs.lights.copy()
     lights[:, C.LIGHT_MAP] = -1.0
@@ -270,14 +272,17 @@ def shadow_maps(inputs) -> ShadowMaps:
                 view, proj, far, texel = light_frame(v, centre, radius, size)
                 # The frame encloses every vertex: the depth-only path, no clipping.
                 maps[m] = render_depth_ortho(inputs.positions, inputs.triangles, view, proj,
-                                             size)
+                                             size, cancel)
                 rows[m] = _row(view, proj, size, texel, settings)
-                continue
-            for f in range(len(CUBE_FACES)):
-                view, proj, near, far, texel = cube_frame(v, f, centre, radius, size, margin)
-                maps[m + f] = render_depth(inputs.positions, inputs.triangles, view, proj,
-                                           size, far, near)
-                rows[m + f] = _row(view, proj, size, texel, settings, light=v)
+            else:
+                for f in range(len(CUBE_FACES)):
+                    view, proj, near, far, texel = cube_frame(v, f, centre, radius, size,
+                                                              margin)
+                    maps[m + f] = render_depth(inputs.positions, inputs.triangles, view, proj,
+                                               size, far, near, cancel)
+                    rows[m + f] = _row(view, proj, size, texel, settings, light=v)
+            if cancel is not None and cancel[0]:
+                return ShadowMaps(maps, rows, lights)  # incomplete: the caller stops
         hit = (maps, rows, block_ranges(maps))
         with _cache_lock:
             _cache.clear()  # one scene's maps at a time: they can be large

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import crystal_studio as cs
+from renderer import config as C
 from renderer.shadow import bounding_sphere, light_frame, shadow_maps, visibility
 from tests.renderer.oracles import camera_rays, ray_sphere
 
@@ -310,23 +311,6 @@ def test_point_light_maps_are_six_faces_and_every_direction_has_its_face():
     assert visibility(sm.maps, sm.blocks, sm.rows, 0, *behind.astype(np.float32), *g, *g) == 0.0
 
 
-@pytest.mark.parametrize("size", [64, 61])
-def test_block_ranges_equal_the_numpy_reduction(size):
-    from renderer.shadow import BLOCK, block_ranges
-
-    rng = np.random.default_rng(size)
-    maps = rng.uniform(1, 5, (3, size, size)).astype(np.float32)
-    maps[rng.random(maps.shape) < 0.3] = np.inf  # texels no surface covers
-    got = block_ranges(maps)
-    b = -(-size // BLOCK)
-    pad = np.full((3, b * BLOCK, b * BLOCK), np.nan, np.float32)
-    pad[:, :size, :size] = maps
-    t = pad.reshape(3, b, BLOCK, b, BLOCK)
-    assert got.shape == (3, b, b, 2)
-    assert np.array_equal(got[..., 0], np.nanmin(t, axis=(2, 4)))
-    assert np.array_equal(got[..., 1], np.nanmax(t, axis=(2, 4)))
-
-
 @pytest.mark.parametrize("size", [512, 777])
 def test_depth_only_raster_equals_the_general_pipeline(size):
     # The orthographic depth-only path (renderer.shadow_raster) against the renderer's
@@ -367,3 +351,38 @@ def test_ball_resting_on_the_floor_shadow_starts_at_the_contact(direction):
     near_contact &= judge & (oracle == 2)
     assert near_contact.sum() > 20
     assert np.all(ours[near_contact] == 2)
+
+
+@pytest.mark.parametrize("size", [64, 61, 8, 3])
+def test_block_ranges_equal_the_per_block_min_and_max(size):
+    # Oracle: nanmin / nanmax of each B×B block, the edge blocks cut by the map's edge.
+    from renderer.shadow import BLOCK, block_ranges
+
+    rng = np.random.default_rng(size)
+    maps = rng.uniform(1, 5, (2, size, size)).astype(np.float32)
+    maps[rng.random(maps.shape) < 0.3] = np.inf  # texels nothing covers
+    maps[1, : size // 2] = np.inf  # whole blocks empty
+    got = block_ranges(maps)
+    b = -(-size // BLOCK)
+    assert got.shape == (2, b, b, 2)
+    for m in range(2):
+        for by in range(b):
+            for bx in range(b):
+                blk = maps[m, by * BLOCK:(by + 1) * BLOCK, bx * BLOCK:(bx + 1) * BLOCK]
+                assert got[m, by, bx, 0] == blk.min() and got[m, by, bx, 1] == blk.max()
+
+
+def test_a_cancelled_build_is_not_kept_and_an_uncancelled_one_is():
+    from crystal_studio.compile import compile_scene
+    from renderer import shadow
+
+    inputs = compile_scene(_scene((0.3, -1, 0.2), resolution=512))
+    shadow._cache.clear()
+    flag = np.ones(1, np.uint8)  # cancelled before the build starts
+    stopped = shadow.shadow_maps(inputs, flag)
+    assert not shadow._cache  # nothing incomplete is kept for the next render
+    # … and no light points at the incomplete map.
+    assert (stopped.lights[:, C.LIGHT_MAP] == -1).all()
+    full = shadow.shadow_maps(inputs, np.zeros(1, np.uint8))
+    assert len(shadow._cache) == 1 and np.isfinite(full.maps).any()
+    assert shadow.shadow_maps(inputs).maps is full.maps  # kept for the next render
