@@ -35,11 +35,10 @@ def _scene(direction, pcf="3x3", objects=("ball", "floor"), ambient=0.1, light=N
     })
 
 
-def _oracle(direction, centre=BALL_C):
-    """Per pixel: 0 background, 1 lit, 2 shadowed, by exact ray casting."""
+def _first_hits(centre=BALL_C):
+    """Per pixel: the camera ray's first hit p, whether it hit (ball or floor) and the ball."""
     d, _ = camera_rays(W, H, CAM["position"], CAM["target"], (0, 1, 0), CAM["fov_y_deg"])
     eye = np.array(CAM["position"], float)
-    to_light = -np.asarray(direction, float) / np.linalg.norm(direction)
     t_ball = ray_sphere(eye, d.reshape(-1, 3), centre, BALL_R).reshape(H, W)
     t_floor = np.where(d[..., 1] < 0, -eye[1] / np.where(d[..., 1] < 0, d[..., 1], -1), np.inf)
     p_floor = eye + t_floor[..., None] * d
@@ -47,13 +46,19 @@ def _oracle(direction, centre=BALL_C):
     t_floor = np.where(on_floor, t_floor, np.inf)
     t = np.minimum(t_ball, t_floor)
     p = eye + np.where(np.isfinite(t), t, 0)[..., None] * d
-    hit_ball = t_ball < t_floor
+    return p, np.isfinite(t), t_ball < t_floor
+
+
+def _oracle(direction, centre=BALL_C):
+    """Per pixel: 0 background, 1 lit, 2 shadowed, by exact ray casting."""
+    p, hit, hit_ball = _first_hits(centre)
+    to_light = -np.asarray(direction, float) / np.linalg.norm(direction)
     # A ball point is shadowed when it faces away from the light; a floor point when the
     # ray toward the light meets the ball.
     n_ball = (p - centre) / BALL_R
     blocked = np.isfinite(_rays_from(p.reshape(-1, 3), to_light, centre)).reshape(H, W)
     shadowed = np.where(hit_ball, n_ball @ to_light < 0, blocked)
-    return np.where(np.isfinite(t), np.where(shadowed, 2, 1), 0)
+    return np.where(hit, np.where(shadowed, 2, 1), 0)
 
 
 def _rays_from(points, direction, centre=BALL_C):
@@ -217,17 +222,8 @@ def _point(position, falloff="none"):
 
 def _point_oracle(light):
     """Per pixel: 0 background, 1 lit, 2 shadowed, by exact ray casting toward ``light``."""
-    d, _ = camera_rays(W, H, CAM["position"], CAM["target"], (0, 1, 0), CAM["fov_y_deg"])
-    eye = np.array(CAM["position"], float)
+    p, hit, hit_ball = _first_hits()
     L = np.asarray(light, float)
-    t_ball = ray_sphere(eye, d.reshape(-1, 3), BALL_C, BALL_R).reshape(H, W)
-    t_floor = np.where(d[..., 1] < 0, -eye[1] / np.where(d[..., 1] < 0, d[..., 1], -1), np.inf)
-    p_floor = eye + t_floor[..., None] * d
-    on_floor = np.isfinite(t_floor) & (np.abs(p_floor[..., [0, 2]]) <= FLOOR).all(-1)
-    t_floor = np.where(on_floor, t_floor, np.inf)
-    t = np.minimum(t_ball, t_floor)
-    p = eye + np.where(np.isfinite(t), t, 0)[..., None] * d
-    hit_ball = t_ball < t_floor
     to_l = L - p
     dist = np.linalg.norm(to_l, axis=-1)
     u = to_l / np.maximum(dist, 1e-12)[..., None]
@@ -240,7 +236,7 @@ def _point_oracle(light):
     blocked = (disc >= 0) & (t_hit > 1e-6) & (t_hit < dist)
     n_ball = oc / BALL_R
     shadowed = np.where(hit_ball, (n_ball * u).sum(-1) < 0, blocked)
-    return np.where(np.isfinite(t), np.where(shadowed, 2, 1), 0)
+    return np.where(hit, np.where(shadowed, 2, 1), 0)
 
 
 @pytest.mark.parametrize("light", [(0.0, 3.2, 0.0), (1.5, 2.6, 0.8), (-2.5, 1.5, -1.0)])
