@@ -59,10 +59,17 @@ def dask_threads():
             if "Dask" in t.name and not t.name.startswith("Dask-Offload")]
 
 
+def no_new_dask_threads(qtbot, before):
+    """Wait until every Dask thread the batch started has ended (threads left by earlier
+    tests, e.g. a process cluster's nanny watchers, are in ``before``)."""
+    qtbot.waitUntil(lambda: not set(dask_threads()) - before, timeout=10000)
+
+
 def test_turntable_dialog_renders_the_edited_scene_as_run_batch_does(
         qtbot, studio, small_scene, tmp_path, monkeypatch):
     path = small_scene()
     w = studio(path)
+    before = set(dask_threads())
     assert w.doc.set("objects[0].material.shininess", 8.0)  # an unsaved edit
     d = open_dialog(qtbot, w, "Render turntable…", TurntableDialog)
     d.frames.setValue(3)
@@ -81,7 +88,7 @@ def test_turntable_dialog_renders_the_edited_scene_as_run_batch_does(
     click_render(qtbot, d)
     job = wait_job(qtbot, w)
     assert job.status == "ok", job.message
-    assert not dask_threads()
+    no_new_dask_threads(qtbot, before)
     # The same spec, written by hand, through the engine.
     spec = {"scene": scene_to_dict(w.doc.scene), "width": 40, "height": 32, "samples": 1,
             "turntable": {"frames": 3, "axis": [1, 0, 0], "degrees": 90},
@@ -211,6 +218,7 @@ def test_bad_input_is_refused_in_the_dialog_before_anything_runs(qtbot, studio, 
 
 def test_cancel_stops_the_batch_cleanly(qtbot, studio, small_scene, tmp_path):
     w = studio(small_scene())
+    before = set(dask_threads())
     d = open_dialog(qtbot, w, "Render turntable…", TurntableDialog)
     d.frames.setValue(8)
     d.width_spin.setValue(300)
@@ -229,7 +237,8 @@ def test_cancel_stops_the_batch_cleanly(qtbot, studio, small_scene, tmp_path):
     assert job.status == "cancelled" and job.result.cancelled
     assert "turntable cancelled: 0 of 8 frames" in job.message
     assert sorted(p.name for p in (tmp_path / "tt").iterdir()) == ["batch.json"]
-    assert not job.is_running() and not dask_threads() and job not in w.exports
+    assert not job.is_running() and job not in w.exports
+    no_new_dask_threads(qtbot, before)
     assert getattr(w, "batch_done_dialog", None) is None
 
 
