@@ -283,7 +283,6 @@ def test_point_light_low_over_a_plane_lights_it_all_across_the_cube_seams(pcf):
 
 def test_point_light_maps_are_six_faces_and_every_direction_has_its_face():
     from crystal_studio.compile import compile_scene
-    from renderer import config as C
 
     inputs = compile_scene(_scene(None, light=_point((0.5, 3.0, 0.2))))
     sm = shadow_maps(inputs)
