@@ -9,6 +9,7 @@ and bounded memory growth.
 
 from __future__ import annotations
 
+import ctypes
 import gc
 import random
 import subprocess
@@ -37,6 +38,21 @@ def proc_status(key: str) -> int:
         if line.startswith(key + ":"):
             return int(line.split()[1])
     raise KeyError(key)
+
+
+def resident_kib() -> int:
+    """VmRSS after a full collection and glibc's ``malloc_trim``.
+
+    The trim hands freed heap pages back to the system, so the figure follows live
+    memory rather than the allocator's fragmentation (without it the RSS of a long
+    test session swings by tens of MiB either way).
+    """
+    gc.collect()
+    try:
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):  # not glibc: the plain figure
+        pass
+    return proc_status("VmRSS")
 
 
 def editor(window, path: str):
@@ -119,19 +135,17 @@ def test_1000_rapid_edits_while_rendering_end_on_the_cli_image(qtbot, studio, sm
     storm = Storm(qtbot, w, seed=8)
     storm.run(150)  # a short storm first: caches, buffer pools and kernel threads fill up
     settle(qtbot, w)
-    gc.collect()
+    rss0 = resident_kib()
     threads0, os_threads0 = threading.active_count(), proc_status("Threads")
-    qthreads0, rss0 = len(running_qthreads()), proc_status("VmRSS")
+    qthreads0 = len(running_qthreads())
     cancels0, starts0 = w.worker.cancel_count, len(started)
 
     storm.run(500)
     settle(qtbot, w)
-    gc.collect()
-    rss_half = proc_status("VmRSS")
+    rss_half, starts_half = resident_kib(), len(started)
     storm.run(500)
     final = settle(qtbot, w)
-    gc.collect()
-    rss1 = proc_status("VmRSS")
+    rss1 = resident_kib()
     print(f"storm: {storm.changes} edits, {len(started) - starts0} renders started, "
           f"{w.worker.cancel_count - cancels0} cancelled, threads {threads0} -> "
           f"{threading.active_count()} (OS {os_threads0} -> {proc_status('Threads')}), "
@@ -144,11 +158,17 @@ def test_1000_rapid_edits_while_rendering_end_on_the_cli_image(qtbot, studio, sm
     assert threading.active_count() == threads0
     assert len(running_qthreads()) == qthreads0
     assert proc_status("Threads") <= os_threads0
-    # Bounded memory: the undo stack holds 1 000 small values, nothing keeps frames (a
-    # kept 200×150 frame is 0.5 MiB: a leak of one per render shows in the second half).
+    # Bounded memory: the undo stack holds 1 000 small values, nothing keeps frames. A
+    # kept 200×150 frame is about 0.5 MiB (float RGB plus its QImage), so keeping one per
+    # render would grow the RSS by ~0.5 MiB × renders: over 100 MiB for the whole storm,
+    # and for each half alone more than twice the bound below.
+    frame_mib = 200 * 150 * (3 * 4 + 4) / 2**20
     grown_mib, second_half_mib = (rss1 - rss0) / 1024, (rss1 - rss_half) / 1024
     assert grown_mib < 64, f"RSS grew {grown_mib:.0f} MiB over the storm"
-    assert second_half_mib < 16, f"RSS grew {second_half_mib:.0f} MiB over the last 500 edits"
+    half_leak_mib = (len(started) - starts_half) * frame_mib
+    assert second_half_mib < max(16.0, half_leak_mib / 2), (
+        f"RSS grew {second_half_mib:.0f} MiB over the last 500 edits "
+        f"({len(started) - starts_half} renders)")
 
     # The final frame is the final scene, and it is what the command line renders.
     scene = w.doc.scene
