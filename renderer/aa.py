@@ -16,6 +16,8 @@ give the same bits).
 from __future__ import annotations
 
 import math
+import threading
+from collections import OrderedDict
 
 import numpy as np
 from numba import njit
@@ -70,12 +72,33 @@ def _offsets(counter, width, height, s, seed, out):
             out[y, x, 1] = math.floor(oy * C.SUBPIXEL) / C.SUBPIXEL - 0.5
 
 
+#: Offsets of recent (width, height, sample, seed), newest last, up to OFFSET_CACHE_BYTES:
+#: the studio re-renders one size over and over, and the offsets never change.
+_offset_cache: OrderedDict[tuple, np.ndarray] = OrderedDict()
+_offset_lock = threading.Lock()
+OFFSET_CACHE_BYTES = 48 << 20
+
+
 def sample_offsets(width: int, height: int, s: int, seed: int = 0) -> np.ndarray | None:
-    """Offsets from the pixel centre of sample ``s``: float32 (H, W, 2), None for s = 0."""
+    """Offsets from the pixel centre of sample ``s``: float32 (H, W, 2), None for s = 0.
+
+    The array may be shared with other renders of the same size: read it, never write.
+    """
     if s == 0:
         return None
-    out = buffers.empty((height, width, 2), np.float32)
-    parallel_items(_offsets, height, width, height, int(s), int(seed) & 0x7FFFFFFF, out)
+    key = (int(width), int(height), int(s), int(seed) & 0x7FFFFFFF)
+    with _offset_lock:
+        out = _offset_cache.get(key)
+        if out is not None:
+            _offset_cache.move_to_end(key)
+            return out
+    out = np.empty((height, width, 2), np.float32)
+    parallel_items(_offsets, height, width, height, key[2], key[3], out)
+    if out.nbytes <= OFFSET_CACHE_BYTES // 4:
+        with _offset_lock:
+            _offset_cache[key] = out
+            while sum(a.nbytes for a in _offset_cache.values()) > OFFSET_CACHE_BYTES:
+                _offset_cache.popitem(last=False)
     return out
 
 

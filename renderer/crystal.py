@@ -10,11 +10,11 @@ where c is the Blinn-Phong colour, t the transparency, bg the background seen
 at the sample shifted by the normal's screen-plane part n⊥ (k = refraction ×
 REFRACTION_SHIFT × image height), ρ the reflection strength and E the
 equirectangular environment: u = 1/2 + atan2(x, -z)/2π, v = 1/2 + asin(y)/π
-after turning r about +Y.
+after turning r about +Y (asin y = atan2(y, √(1 - y²)), both by one polynomial).
 
 The composite is a pass of its own after the shading pass, over the samples of
 crystal materials only, reading the shading pass's final normal (after normal
-map and facets): scenes without crystal pay nothing for it, and its code
+map and facets) and view vector: scenes without crystal pay nothing for it, and its code
 compiles apart from the shading kernel's.
 """
 
@@ -29,7 +29,6 @@ from . import config as C
 from .aa import NO_JITTER
 from .background import background_at
 from .frame import cancel_flag
-from .surface import original_barycentrics, surface
 from .texture import sample_bilinear
 from .threads import claim, parallel_items
 
@@ -53,6 +52,39 @@ def f0_from_ior(ior: float) -> float:
     return ((ior - 1.0) / (ior + 1.0)) ** 2
 
 
+#: atan z ≈ z (1 + a₂z² + … + a₁₆z¹⁶) on [0, 1], |error| ≤ 2·10⁻⁸ (Abramowitz & Stegun
+#: 4.4.49): float32 accuracy at a fraction of a libm call's cost.
+_ATAN = tuple(
+    np.float32(c)
+    for c in (
+        -0.3333314528, 0.1999355085, -0.1420889944, 0.1065626393,
+        -0.0752896400, 0.0429096138, -0.0161657367, 0.0028662257,
+    )
+)  # fmt: skip
+_HALF_PI = np.float32(0.5 * math.pi)
+_PI = np.float32(math.pi)
+
+
+@njit(**C.INLINE)
+def fast_atan2(y, x):
+    """atan2(y, x) in float32 by a polynomial (no libm call); 0 at the origin."""
+    ax, ay = abs(x), abs(y)
+    hi = max(ax, ay)
+    if hi == 0:
+        return _0
+    z = min(ax, ay) / hi  # atan2 folded onto atan z, z ∈ [0, 1]
+    z2 = z * z
+    p = _ATAN[7]
+    for k in range(6, -1, -1):
+        p = p * z2 + _ATAN[k]
+    r = z + z * z2 * p
+    if ay > ax:
+        r = _HALF_PI - r
+    if x < 0:
+        r = _PI - r
+    return -r if y < 0 else r
+
+
 @njit(**C.INLINE)
 def environment(env, tf, t8, tl, meta, rx, ry, rz):
     """Radiance of the environment in direction r (any length); black when there is none."""
@@ -66,28 +98,31 @@ def environment(env, tf, t8, tl, meta, rx, ry, rz):
     if n == 0:
         return _0, _0, _0
     y = min(max(ry / n, -_1), _1)
-    u = np.float32(0.5) + np.float32(math.atan2(x, -z)) * _INV_2PI
-    v = np.float32(0.5) + np.float32(math.asin(y)) * _INV_PI
+    u = np.float32(0.5) + fast_atan2(x, -z) * _INV_2PI
+    v = np.float32(0.5) + fast_atan2(y, np.float32(math.sqrt(_1 - y * y))) * _INV_PI  # asin y
     r, g, b, _ = sample_bilinear(tf, t8, tl, meta, ti, u, v, C.WRAP_REPEAT)
     k = env[1]
     return r * k, g * k, b * k
+
+
+@njit(**C.JIT)
+def fast_atan2_many(y, x):
+    """:func:`fast_atan2` over arrays (float32, same shape). For tests."""
+    out = np.empty(y.shape, np.float32)
+    for i in range(y.size):
+        out.flat[i] = fast_atan2(y.flat[i], x.flat[i])
+    return out
 
 
 @njit(**C.FAST_KERNEL)
 def _composite(
     counter,
     sid,
-    l1buf,
-    l2buf,
     jitter,
     use_jitter,
     bg_scale_x,
     bg_scale_y,
     st_tri,
-    st_bary,
-    tris,
-    pos,
-    nrm,
     tri_obj,
     mats,
     tf,
@@ -96,9 +131,6 @@ def _composite(
     meta,
     bg,
     env,
-    eye,
-    fwd,
-    ortho,
     right,
     up,
     full_w,
@@ -117,15 +149,11 @@ def _composite(
             s = sid[y, x]
             if s < 0:
                 continue
-            t, b0, b1, b2 = original_barycentrics(s, l1buf[y, x], l2buf[y, x], st_tri, st_bary)
-            o = tri_obj[t]
+            o = tri_obj[st_tri[s]]
             if mats[o, C.MAT_CRYSTAL] == 0.0:
                 continue
-            i0, i1, i2 = tris[t, 0], tris[t, 1], tris[t, 2]
-            _, _, _, _, _, _, vx, vy, vz, _, _, _, _ = surface(
-                b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho
-            )
             nx, ny, nz = nbuf[y, x, 0], nbuf[y, x, 1], nbuf[y, x, 2]
+            vx, vy, vz = nbuf[y, x, 3], nbuf[y, x, 4], nbuf[y, x, 5]
             ndv = nx * vx + ny * vy + nz * vz
             f = schlick(mats[o, C.MAT_F0], ndv)
             er, eg, eb = environment(
@@ -173,37 +201,27 @@ def composite(
 ) -> None:
     """Composite the crystal look over the shaded samples ``out`` (in place).
 
-    ``nbuf`` (float32 H×W×3) holds the shading pass's final normal of each
-    crystal sample; the other arguments are those of :func:`renderer.shade.shade`.
+    ``nbuf`` (float32 H×W×6) holds the shading pass's final normal and view vector of
+    each crystal sample; the other arguments are those of :func:`renderer.shade.shade`.
     """
     h, w = vbuf.sid.shape
     fw, fh = full_size if full_size is not None else (w, h)
-    eye, fwd = view_of(inputs.camera)
     right, up = screen_axes(inputs.camera)
     parallel_items(
         _composite,
         h,
         vbuf.sid,
-        vbuf.l1,
-        vbuf.l2,
         NO_JITTER if jitter is None else jitter,
         jitter is not None,
         float(bg_scale[0]),
         float(bg_scale[1]),
         tris.tri,
-        tris.bary,
-        inputs.triangles,
-        inputs.positions,
-        inputs.normals,
         inputs.tri_object,
         inputs.materials,
         *inputs.textures.texels,
         inputs.textures.meta,
         inputs.background,
         inputs.environment,
-        eye,
-        fwd,
-        bool(inputs.camera.orthographic),
         right,
         up,
         float(fw),

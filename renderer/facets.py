@@ -74,16 +74,77 @@ def cell_direction(x, y, z, seed):
     return dx, dy, dz
 
 
-#: The 3×3×3 neighbourhood, nearest first: the cell itself, 6 faces, 12 edges, 8 corners.
-#: Searched in this order the second-nearest distance tightens early, so most of the
-#: far cells are skipped by the bound test.
+#: The 3×3×3 neighbourhood in search order, for a point q in the upper half of its cell
+#: on every axis (a component +1 is the near side, -1 the far side; the search mirrors
+#: each axis where q is in the lower half). Sorted by a typical lower bound of the
+#: distance (near side 0.35, far side 0.85 per axis): the cell itself, then the 2×2×2
+#: block toward q, then the cells across the far faces. The nearest distances tighten
+#: early, so most far cells are skipped by the bound test.
 _ORDER = np.array(
     sorted(
         ((i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)),
-        key=lambda c: abs(c[0]) + abs(c[1]) + abs(c[2]),
+        key=lambda c: sum(0.0 if t == 0 else (0.35 if t > 0 else 0.85) ** 2 for t in c),
     ),
     dtype=np.int64,
 )
+
+
+@njit(**C.INLINE)
+def _search(qx, qy, qz, seed, third):
+    # The nearest and second-nearest feature points' cells a, b around q and the squared
+    # distances d2 (second) and d3 (third nearest; only searched for when ``third``,
+    # else ≥ d2). A cell is skipped when its lower bound reaches the last distance kept.
+    cx, cy, cz = int(math.floor(qx)), int(math.floor(qy)), int(math.floor(qz))
+    lo = np.float32(0.5 - 0.5 * JITTER)  # feature points lie in [lo, 1 - lo] of their cell
+    fx, fy, fz = qx - cx, qy - cy, qz - cz
+    sx = 1 if fx >= 0.5 else -1
+    sy = 1 if fy >= 0.5 else -1
+    sz = 1 if fz >= 0.5 else -1
+    # Lower bounds per axis of the distance to a neighbour's points: the cell above has
+    # its points at least 1 + lo - f away, the cell below f + lo.
+    up_x, up_y, up_z = _1 + lo - fx, _1 + lo - fy, _1 + lo - fz
+    dn_x, dn_y, dn_z = fx + lo, fy + lo, fz + lo
+    near_x, far_x = (up_x, dn_x) if sx > 0 else (dn_x, up_x)
+    near_y, far_y = (up_y, dn_y) if sy > 0 else (dn_y, up_y)
+    near_z, far_z = (up_z, dn_z) if sz > 0 else (dn_z, up_z)
+    big = np.float32(1e30)
+    d1 = big
+    d2 = big
+    d3 = big
+    n1 = 0
+    n2 = 0
+    for n in range(27):
+        i, j, k = _ORDER[n, 0], _ORDER[n, 1], _ORDER[n, 2]
+        gx = _0 if i == 0 else (near_x if i > 0 else far_x)
+        gy = _0 if j == 0 else (near_y if j > 0 else far_y)
+        gz = _0 if k == 0 else (near_z if k > 0 else far_z)
+        if gx * gx + gy * gy + gz * gz >= (d3 if third else d2):
+            continue
+        px, py, pz = _point(cx + i * sx, cy + j * sy, cz + k * sz, seed)
+        ex, ey, ez = px - qx, py - qy, pz - qz
+        dd = ex * ex + ey * ey + ez * ez
+        if dd < d1:
+            d3, d2, n2, d1, n1 = d2, d1, n1, dd, n
+        elif dd < d2:
+            d3, d2, n2 = d2, dd, n
+        elif dd < d3:
+            d3 = dd
+    a = (cx + _ORDER[n1, 0] * sx, cy + _ORDER[n1, 1] * sy, cz + _ORDER[n1, 2] * sz)
+    b = (cx + _ORDER[n2, 0] * sx, cy + _ORDER[n2, 1] * sy, cz + _ORDER[n2, 2] * sz)
+    return a, b, d3
+
+
+@njit(**C.INLINE)
+def _edge_distance(ax, ay, az, bx, by, bz, qx, qy, qz):
+    # Distance from q to the bisector plane of the points a and b:
+    # e = ((a + b)/2 - q) · (b - a) / |b - a|.
+    ux, uy, uz = bx - ax, by - ay, bz - az
+    ul = math.sqrt(ux * ux + uy * uy + uz * uz)
+    e = _0
+    if ul > 0:
+        mx, my, mz = 0.5 * (ax + bx) - qx, 0.5 * (ay + by) - qy, 0.5 * (az + bz) - qz
+        e = np.float32((mx * ux + my * uy + mz * uz) / ul)
+    return e
 
 
 @njit(**C.INLINE)
@@ -93,40 +154,54 @@ def worley(qx, qy, qz, seed):
     Searches the 3×3×3 block around q's cell, nearest cells first, skipping cells
     whose feature points cannot beat the current second distance.
     """
-    cx, cy, cz = int(math.floor(qx)), int(math.floor(qy)), int(math.floor(qz))
-    big = np.float32(1e30)
-    d1 = big
-    d2 = big
-    a = (0, 0, 0)
-    b = (0, 0, 0)
-    ax = ay = az = bx = by = bz = _0
-    lo = np.float32(0.5 - 0.5 * JITTER)  # feature points lie in [lo, 1 - lo] of their cell
-    fx, fy, fz = qx - cx, qy - cy, qz - cz
-    for n in range(27):
-        i, j, k = _ORDER[n, 0], _ORDER[n, 1], _ORDER[n, 2]
-        # Lower bound of the distance to any point of cell (i, j, k), per axis: the
-        # cell below has its points at most at 1 - lo, i.e. f + lo away; above, 1 + lo - f.
-        gx = _0 if i == 0 else (fx + lo if i < 0 else _1 + lo - fx)
-        gy = _0 if j == 0 else (fy + lo if j < 0 else _1 + lo - fy)
-        gz = _0 if k == 0 else (fz + lo if k < 0 else _1 + lo - fz)
-        if gx * gx + gy * gy + gz * gz >= d2:
-            continue
-        px, py, pz = _point(cx + i, cy + j, cz + k, seed)
-        ex, ey, ez = px - qx, py - qy, pz - qz
-        dd = ex * ex + ey * ey + ez * ez
-        if dd < d1:
-            d2, b, bx, by, bz = d1, a, ax, ay, az
-            d1, a, ax, ay, az = dd, (cx + i, cy + j, cz + k), px, py, pz
-        elif dd < d2:
-            d2, b, bx, by, bz = dd, (cx + i, cy + j, cz + k), px, py, pz
-    # Distance from q to the bisector plane of a and b.
-    ux, uy, uz = bx - ax, by - ay, bz - az
-    ul = math.sqrt(ux * ux + uy * uy + uz * uz)
-    e = _0
-    if ul > 0:
-        mx, my, mz = 0.5 * (ax + bx) - qx, 0.5 * (ay + by) - qy, 0.5 * (az + bz) - qz
-        e = np.float32((mx * ux + my * uy + mz * uz) / ul)
-    return a, b, e
+    a, b, _ = _search(qx, qy, qz, seed, False)
+    return a, b, _cells_edge(a, b, qx, qy, qz, seed)
+
+
+@njit(**C.INLINE)
+def _cells_edge(a, b, qx, qy, qz, seed):
+    # The bisector distance of the feature points of cells a and b.
+    ax, ay, az = _point(a[0], a[1], a[2], seed)
+    bx, by, bz = _point(b[0], b[1], b[2], seed)
+    return _edge_distance(ax, ay, az, bx, by, bz, qx, qy, qz)
+
+
+@njit(**C.INLINE)
+def no_hint():
+    """An empty :func:`worley_near` hint (object -1: no search to reuse)."""
+    z = (0, 0, 0)
+    return -1, _0, _0, _0, _0, z, z
+
+
+@njit(**C.INLINE)
+def worley_near(qx, qy, qz, seed, o, hint):
+    """:func:`worley` reusing the search of a nearby point: (a, b, e, new hint).
+
+    ``hint`` = (object, r, L, a, b) from an earlier point r of the same object, with
+    a, b its two nearest cells and L its third-nearest distance. Every other feature
+    point p has |p - r| ≥ L, so |p - q| ≥ L - |q - r| (triangle inequality): if both
+    of a's and b's points are nearer to q than that, they are q's two nearest, with no
+    search. Neighbouring pixels are a small fraction of a cell apart, so along a row
+    most samples take this path; elsewhere (and for a new object) a full search
+    (with the third distance) renews the hint.
+    """
+    ho, rx, ry, rz, lim, ha, hb = hint
+    if ho == o:
+        dx, dy, dz = qx - rx, qy - ry, qz - rz
+        # A hair below L - |q - r|: a near-tie in float32 takes the full search.
+        lim = np.float32(0.9999) * lim - np.float32(math.sqrt(dx * dx + dy * dy + dz * dz))
+        if lim > 0:
+            ax, ay, az = _point(ha[0], ha[1], ha[2], seed)
+            bx, by, bz = _point(hb[0], hb[1], hb[2], seed)
+            da = (ax - qx) ** 2 + (ay - qy) ** 2 + (az - qz) ** 2
+            db = (bx - qx) ** 2 + (by - qy) ** 2 + (bz - qz) ** 2
+            if max(da, db) < lim * lim:
+                if da <= db:
+                    return ha, hb, _edge_distance(ax, ay, az, bx, by, bz, qx, qy, qz), hint
+                return hb, ha, _edge_distance(bx, by, bz, ax, ay, az, qx, qy, qz), hint
+    a, b, d3 = _search(qx, qy, qz, seed, True)
+    hint = (o, np.float32(qx), np.float32(qy), np.float32(qz), np.float32(math.sqrt(d3)), a, b)
+    return a, b, _cells_edge(a, b, qx, qy, qz, seed), hint
 
 
 @njit(**C.JIT)
@@ -144,6 +219,29 @@ def worley_many(q, seed):
     return a, b, e
 
 
+@njit(**C.JIT)
+def worley_rows(q, seed):
+    """:func:`worley_near` along rows of points q (R, N, 3), the hint carried along each
+    row as the shading pass does: cells a, b (R, N, 3) int64, e (R, N) and the number
+    of full searches. For tests."""
+    r, n = q.shape[0], q.shape[1]
+    a = np.empty((r, n, 3), np.int64)
+    b = np.empty((r, n, 3), np.int64)
+    e = np.empty((r, n), np.float32)
+    searches = 0
+    for i in range(r):
+        hint = no_hint()
+        for m in range(n):
+            qx, qy, qz = np.float32(q[i, m, 0]), np.float32(q[i, m, 1]), np.float32(q[i, m, 2])
+            ca, cb, ee, new = worley_near(qx, qy, qz, seed, 0, hint)
+            searches += new[1] != hint[1] or new[0] != hint[0]
+            hint = new
+            a[i, m, 0], a[i, m, 1], a[i, m, 2] = ca
+            b[i, m, 0], b[i, m, 1], b[i, m, 2] = cb
+            e[i, m] = ee
+    return a, b, e, searches
+
+
 @njit(**C.INLINE)
 def _lean(nx, ny, nz, dx, dy, dz, k):
     # n + k (d - (d·n) n), normalised.
@@ -156,17 +254,21 @@ def _lean(nx, ny, nz, dx, dy, dz, k):
 
 
 @njit(**C.INLINE)
-def solid_facet(px, py, pz, nx, ny, nz, xf, o, inv_cell, tan_tilt, seed, bevel, darkening):
+def solid_facet(
+    px, py, pz, nx, ny, nz, xf, o, inv_cell, tan_tilt, seed, bevel, darkening, hint
+):
     """Facet the unit normal n at world point p of object o.
 
-    ``xf[o]`` is the world → object affine map as 12 numbers (rows of [A | t]).
-    Returns (n', cell id hash in [0, 1), brightness factor for edge darkening).
+    ``xf[o]`` is the world → object affine map as 12 numbers (rows of [A | t]);
+    ``hint`` is the :func:`worley_near` hint of the previous sample (:func:`no_hint`
+    at a row's start). Returns (n', cell id hash in [0, 1), brightness factor for edge
+    darkening, the new hint).
     """
     # Object-space point in cell units.
     qx = (xf[o, 0] * px + xf[o, 1] * py + xf[o, 2] * pz + xf[o, 3]) * inv_cell
     qy = (xf[o, 4] * px + xf[o, 5] * py + xf[o, 6] * pz + xf[o, 7]) * inv_cell
     qz = (xf[o, 8] * px + xf[o, 9] * py + xf[o, 10] * pz + xf[o, 11]) * inv_cell
-    a, b, e = worley(qx, qy, qz, seed)
+    a, b, e, hint = worley_near(qx, qy, qz, seed, o, hint)
     # Directions to world space with the normal matrix Aᵀ (A = world → object).
     ox, oy, oz = cell_direction(a[0], a[1], a[2], seed)
     dx = xf[o, 0] * ox + xf[o, 4] * oy + xf[o, 8] * oz
@@ -189,4 +291,4 @@ def solid_facet(px, py, pz, nx, ny, nz, xf, o, inv_cell, tan_tilt, seed, bevel, 
             rx, ry, rz = hx / hl, hy / hl, hz / hl
         m = _1 - e / bevel
         shade = _1 - darkening * m * m
-    return rx, ry, rz, _unit3(_hash(a[0], a[1], a[2], seed, 2))[0], shade
+    return rx, ry, rz, _unit3(_hash(a[0], a[1], a[2], seed, 2))[0], shade, hint

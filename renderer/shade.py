@@ -22,7 +22,7 @@ from . import config as C
 from .aa import NO_JITTER
 from .background import background_at
 from .crystal import composite, uses_crystal, view_of
-from .facets import solid_facet
+from .facets import no_hint, solid_facet
 from .frame import cancel_flag
 from .procedural import bump, noise_samples, uses_noise
 from .shadow import ShadowMaps, shadow_maps, visibility
@@ -51,12 +51,8 @@ def detail_normal(
     px,
     py,
     pz,
-    b0,
-    b1,
-    b2,
-    i0,
-    i1,
-    i2,
+    bary,
+    corners,
     o,
     u,
     v,
@@ -74,14 +70,20 @@ def detail_normal(
     xf,
     use_nm,
     use_facets,
+    hint,
 ):
     """The shading and AOV passes' detail on top of the surface normal n.
 
     Material o's normal map (filtered over ``fp`` when ``fp_shared``, the diffuse
     footprint, else over its own), then its solid facets. Returns the new normal,
     the glint strength (1; with facets 3 h³ for the facet's random h in [0, 1), so a
-    few facets glint brightly) and the edge brightness.
+    few facets glint brightly), the edge brightness and the facet search's hint for
+    the next sample of the row (``renderer.facets.worley_near``). ``bary`` and
+    ``corners`` are the sample's barycentrics and its triangle's vertex indices.
+    (At most 30 arguments: CPython passes more as one tuple, which Numba cannot inline.)
     """
+    b0, b1, b2 = bary
+    i0, i1, i2 = corners
     if use_nm and slots[o, C.SLOT_NORMAL, 0] >= 0.0:
         nfp = fp if fp_shared else slot_footprint(tex_meta, slots, o, C.SLOT_NORMAL, u, v)
         nx, ny, nz = normal_mapped(
@@ -110,7 +112,7 @@ def detail_normal(
     glint = _1
     edge = _1
     if use_facets and mats[o, C.MAT_FACETS] != 0.0:
-        nx, ny, nz, cell, edge = solid_facet(
+        nx, ny, nz, cell, edge, hint = solid_facet(
             px,
             py,
             pz,
@@ -124,9 +126,10 @@ def detail_normal(
             int(mats[o, C.MAT_FACET_SEED]),
             mats[o, C.MAT_BEVEL],
             mats[o, C.MAT_EDGE_DARK],
+            hint,
         )
         glint = np.float32(3.0) * cell * cell * cell
-    return nx, ny, nz, glint, edge
+    return nx, ny, nz, glint, edge, hint
 
 
 @njit(**C.INLINE)
@@ -206,6 +209,7 @@ def _shade(
         y = claim(counter)
         if y >= height or cancel[0]:
             return
+        hint = no_hint()
         for x in range(width):
             s = sid[y, x]
             if s < 0:
@@ -254,7 +258,8 @@ def _shade(
                 )
                 ar, ag, ab = ar * tr, ag * tg, ab * tb
             # Normal map, then solid facets: before any lighting.
-            nx, ny, nz, glint, edge = detail_normal(
+            nm_fp = has_tex and nm_shares[o]
+            nx, ny, nz, glint, edge, hint = detail_normal(
                 nx,
                 ny,
                 nz,
@@ -262,17 +267,13 @@ def _shade(
                 px,
                 py,
                 pz,
-                b0,
-                b1,
-                b2,
-                i0,
-                i1,
-                i2,
+                (b0, b1, b2),
+                (i0, i1, i2),
                 o,
                 u,
                 v,
                 fp,
-                has_tex and nm_shares[o],
+                nm_fp,
                 pos,
                 uv,
                 tan,
@@ -285,6 +286,7 @@ def _shade(
                 xf,
                 use_nm,
                 use_facets,
+                hint,
             )
             if noisy:
                 nx, ny, nz = bump(nx, ny, nz, nzbuf[y, x, 4], nzbuf[y, x, 5], nzbuf[y, x, 6])
@@ -341,6 +343,8 @@ def _shade(
             # The crystal and toon passes (renderer.crystal, renderer.toon) read these.
             if crystal or all_gbuf:
                 nbuf[y, x, 0], nbuf[y, x, 1], nbuf[y, x, 2] = nx, ny, nz
+            if crystal:  # and the view vector: the composite needs no surface of its own
+                nbuf[y, x, 3], nbuf[y, x, 4], nbuf[y, x, 5] = vx, vy, vz
             if all_gbuf:
                 abuf[y, x, 0], abuf[y, x, 1], abuf[y, x, 2] = ar, ag, ab
             out[y, x, 0], out[y, x, 1], out[y, x, 2] = cr, cg, cb
@@ -402,7 +406,8 @@ def shade(
     flag = cancel_flag(cancel)
     crystal = uses_crystal(inputs)
     toon = uses_toon(inputs)
-    nbuf = buffers.empty((h, w, 3), np.float32) if crystal or toon else _DUMMY3
+    # Per sample: the final normal (crystal and toon passes), with crystal also v.
+    nbuf = buffers.empty((h, w, 6 if crystal else 3), np.float32) if crystal or toon else _DUMMY3
     abuf = buffers.empty((h, w, 3), np.float32) if toon else _DUMMY3
     nzbuf = noise_samples(vbuf, tris, inputs, flag)
     parallel_items(
@@ -504,6 +509,7 @@ def _surface_aovs(
         y = claim(counter)
         if y >= sid.shape[0]:
             return
+        hint = no_hint()
         for x in range(sid.shape[1]):
             s = sid[y, x]
             if s < 0:
@@ -524,7 +530,7 @@ def _surface_aovs(
             ):
                 u = b0 * uv[i0, 0] + b1 * uv[i1, 0] + b2 * uv[i2, 0]
                 v = b0 * uv[i0, 1] + b1 * uv[i1, 1] + b2 * uv[i2, 1]
-                nx, ny, nz, _, _ = detail_normal(
+                nx, ny, nz, _, _, hint = detail_normal(
                     nx,
                     ny,
                     nz,
@@ -532,12 +538,8 @@ def _surface_aovs(
                     px,
                     py,
                     pz,
-                    b0,
-                    b1,
-                    b2,
-                    i0,
-                    i1,
-                    i2,
+                    (b0, b1, b2),
+                    (i0, i1, i2),
                     o,
                     u,
                     v,
@@ -555,6 +557,7 @@ def _surface_aovs(
                     xf,
                     use_nm,
                     use_facets,
+                    hint,
                 )
             if use_noise and mats[o, C.MAT_NOISE] != 0.0:
                 nx, ny, nz = bump(nx, ny, nz, nzbuf[y, x, 4], nzbuf[y, x, 5], nzbuf[y, x, 6])

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from renderer.facets import _point, worley_many
+from renderer.facets import _point, worley_many, worley_rows
 
 SEED = 11
 LO, HI = -3, 3  # the test points' box, in cell units
@@ -56,3 +56,21 @@ def test_worley_edge_distance_is_zero_on_the_bisector():
     a, b, e = worley_many(q[None].astype(np.float32), SEED)
     assert abs(e[0]) < 1e-5
     assert {tuple(a[0]), tuple(b[0])} == {(0, 0, 0), (1, 0, 0)}
+
+
+def test_worley_near_along_rows_matches_the_full_search():
+    # Rows of closely spaced points, as a shading pass meets them (about a pixel apart,
+    # a cell being ~90 pixels), plus coarser steps: carrying the previous search along a
+    # row must give the same cells and edge distance as searching afresh every time,
+    # while most points skip the search.
+    rng = np.random.default_rng(3)
+    for step, most in ((1 / 90, 0.7), (1 / 20, 0.3)):
+        start = rng.uniform(-2.5, 2.5, (40, 1, 3))
+        d = rng.normal(size=(40, 1, 3))
+        d /= np.linalg.norm(d, axis=-1, keepdims=True)
+        q = (start + d * step * np.arange(120)[None, :, None]).astype(np.float32)
+        a, b, e, searches = worley_rows(q, SEED)
+        fa, fb, fe = worley_many(q.reshape(-1, 3), SEED)
+        assert np.array_equal(a.reshape(-1, 3), fa) and np.array_equal(b.reshape(-1, 3), fb)
+        assert np.array_equal(e.ravel(), fe)  # the same points, the same formula: same bits
+        assert searches <= (1 - most) * q.shape[0] * q.shape[1]

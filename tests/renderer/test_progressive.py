@@ -73,6 +73,22 @@ def test_sample_offsets_are_in_the_pixel_and_stratified():
     assert len({(a, b) for a, b in cells}) == 16
 
 
+def test_sample_offsets_are_cached_per_size_sample_and_seed():
+    from renderer import aa
+
+    a = sample_offsets(40, 30, 2, 5)
+    assert sample_offsets(40, 30, 2, 5) is a  # the studio's next render reuses it
+    assert sample_offsets(40, 30, 2, 6) is not a
+    assert sample_offsets(30, 40, 2, 5).shape == (40, 30, 2)
+    kept = a.copy()
+    aa._offset_cache.clear()
+    assert np.array_equal(sample_offsets(40, 30, 2, 5), kept)  # recomputed: the same
+    # Bounded: a frame too big for a quarter of the budget is not kept.
+    side = int((aa.OFFSET_CACHE_BYTES // 4 / 8) ** 0.5) + 8
+    big = sample_offsets(side, side, 1, 0)
+    assert sample_offsets(side, side, 1, 0) is not big
+
+
 def test_filters_weights():
     assert (
         filter_weight(C.FILTER_BOX, 0.49, -0.5) == 1.0 and filter_weight(C.FILTER_BOX, 0.5, 0) == 0

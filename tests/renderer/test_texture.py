@@ -133,3 +133,22 @@ def test_identical_tables_are_stored_once():
     # Table 0 is always the linear one (alpha); the shared table comes next.
     assert len(packed.luts) == 2 and list(packed.meta[:, 5]) == [1, 1, 1]
     assert list(packed.meta[:, 0]) == [0, 12, 21]
+
+
+def test_fast_atan2_matches_numpy_everywhere():
+    # The environment lookup's polynomial atan2 against NumPy's over every quadrant, the
+    # axes, the diagonals and the origin: within a few float32 ulps of π.
+    from renderer.crystal import fast_atan2_many
+
+    rng = np.random.default_rng(2)
+    y = np.concatenate([rng.normal(size=20000), [0, 0, 0, 1, -1, 1, -1, 0, 3e-30]])
+    x = np.concatenate([rng.normal(size=20000), [0, 1, -1, 0, 0, 1, -1, -2, 1]])
+    y, x = y.astype(np.float32), x.astype(np.float32)
+    got = fast_atan2_many(y, x)
+    want = np.arctan2(y.astype(np.float64), x.astype(np.float64))
+    want[(x == 0) & (y == 0)] = 0.0
+    assert np.max(np.abs(got - want)) < 1e-6
+    # The asin form the lookup uses: asin t = atan2(t, √(1 - t²)).
+    t = np.linspace(-1, 1, 4001).astype(np.float32)
+    s = fast_atan2_many(t, np.sqrt(1 - t * t))
+    assert np.max(np.abs(s - np.arcsin(t.astype(np.float64)))) < 1e-6
