@@ -54,7 +54,7 @@ def f0_from_ior(ior: float) -> float:
 
 #: atan z ≈ z (1 + a₂z² + … + a₁₆z¹⁶) on [0, 1], |error| ≤ 2·10⁻⁸ (Abramowitz & Stegun
 #: 4.4.49): float32 accuracy at a fraction of a libm call's cost.
-_ATAN = tuple(
+_A2, _A4, _A6, _A8, _A10, _A12, _A14, _A16 = (
     np.float32(c)
     for c in (
         -0.3333314528, 0.1999355085, -0.1420889944, 0.1065626393,
@@ -74,10 +74,8 @@ def fast_atan2(y, x):
         return _0
     z = min(ax, ay) / hi  # atan2 folded onto atan z, z ∈ [0, 1]
     z2 = z * z
-    p = _ATAN[7]
-    for k in range(6, -1, -1):
-        p = p * z2 + _ATAN[k]
-    r = z + z * z2 * p
+    p = ((((((_A16 * z2 + _A14) * z2 + _A12) * z2 + _A10) * z2 + _A8) * z2 + _A6) * z2 + _A4)
+    r = z + z * z2 * (p * z2 + _A2)
     if ay > ax:
         r = _HALF_PI - r
     if x < 0:

@@ -209,6 +209,51 @@ def perlin2(x, y, repeatx, repeaty, base):
 
 
 @njit(**C.INLINE)
+def _unwrapped(x, base):
+    # _cell's usual case, for a point known to lie in -repeat < x < repeat - 1.
+    i = int(math.floor(x))
+    return (i & 255) + base, ((i + 1) & 255) + base
+
+
+@njit(**C.INLINE)
+def _hashes3(i, ii, j, jj, k, kk):
+    # The eight corner hashes P[P[P[i] + j] + k] of a lattice cell, h_xyz for corner (x, y, z).
+    a = PERM[i]
+    aa = PERM[a + j]
+    ab = PERM[a + jj]
+    b = PERM[ii]
+    ba = PERM[b + j]
+    bb = PERM[b + jj]
+    return (PERM[aa + k], PERM[ba + k], PERM[ab + k], PERM[bb + k],
+            PERM[aa + kk], PERM[ba + kk], PERM[ab + kk], PERM[bb + kk])  # fmt: skip
+
+
+@njit(**C.INLINE)
+def _value3(x, y, z, i, ii, j, jj, k, kk):
+    # One octave at the fractional position (x, y, z) of lattice cell (i, j, k).
+    h000, h100, h010, h110, h001, h101, h011, h111 = _hashes3(i, ii, j, jj, k, kk)
+    fx = _fade(x)
+    fy = _fade(y)
+    fz = _fade(z)
+    x1 = x - _1
+    y1 = y - _1
+    z1 = z - _1
+    return _lerp(
+        fz,
+        _lerp(
+            fy,
+            _lerp(fx, _grad3(h000, x, y, z), _grad3(h100, x1, y, z)),
+            _lerp(fx, _grad3(h010, x, y1, z), _grad3(h110, x1, y1, z)),
+        ),
+        _lerp(
+            fy,
+            _lerp(fx, _grad3(h001, x, y, z1), _grad3(h101, x1, y, z1)),
+            _lerp(fx, _grad3(h011, x, y1, z1), _grad3(h111, x1, y1, z1)),
+        ),
+    )
+
+
+@njit(**C.INLINE)
 def perlin3(x, y, z, repeatx, repeaty, repeatz, base):
     """One octave of 3D improved noise at (x, y, z), float32 (equals ``noise.pnoise3``).
 
@@ -223,31 +268,19 @@ def perlin3(x, y, z, repeatx, repeaty, repeatz, base):
     x = x - np.float32(math.floor(x))
     y = y - np.float32(math.floor(y))
     z = z - np.float32(math.floor(z))
-    fx = _fade(x)
-    fy = _fade(y)
-    fz = _fade(z)
-    a = PERM[i]
-    aa = PERM[a + j]
-    ab = PERM[a + jj]
-    b = PERM[ii]
-    ba = PERM[b + j]
-    bb = PERM[b + jj]
-    x1 = x - _1
-    y1 = y - _1
-    z1 = z - _1
-    return _lerp(
-        fz,
-        _lerp(
-            fy,
-            _lerp(fx, _grad3(PERM[aa + k], x, y, z), _grad3(PERM[ba + k], x1, y, z)),
-            _lerp(fx, _grad3(PERM[ab + k], x, y1, z), _grad3(PERM[bb + k], x1, y1, z)),
-        ),
-        _lerp(
-            fy,
-            _lerp(fx, _grad3(PERM[aa + kk], x, y, z1), _grad3(PERM[ba + kk], x1, y, z1)),
-            _lerp(fx, _grad3(PERM[ab + kk], x, y1, z1), _grad3(PERM[bb + kk], x1, y1, z1)),
-        ),
-    )
+    return _value3(x, y, z, i, ii, j, jj, k, kk)
+
+
+@njit(**C.INLINE)
+def _perlin3_unwrapped(x, y, z, base):
+    # perlin3 (the same bits) for a point inside every period's unwrapped range.
+    i, ii = _unwrapped(x, base)
+    j, jj = _unwrapped(y, base)
+    k, kk = _unwrapped(z, base)
+    x = x - np.float32(math.floor(x))
+    y = y - np.float32(math.floor(y))
+    z = z - np.float32(math.floor(z))
+    return _value3(x, y, z, i, ii, j, jj, k, kk)
 
 
 @njit(**C.INLINE)
@@ -263,36 +296,15 @@ def _blend_axis(ax, fx, fy, fz, h000, h100, h010, h110, h001, h101, h011, h111):
 
 
 @njit(**C.INLINE)
-def perlin3_grad(x, y, z, repeatx, repeaty, repeatz, base):
-    """:func:`perlin3` (the same float32 value) and its analytic gradient ∂n/∂(x, y, z).
-
-    With corner values c_ijk, fade weights u = f(x_f), v, w and n the trilinear
-    blend of the c_ijk by (u, v, w): ∂n/∂x = f'(x_f) ∂n/∂u + Σ weight_ijk g_ijk,x
-    (the corner gradients blended like the values), f'(t) = 30 t² (t - 1)².
-    """
-    x = np.float32(x)
-    y = np.float32(y)
-    z = np.float32(z)
-    i, ii = _cell(x, float(np.float32(repeatx)), base)
-    j, jj = _cell(y, float(np.float32(repeaty)), base)
-    k, kk = _cell(z, float(np.float32(repeatz)), base)
-    x = x - np.float32(math.floor(x))
-    y = y - np.float32(math.floor(y))
-    z = z - np.float32(math.floor(z))
+def _value_grad3(x, y, z, i, ii, j, jj, k, kk):
+    # _value3 and its gradient at the fractional position (x, y, z) of cell (i, j, k).
+    h000, h100, h010, h110, h001, h101, h011, h111 = _hashes3(i, ii, j, jj, k, kk)
     fx = _fade(x)
     fy = _fade(y)
     fz = _fade(z)
-    a = PERM[i]
-    aa = PERM[a + j]
-    ab = PERM[a + jj]
-    b = PERM[ii]
-    ba = PERM[b + j]
-    bb = PERM[b + jj]
     x1 = x - _1
     y1 = y - _1
     z1 = z - _1
-    h000, h100, h010, h110 = PERM[aa + k], PERM[ba + k], PERM[ab + k], PERM[bb + k]
-    h001, h101, h011, h111 = PERM[aa + kk], PERM[ba + kk], PERM[ab + kk], PERM[bb + kk]
     c000, c100 = _grad3(h000, x, y, z), _grad3(h100, x1, y, z)
     c010, c110 = _grad3(h010, x, y1, z), _grad3(h110, x1, y1, z)
     c001, c101 = _grad3(h001, x, y, z1), _grad3(h101, x1, y, z1)
@@ -314,6 +326,38 @@ def perlin3_grad(x, y, z, repeatx, repeaty, repeatz, base):
         _dfade(y) * dv + g1,
         _dfade(z) * dw + g2,
     )
+
+
+@njit(**C.INLINE)
+def perlin3_grad(x, y, z, repeatx, repeaty, repeatz, base):
+    """:func:`perlin3` (the same float32 value) and its analytic gradient ∂n/∂(x, y, z).
+
+    With corner values c_ijk, fade weights u = f(x_f), v, w and n the trilinear
+    blend of the c_ijk by (u, v, w): ∂n/∂x = f'(x_f) ∂n/∂u + Σ weight_ijk g_ijk,x
+    (the corner gradients blended like the values), f'(t) = 30 t² (t - 1)².
+    """
+    x = np.float32(x)
+    y = np.float32(y)
+    z = np.float32(z)
+    i, ii = _cell(x, float(np.float32(repeatx)), base)
+    j, jj = _cell(y, float(np.float32(repeaty)), base)
+    k, kk = _cell(z, float(np.float32(repeatz)), base)
+    x = x - np.float32(math.floor(x))
+    y = y - np.float32(math.floor(y))
+    z = z - np.float32(math.floor(z))
+    return _value_grad3(x, y, z, i, ii, j, jj, k, kk)
+
+
+@njit(**C.INLINE)
+def _perlin3_grad_unwrapped(x, y, z, base):
+    # perlin3_grad (the same bits) for a point inside every period's unwrapped range.
+    i, ii = _unwrapped(x, base)
+    j, jj = _unwrapped(y, base)
+    k, kk = _unwrapped(z, base)
+    x = x - np.float32(math.floor(x))
+    y = y - np.float32(math.floor(y))
+    z = z - np.float32(math.floor(z))
+    return _value_grad3(x, y, z, i, ii, j, jj, k, kk)
 
 
 #: What :func:`octaves` samples: 2D noise, 3D noise, 3D noise with its gradient.
@@ -389,22 +433,86 @@ def fractal3(x, y, z, octaves_, persistence, lacunarity, repeatx, repeaty, repea
                    base, False)[0]
 
 
-@njit(**C.JIT)
+@njit(**C.KERNEL)
 def _noise_rows(counter, dims, x, y, z, n, persistence, lacunarity, repeatx, repeaty, repeatz,
                 base, turbulent, out, grad):
     # Rows of points claimed one at a time; grad (rows, cols, 3) is written for DIM3_GRAD.
+    # 3D rows run octave by octave, each over the whole row: where the row lies inside
+    # the octave's unwrapped range (|l^k q| < l^k R - 1 on every axis, the usual case)
+    # the loop has no branch at all and LLVM vectorises it, ~5x faster than point by
+    # point. The sums are the same float32 operations in the same order as octaves().
+    cols = out.shape[1]
+    rx = np.float32(repeatx)
+    ry = np.float32(repeaty)
+    rz = np.float32(repeatz)
+    pers = np.float32(persistence)
+    lac = np.float32(lacunarity)
     while True:
         r = claim(counter)
         if r >= out.shape[0]:
             return
-        for c in range(out.shape[1]):
-            v, gx, gy, gz = octaves(
-                dims, x[r, c], y[r, c], z[r, c], n, persistence, lacunarity,
-                repeatx, repeaty, repeatz, base, turbulent,
-            )  # fmt: skip
-            out[r, c] = v
+        if dims == DIM2:
+            for c in range(cols):
+                out[r, c] = octaves(
+                    dims, x[r, c], y[r, c], z[r, c], n, persistence, lacunarity,
+                    repeatx, repeaty, repeatz, base, turbulent,
+                )[0]  # fmt: skip
+            continue
+        reach = _0  # the row's largest |coordinate|
+        for c in range(cols):
+            reach = max(reach, abs(x[r, c]), abs(y[r, c]), abs(z[r, c]))
+            out[r, c] = _0
             if dims == DIM3_GRAD:
-                grad[r, c, 0], grad[r, c, 1], grad[r, c, 2] = gx, gy, gz
+                grad[r, c, 0], grad[r, c, 1], grad[r, c, 2] = _0, _0, _0
+        freq = _1
+        amp = _1
+        top = _0
+        for _ in range(n):
+            px, py, pz = int(rx * freq), int(ry * freq), int(rz * freq)
+            inside = float(np.float32(reach * freq)) < min(px, py, pz) - 1.0
+            k = amp * freq
+            if dims == DIM3 and inside:
+                for c in range(cols):
+                    s = _perlin3_unwrapped(x[r, c] * freq, y[r, c] * freq, z[r, c] * freq, base)
+                    out[r, c] += (-s if turbulent and s < _0 else s) * amp
+            elif dims == DIM3 or not inside:
+                for c in range(cols):
+                    dx = dy = dz = _0
+                    if dims == DIM3:
+                        s = perlin3(x[r, c] * freq, y[r, c] * freq, z[r, c] * freq,
+                                    px, py, pz, base)  # fmt: skip
+                    else:
+                        s, dx, dy, dz = perlin3_grad(
+                            x[r, c] * freq, y[r, c] * freq, z[r, c] * freq, px, py, pz, base
+                        )
+                    if turbulent and s < _0:
+                        s, dx, dy, dz = -s, -dx, -dy, -dz
+                    out[r, c] += s * amp
+                    if dims == DIM3_GRAD:
+                        grad[r, c, 0] += dx * k
+                        grad[r, c, 1] += dy * k
+                        grad[r, c, 2] += dz * k
+            else:
+                for c in range(cols):
+                    s, dx, dy, dz = _perlin3_grad_unwrapped(
+                        x[r, c] * freq, y[r, c] * freq, z[r, c] * freq, base
+                    )
+                    if turbulent and s < _0:
+                        s, dx, dy, dz = -s, -dx, -dy, -dz
+                    out[r, c] += s * amp
+                    grad[r, c, 0] += dx * k
+                    grad[r, c, 1] += dy * k
+                    grad[r, c, 2] += dz * k
+            top += amp
+            freq *= lac
+            amp *= pers
+        inv = _1 / top
+        for c in range(cols):
+            out[r, c] = out[r, c] / top
+            if dims == DIM3_GRAD:
+                grad[r, c, 0] *= inv
+                grad[r, c, 1] *= inv
+                grad[r, c, 2] *= inv
 
 
 _NO_GRAD = np.zeros((1, 1, 3), np.float32)

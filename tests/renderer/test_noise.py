@@ -145,3 +145,36 @@ def test_tables_are_the_reference_permutation_and_gradients():
 def test_bad_parameters_raise(kw, word):
     with pytest.raises(ValueError, match=word):
         N.pnoise2([0.5], [0.5], **kw)
+
+
+@njit
+def _point_by_point(dims, x, y, z, n, turbulent, rep, out):
+    # The per-point fractal sum other kernels call (renderer.noise.octaves).
+    for k in range(x.size):
+        v, gx, gy, gz = N.octaves(dims, x[k], y[k], z[k], n, 0.5, 2.0, rep, rep, rep, 3,
+                                  turbulent)  # fmt: skip
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = v, gx, gy, gz
+
+
+@pytest.mark.parametrize("turbulent", [False, True])
+@pytest.mark.parametrize("gradient", [False, True])
+def test_array_noise_equals_the_per_point_sum_bit_for_bit(turbulent, gradient):
+    # Arrays run octave by octave over rows, unwrapped where a row stays inside the
+    # periods; they must give exactly what octaves() gives point by point. Rows of 256
+    # points: most reach past the period 64 (the wrapping path), rows 1 and 2 stay
+    # inside it (the unwrapped one), with lattice points, negative zeros and exact
+    # integers among them.
+    rng = np.random.default_rng(9)
+    x, y, z = (rng.uniform(-100, 100, 5000).astype(np.float32) for _ in range(3))
+    for a in (x, y, z):
+        a[256:768] = rng.uniform(-62, 62, 512)
+    x[256:320] = np.arange(-32, 32, dtype=np.float32)
+    y[256:264] = -0.0
+    dims = N.DIM3_GRAD if gradient else N.DIM3
+    want = np.empty((x.size, 4), np.float32)
+    _point_by_point(dims, x, y, z, 4, turbulent, 64, want)
+    got = N.noise3(x, y, z, 4, 0.5, 2.0, 64, 64, 64, 3, turbulence=turbulent, gradient=gradient)
+    value, grad = got if gradient else (got, None)
+    np.testing.assert_array_equal(value, want[:, 0])
+    if gradient:
+        np.testing.assert_array_equal(grad, want[:, 1:])
