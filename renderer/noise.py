@@ -436,7 +436,8 @@ def fractal3(x, y, z, octaves_, persistence, lacunarity, repeatx, repeaty, repea
 @njit(**C.KERNEL)
 def _noise_rows(counter, dims, x, y, z, n, persistence, lacunarity, repeatx, repeaty, repeatz,
                 base, turbulent, out, grad):
-    # Rows of points claimed one at a time; grad (rows, cols, 3) is written for DIM3_GRAD.
+    # Rows of points claimed one at a time; grad (3, rows, cols) is written for DIM3_GRAD
+    # (a plane per axis: contiguous rows vectorise, interleaved ones do not).
     # 3D rows run octave by octave, each over the whole row: where the row lies inside
     # the octave's unwrapped range (|l^k q| < l^k R - 1 on every axis, the usual case)
     # the loop has no branch at all and LLVM vectorises it, ~5x faster than point by
@@ -463,7 +464,7 @@ def _noise_rows(counter, dims, x, y, z, n, persistence, lacunarity, repeatx, rep
             reach = max(reach, abs(x[r, c]), abs(y[r, c]), abs(z[r, c]))
             out[r, c] = _0
             if dims == DIM3_GRAD:
-                grad[r, c, 0], grad[r, c, 1], grad[r, c, 2] = _0, _0, _0
+                grad[0, r, c], grad[1, r, c], grad[2, r, c] = _0, _0, _0
         freq = _1
         amp = _1
         top = _0
@@ -489,9 +490,9 @@ def _noise_rows(counter, dims, x, y, z, n, persistence, lacunarity, repeatx, rep
                         s, dx, dy, dz = -s, -dx, -dy, -dz
                     out[r, c] += s * amp
                     if dims == DIM3_GRAD:
-                        grad[r, c, 0] += dx * k
-                        grad[r, c, 1] += dy * k
-                        grad[r, c, 2] += dz * k
+                        grad[0, r, c] += dx * k
+                        grad[1, r, c] += dy * k
+                        grad[2, r, c] += dz * k
             else:
                 for c in range(cols):
                     s, dx, dy, dz = _perlin3_grad_unwrapped(
@@ -500,9 +501,9 @@ def _noise_rows(counter, dims, x, y, z, n, persistence, lacunarity, repeatx, rep
                     if turbulent and s < _0:
                         s, dx, dy, dz = -s, -dx, -dy, -dz
                     out[r, c] += s * amp
-                    grad[r, c, 0] += dx * k
-                    grad[r, c, 1] += dy * k
-                    grad[r, c, 2] += dz * k
+                    grad[0, r, c] += dx * k
+                    grad[1, r, c] += dy * k
+                    grad[2, r, c] += dz * k
             top += amp
             freq *= lac
             amp *= pers
@@ -510,12 +511,12 @@ def _noise_rows(counter, dims, x, y, z, n, persistence, lacunarity, repeatx, rep
         for c in range(cols):
             out[r, c] = out[r, c] / top
             if dims == DIM3_GRAD:
-                grad[r, c, 0] *= inv
-                grad[r, c, 1] *= inv
-                grad[r, c, 2] *= inv
+                grad[0, r, c] *= inv
+                grad[1, r, c] *= inv
+                grad[2, r, c] *= inv
 
 
-_NO_GRAD = np.zeros((1, 1, 3), np.float32)
+_NO_GRAD = np.zeros((3, 1, 1), np.float32)
 
 
 def _check(octaves, base, repeats):
@@ -549,7 +550,7 @@ def _run(dims, xyz, octaves_, persistence, lacunarity, repeats, base, turbulent)
     x, y = rows[0], rows[1]
     z = rows[2] if len(rows) > 2 else x
     out = np.empty(x.shape, np.float32)
-    grad = np.empty(x.shape + (3,), np.float32) if dims == DIM3_GRAD else _NO_GRAD
+    grad = np.empty((3,) + x.shape, np.float32) if dims == DIM3_GRAD else _NO_GRAD
     rx, ry = float(repeats[0]), float(repeats[1])
     rz = float(repeats[2]) if len(repeats) > 2 else 1.0
     parallel_items(
@@ -559,7 +560,9 @@ def _run(dims, xyz, octaves_, persistence, lacunarity, repeats, base, turbulent)
     value = out.reshape(-1)[:n].reshape(shape)
     if dims != DIM3_GRAD:
         return value
-    return value, grad.reshape(-1, 3)[:n].reshape(shape + (3,))
+    return value, np.ascontiguousarray(np.moveaxis(grad.reshape(3, -1)[:, :n], 0, -1)).reshape(
+        shape + (3,)
+    )
 
 
 def pnoise2(
