@@ -229,8 +229,35 @@ def _hashes3(i, ii, j, jj, k, kk):
 
 
 @njit(**C.INLINE)
-def _value3(x, y, z, i, ii, j, jj, k, kk):
+def _fractions3(x, y, z):
+    # The fractional parts x - ⌊x⌋, y - ⌊y⌋, z - ⌊z⌋ (float32).
+    return (x - np.float32(math.floor(x)), y - np.float32(math.floor(y)),
+            z - np.float32(math.floor(z)))  # fmt: skip
+
+
+@njit(**C.INLINE)
+def _lattice3(x, y, z, repeatx, repeaty, repeatz, base):
+    # A point's fractional position in its lattice cell and the cell's wrapped indices,
+    # (x_f, y_f, z_f, i, i', j, j', k, k'), as the package computes them.
+    x = np.float32(x)
+    y = np.float32(y)
+    z = np.float32(z)
+    return (_fractions3(x, y, z) + _cell(x, float(np.float32(repeatx)), base)
+            + _cell(y, float(np.float32(repeaty)), base)
+            + _cell(z, float(np.float32(repeatz)), base))  # fmt: skip
+
+
+@njit(**C.INLINE)
+def _lattice3_unwrapped(x, y, z, base):
+    # _lattice3 (the same values) for a point inside every period's unwrapped range.
+    return (_fractions3(x, y, z) + _unwrapped(x, base) + _unwrapped(y, base)
+            + _unwrapped(z, base))  # fmt: skip
+
+
+@njit(**C.INLINE)
+def _value3(cell):
     # One octave at the fractional position (x, y, z) of lattice cell (i, j, k).
+    x, y, z, i, ii, j, jj, k, kk = cell
     h000, h100, h010, h110, h001, h101, h011, h111 = _hashes3(i, ii, j, jj, k, kk)
     fx = _fade(x)
     fy = _fade(y)
@@ -259,28 +286,7 @@ def perlin3(x, y, z, repeatx, repeaty, repeatz, base):
 
     ``repeatx``, ``repeaty``, ``repeatz`` are integer periods (> 0); ``base`` 0…255.
     """
-    x = np.float32(x)
-    y = np.float32(y)
-    z = np.float32(z)
-    i, ii = _cell(x, float(np.float32(repeatx)), base)
-    j, jj = _cell(y, float(np.float32(repeaty)), base)
-    k, kk = _cell(z, float(np.float32(repeatz)), base)
-    x = x - np.float32(math.floor(x))
-    y = y - np.float32(math.floor(y))
-    z = z - np.float32(math.floor(z))
-    return _value3(x, y, z, i, ii, j, jj, k, kk)
-
-
-@njit(**C.INLINE)
-def _perlin3_unwrapped(x, y, z, base):
-    # perlin3 (the same bits) for a point inside every period's unwrapped range.
-    i, ii = _unwrapped(x, base)
-    j, jj = _unwrapped(y, base)
-    k, kk = _unwrapped(z, base)
-    x = x - np.float32(math.floor(x))
-    y = y - np.float32(math.floor(y))
-    z = z - np.float32(math.floor(z))
-    return _value3(x, y, z, i, ii, j, jj, k, kk)
+    return _value3(_lattice3(x, y, z, repeatx, repeaty, repeatz, base))
 
 
 @njit(**C.INLINE)
@@ -296,8 +302,9 @@ def _blend_axis(ax, fx, fy, fz, h000, h100, h010, h110, h001, h101, h011, h111):
 
 
 @njit(**C.INLINE)
-def _value_grad3(x, y, z, i, ii, j, jj, k, kk):
+def _value_grad3(cell):
     # _value3 and its gradient at the fractional position (x, y, z) of cell (i, j, k).
+    x, y, z, i, ii, j, jj, k, kk = cell
     h000, h100, h010, h110, h001, h101, h011, h111 = _hashes3(i, ii, j, jj, k, kk)
     fx = _fade(x)
     fy = _fade(y)
@@ -336,28 +343,7 @@ def perlin3_grad(x, y, z, repeatx, repeaty, repeatz, base):
     blend of the c_ijk by (u, v, w): ∂n/∂x = f'(x_f) ∂n/∂u + Σ weight_ijk g_ijk,x
     (the corner gradients blended like the values), f'(t) = 30 t² (t - 1)².
     """
-    x = np.float32(x)
-    y = np.float32(y)
-    z = np.float32(z)
-    i, ii = _cell(x, float(np.float32(repeatx)), base)
-    j, jj = _cell(y, float(np.float32(repeaty)), base)
-    k, kk = _cell(z, float(np.float32(repeatz)), base)
-    x = x - np.float32(math.floor(x))
-    y = y - np.float32(math.floor(y))
-    z = z - np.float32(math.floor(z))
-    return _value_grad3(x, y, z, i, ii, j, jj, k, kk)
-
-
-@njit(**C.INLINE)
-def _perlin3_grad_unwrapped(x, y, z, base):
-    # perlin3_grad (the same bits) for a point inside every period's unwrapped range.
-    i, ii = _unwrapped(x, base)
-    j, jj = _unwrapped(y, base)
-    k, kk = _unwrapped(z, base)
-    x = x - np.float32(math.floor(x))
-    y = y - np.float32(math.floor(y))
-    z = z - np.float32(math.floor(z))
-    return _value_grad3(x, y, z, i, ii, j, jj, k, kk)
+    return _value_grad3(_lattice3(x, y, z, repeatx, repeaty, repeatz, base))
 
 
 #: What :func:`octaves` samples: 2D noise, 3D noise, 3D noise with its gradient.
@@ -474,7 +460,8 @@ def _noise_rows(counter, dims, x, y, z, n, persistence, lacunarity, repeatx, rep
             k = amp * freq
             if dims == DIM3 and inside:
                 for c in range(cols):
-                    s = _perlin3_unwrapped(x[r, c] * freq, y[r, c] * freq, z[r, c] * freq, base)
+                    s = _value3(_lattice3_unwrapped(x[r, c] * freq, y[r, c] * freq,
+                                                    z[r, c] * freq, base))
                     out[r, c] += (-s if turbulent and s < _0 else s) * amp
             elif dims == DIM3 or not inside:
                 for c in range(cols):
@@ -495,9 +482,9 @@ def _noise_rows(counter, dims, x, y, z, n, persistence, lacunarity, repeatx, rep
                         grad[2, r, c] += dz * k
             else:
                 for c in range(cols):
-                    s, dx, dy, dz = _perlin3_grad_unwrapped(
+                    s, dx, dy, dz = _value_grad3(_lattice3_unwrapped(
                         x[r, c] * freq, y[r, c] * freq, z[r, c] * freq, base
-                    )
+                    ))
                     if turbulent and s < _0:
                         s, dx, dy, dz = -s, -dx, -dy, -dz
                     out[r, c] += s * amp
