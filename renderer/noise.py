@@ -89,9 +89,9 @@ GRAD3 = np.array(
     dtype=np.float32,
 )  # fmt: skip
 GRAD3.setflags(write=False)
-# The same gradients as signs, one small table per axis: g · p is then a sum of
-# selected ±p components (no float multiply or gather; the same float32 result).
-_GX, _GY, _GZ = (np.ascontiguousarray(GRAD3[:, a], dtype=np.int8) for a in range(3))
+# 2D noise's gradients (GRAD3's first two components) as signs, a table per axis:
+# g · p is then a sum of selected ±p components (the same float32 result).
+_GX, _GY = (np.ascontiguousarray(GRAD3[:, a], dtype=np.int8) for a in range(2))
 
 _0 = np.float32(0.0)
 _1 = np.float32(1.0)
@@ -131,10 +131,36 @@ def _grad2(h, x, y):
     return _signed(_GX[k], x) + _signed(_GY[k], y)
 
 
+# Each GRAD3[k] has two non-zero components ±1, a before b in x, y, z order: a is y
+# where bit k of _A_IS_Y is set (else x), b is y for k < 4 (else z); bit k of _A_NEG /
+# _B_NEG gives their signs. Selects on these bits vectorise; table lookups do not.
+_A_IS_Y = 0xCF00
+_A_NEG = 0x6AAA
+_B_NEG = 0x3CCC
+
+
 @njit(**C.INLINE)
 def _grad3(h, x, y, z):
+    # g · (x, y, z) = ±a ± b for g = GRAD3[h & 15] (the table's value up to a zero's sign).
     k = h & 15
-    return _signed(_GX[k], x) + _signed(_GY[k], y) + _signed(_GZ[k], z)
+    a = y if (_A_IS_Y >> k) & 1 else x
+    b = y if k < 4 else z
+    a = -a if (_A_NEG >> k) & 1 else a
+    b = -b if (_B_NEG >> k) & 1 else b
+    return a + b
+
+
+@njit(**C.INLINE)
+def _gcomp(h, ax):
+    # Component ax (0, 1, 2) of GRAD3[h & 15] from the same bits as _grad3, in integer
+    # arithmetic (no branch: it is inlined 24 times per gradient octave).
+    k = h & 15
+    ay = (_A_IS_Y >> k) & 1
+    sa = 1 - 2 * ((_A_NEG >> k) & 1)
+    sb = 1 - 2 * ((_B_NEG >> k) & 1)
+    bz = int(k >= 4)  # b is z, else y
+    g = (1 - ay) * sa * (ax == 0) + (ay * sa + (1 - ay) * (1 - bz) * sb) * (ax == 1)
+    return np.float32(g + bz * sb * (ax == 2))
 
 
 @njit(**C.INLINE)
@@ -294,10 +320,10 @@ def _blend_axis(ax, fx, fy, fz, h000, h100, h010, h110, h001, h101, h011, h111):
     # Component ax of the eight corner gradients, blended like the corner values.
     return _lerp(
         fz,
-        _lerp(fy, _lerp(fx, GRAD3[h000 & 15, ax], GRAD3[h100 & 15, ax]),
-              _lerp(fx, GRAD3[h010 & 15, ax], GRAD3[h110 & 15, ax])),
-        _lerp(fy, _lerp(fx, GRAD3[h001 & 15, ax], GRAD3[h101 & 15, ax]),
-              _lerp(fx, GRAD3[h011 & 15, ax], GRAD3[h111 & 15, ax])),
+        _lerp(fy, _lerp(fx, _gcomp(h000, ax), _gcomp(h100, ax)),
+              _lerp(fx, _gcomp(h010, ax), _gcomp(h110, ax))),
+        _lerp(fy, _lerp(fx, _gcomp(h001, ax), _gcomp(h101, ax)),
+              _lerp(fx, _gcomp(h011, ax), _gcomp(h111, ax))),
     )  # fmt: skip
 
 
@@ -526,6 +552,9 @@ def _rows(*arrays):
     rows = -(-n // cols)
     padded = []
     for a in flat:
+        if n == rows * cols:  # whole rows: a view, no copy
+            padded.append(a.reshape(rows, cols))
+            continue
         p = np.zeros(rows * cols, np.float32)
         p[:n] = a
         padded.append(p.reshape(rows, cols))

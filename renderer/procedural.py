@@ -18,7 +18,8 @@ Pattern space, with scale S (pattern cells per unit):
 The bump treats h as a height of h / S object units (UV space: h / S of a UV
 unit's world length), so its look does not change with S. With b the strength
 and G = b ∇(h/S), the shading normal becomes n' = normalize(n - (G - (G·n) n)):
-a constant h leaves n exactly as it was.
+a constant h leaves n exactly as it was. Seen from behind (n turned to the back
+side) the bump is a dent: G turns with n.
 
 Patterns (F = frequency, W = warp, k = sharpness, n = fBm and T = turbulence
 of the material's octaves at q; x_d = (q_x + 0.6 q_y)/S):
@@ -167,10 +168,16 @@ def pattern(row, qx, qy, qz, rx, ry):
 
 
 @njit(**C.INLINE)
-def bump(nx, ny, nz, gx, gy, gz):
-    """n' = normalize(n - (G - (G·n) n)) for a unit n and the bump gradient G (n when G = 0)."""
+def bump(nx, ny, nz, gx, gy, gz, fl):
+    """n' = normalize(n - (G - (G·n) n)) for a unit n and the bump gradient G (n when G = 0).
+
+    ``fl`` is -1 where n is the front normal turned to the back side (seen from
+    behind): the height rises along the front normal, so there it is a dent and G
+    turns, n' = normalize(n + (G - (G·n) n)), the front's n' reversed.
+    """
     if gx == _0 and gy == _0 and gz == _0:
         return nx, ny, nz
+    gx, gy, gz = fl * gx, fl * gy, fl * gz
     gn = gx * nx + gy * ny + gz * nz
     rx = nx - (gx - gn * nx)
     ry = ny - (gy - gn * ny)

@@ -289,7 +289,7 @@ def _shade(
                 hint,
             )
             if noisy:
-                nx, ny, nz = bump(nx, ny, nz, nzbuf[y, x, 4], nzbuf[y, x, 5], nzbuf[y, x, 6])
+                nx, ny, nz = bump(nx, ny, nz, nzbuf[y, x, 4], nzbuf[y, x, 5], nzbuf[y, x, 6], fl)
                 ks = mats[o, C.MAT_SPECULAR] * nzbuf[y, x, 3]
             else:
                 ks = mats[o, C.MAT_SPECULAR]
@@ -560,7 +560,7 @@ def _surface_aovs(
                     hint,
                 )
             if use_noise and mats[o, C.MAT_NOISE] != 0.0:
-                nx, ny, nz = bump(nx, ny, nz, nzbuf[y, x, 4], nzbuf[y, x, 5], nzbuf[y, x, 6])
+                nx, ny, nz = bump(nx, ny, nz, nzbuf[y, x, 4], nzbuf[y, x, 5], nzbuf[y, x, 6], fl)
             normal[y, x, 0], normal[y, x, 1], normal[y, x, 2] = nx, ny, nz
             obj[y, x] = o
             # The first shadowed light's lit fraction (1 without one).

@@ -105,13 +105,38 @@ def test_the_pattern_gradient_is_the_height_slope():
 
 def test_bump_of_zero_gradient_leaves_the_normal_and_tilts_otherwise():
     n = np.float32([0.2, 0.3, 0.9327379])
-    assert bump(*n, np.float32(0), np.float32(0), np.float32(0)) == tuple(n)
+    one = np.float32(1)
+    assert bump(*n, np.float32(0), np.float32(0), np.float32(0), one) == tuple(n)
     # n' = normalize(n - (G - (G·n) n)): a gradient along n changes nothing either.
-    got = np.array(bump(*n, *(np.float32(0.7) * n)))
+    got = np.array(bump(*n, *(np.float32(0.7) * n), one))
     np.testing.assert_allclose(got, n / np.linalg.norm(n), atol=1e-6)
     g = np.float32([0.3, -0.1, 0.05])
     want = n - (g - g.dot(n) * n)
-    np.testing.assert_allclose(bump(*n, *g), want / np.linalg.norm(want), atol=1e-6)
+    np.testing.assert_allclose(bump(*n, *g, one), want / np.linalg.norm(want), atol=1e-6)
+    # Seen from behind (n turned, fl = -1) the same bump is the front's n' reversed.
+    np.testing.assert_allclose(bump(*-n, *g, -one), -want / np.linalg.norm(want), atol=1e-6)
+
+
+def test_a_bump_seen_from_behind_is_the_front_bump_reversed():
+    # The bumped floor plane (y = 0) from above and from below (mirrored cameras: column
+    # x of one sees the point of column W-1-x of the other): the back's shading normal
+    # is the front's reversed, as the back of a raised surface must be.
+    def plane(y):
+        return cs.load_scene({
+            "schema_version": 1,
+            "image": {"width": 48, "height": 48, "background": {"color": [0, 0, 0]}},
+            "camera": {"position": [0, y, 0], "target": [0, 0, 0], "up": [0, 0, -1]},
+            "lights": [{"kind": "ambient", "intensity": 1.0}],
+            "objects": [{"mesh": {"primitive": "plane"}, "transform": {"scale": 3.0},
+                         "material": {"noise": dict(MARBLE, bump=0.3)}}],
+            "shading": {"antialiasing": {"samples": 1}},
+        })
+
+    front = cs.render(plane(2.5), samples=1).aovs["normal"]
+    back = cs.render(plane(-2.5), samples=1).aovs["normal"][:, ::-1]
+    flat = np.abs(front[..., 1])
+    assert (flat > 0).all() and flat.min() < 0.97  # fills the frame and is bumped
+    np.testing.assert_allclose(back, -front, atol=2e-3)
 
 
 def _ball(mat_noise=None, **shading):
