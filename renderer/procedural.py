@@ -11,7 +11,10 @@ Pattern space, with scale S (pattern cells per unit):
 - object space: q = M p + m = S (R (A p + t) + o), [A | t] the world → object map,
   R and o the pattern's rotation and offset, so the pattern moves with the object
   and needs no UVs; ∇_p h = Mᵀ ∇_q h;
-- UV space: q = (S u, S v, z₀) with periods S (a whole S tiles across u, v = 0/1);
+- UV space: q = (S u, S v, z₀) with S rounded to a whole number and used as the lattice
+  period, and every frequency across u, v whole too, so the pattern tiles across
+  u, v = 0/1 (marble's vein direction becomes (⌊F⌉, ⌊0.6 F⌉); wood's rings run along v,
+  ρ = ⌊F⌉ u + W n; grass's blade frequencies round);
   ∇_p h = S (∂h/∂q_x ∇u + ∂h/∂q_y ∇v), ∇f of a linear f on the triangle being
   ((f₁ - f₀)(e₂ × ĝ) + (f₂ - f₀)(ĝ × e₁)) / |g|, g = e₁ × e₂.
 
@@ -87,14 +90,15 @@ def _smoothstep(e0, e1, x):
 
 
 @njit(**C.INLINE)
-def pattern(row, qx, qy, qz, rx, ry):
+def pattern(row, qx, qy, qz, rx, ry, uv):
     """The pattern of noise row ``row`` at q: colour (3), height h and ∇_q h (3).
 
-    ``rx``, ``ry`` are the lattice periods along q_x, q_y (1024 in object space,
-    S in UV space).
+    ``rx``, ``ry`` are the lattice periods along q_x, q_y: 1024 in object space; in
+    UV space (``uv``) the whole scale S, and every frequency across u and v is then
+    whole too, so the pattern tiles across u, v = 0/1.
     """
     kind = int(row[C.NOISE_KIND])
-    s = row[C.NOISE_SCALE]
+    s = rx if uv else row[C.NOISE_SCALE]
     nocts = int(row[C.NOISE_OCTAVES])
     pers = row[C.NOISE_PERSISTENCE]
     lac = row[C.NOISE_LACUNARITY]
@@ -109,44 +113,67 @@ def pattern(row, qx, qy, qz, rx, ry):
     turb = kind == C.NOISE_MARBLE
     n, nx, ny, nz = octaves(DIM3_GRAD, qx, qy, qz, nocts, pers, lac, rx, ry, rz, base, turb)
     if kind == C.NOISE_MARBLE:
-        phi = _PI * (f * (qx + np.float32(0.6) * qy) / s + w * n)
+        fu, fv = f, f * np.float32(0.6)
+        if uv:  # whole vein periods across u and v
+            fu, fv = np.float32(round(fu)), np.float32(round(fv))
+            phi = _PI * ((fu * qx + fv * qy) / s + w * n)
+        else:
+            phi = _PI * (f * (qx + np.float32(0.6) * qy) / s + w * n)
         sp = math.sin(phi)
         m = _1 - abs(sp)
         vein = m**k
         # dvein/dφ = -k m^(k-1) sign(sin φ) cos φ; ∇φ = π (F (1, 0.6, 0)/S + W ∇T).
         dv = -k * (m ** (k - _1) if m > _0 else _0) * (_1 if sp >= 0 else -_1) * math.cos(phi)
         dv *= _PI
-        gx = dv * (f / s + w * nx)
-        gy = dv * (f * np.float32(0.6) / s + w * ny)
+        gx = dv * (fu / s + w * nx)
+        gy = dv * (fv / s + w * ny)
         gz = dv * (w * nz)
         r, g, b = _mix(_clamp01(n), a0, a1, a2, b0, b1, b2)
         r, g, b = _mix(vein, r, g, b, c0, c1, c2)
         return r, g, b, vein, gx, gy, gz
     if kind == C.NOISE_WOOD:
-        rad = math.sqrt(qx * qx + qz * qz)
-        inv = _1 / rad if rad > 0 else _0
-        rho = f * rad / s + w * n
+        if uv:  # rings along v, as a board's face shows them: ρ from u, whole periods
+            f = np.float32(round(f))
+            rho = f * qx / s + w * n
+            ex, ez = f / s, _0
+        else:  # rings about the object's y axis
+            rad = math.sqrt(qx * qx + qz * qz)
+            inv = _1 / rad if rad > 0 else _0
+            rho = f * rad / s + w * n
+            ex, ez = f * qx * inv / s, f * qz * inv / s
         cs = math.cos(_2PI * rho)
         base_ring = _H * (_1 + cs)
         ring = base_ring**k
-        # dring/dρ = -k base^(k-1) π sin 2πρ; ∇ρ = F (q_x, 0, q_z)/(S |q_xz|) + W ∇n.
+        # dring/dρ = -k base^(k-1) π sin 2πρ; ∇ρ = F (q_x, 0, q_z)/(S |q_xz|) + W ∇n
+        # (UV space: F (1, 0, 0)/S + W ∇n).
         dr = -k * (base_ring ** (k - _1) if base_ring > _0 else _0) * _PI * math.sin(_2PI * rho)
-        gx = dr * (f * qx * inv / s + w * nx)
+        gx = dr * (ex + w * nx)
         gy = dr * (w * ny)
-        gz = dr * (f * qz * inv / s + w * nz)
-        grain, _, _, _ = perlin3_grad(
-            np.float32(8.0) * qx, _H * qy, np.float32(8.0) * qz, rz, rz, rz, base
-        )
+        gz = dr * (ez + w * nz)
+        if uv:  # stretched along v by 8 (UV space: whole periods)
+            grain, _, _, _ = perlin3_grad(np.float32(8.0) * qx, qy, qz, 8 * int(rx), int(ry),
+                                          rz, base)  # fmt: skip
+        else:
+            grain, _, _, _ = perlin3_grad(
+                np.float32(8.0) * qx, _H * qy, np.float32(8.0) * qz, rz, rz, rz, base
+            )
         r, g, b = _mix(ring, a0, a1, a2, b0, b1, b2)
         r, g, b = _mix(np.float32(0.35) * _clamp01(_H + grain), r, g, b, c0, c1, c2)
         return r, g, b, ring, gx, gy, gz
     if kind == C.NOISE_GRASS:
         patch = _clamp01(_H + w * n)
         # Blades: two octaves of noise, the finer one shifted off the coarser's lattice.
-        bl, bx, by, bz = perlin3_grad(f * qx, f * qy, f * qz, rz, rz, rz, base)
         f2 = np.float32(2.7) * f
+        p1x, p1y, p2x, p2y = rz, rz, rz, rz
+        if uv:  # whole frequencies, periods scaled with them
+            f = max(_1, np.float32(round(f)))
+            f2 = np.float32(round(np.float32(2.7) * f))
+            p1x, p1y = int(f) * int(rx), int(f) * int(ry)
+            p2x, p2y = int(f2) * int(rx), int(f2) * int(ry)
+        bl, bx, by, bz = perlin3_grad(f * qx, f * qy, f * qz, p1x, p1y, rz, base)
         o2 = np.float32(17.31)
-        b2l, b2x, b2y, b2z = perlin3_grad(f2 * qx + o2, f2 * qy + o2, f2 * qz, rz, rz, rz, base)
+        b2l, b2x, b2y, b2z = perlin3_grad(f2 * qx + o2, f2 * qy + o2, f2 * qz, p2x, p2y, rz,
+                                          base)  # fmt: skip
         bl = np.float32(0.6) * bl + np.float32(0.4) * b2l
         bx = np.float32(0.6) * f * bx + np.float32(0.4) * f2 * b2x
         by = np.float32(0.6) * f * by + np.float32(0.4) * f2 * b2y
@@ -186,15 +213,24 @@ def bump(nx, ny, nz, gx, gy, gz, fl):
     return rx * k, ry * k, rz * k
 
 
-@njit(**C.JIT)
-def patterns_at(row, q):
+def patterns_at(row, q, uv=False):
     """:func:`pattern` of one noise row at points q (N, 3) in pattern space, object-space
-    periods: float32 (N, 7) colour, h, ∇_q h. For tests."""
+    periods: float32 (N, 7) colour, h, ∇_q h. With ``uv``, q holds (u, v, -) and the
+    pattern is taken in UV space as the noise pass does. For tests."""
+    return _patterns_at(row, np.asarray(q, np.float64), bool(uv))
+
+
+@njit(**C.JIT)
+def _patterns_at(row, q, uv):
     out = np.empty((q.shape[0], 7), np.float32)
     per = np.float32(OBJECT_PERIOD)
+    if uv:
+        per = max(_1, np.float32(math.floor(row[C.NOISE_SCALE] + _H)))
     for m in range(q.shape[0]):
-        r, g, b, h, hx, hy, hz = pattern(row, np.float32(q[m, 0]), np.float32(q[m, 1]),
-                                         np.float32(q[m, 2]), per, per)
+        qx, qy, qz = np.float32(q[m, 0]), np.float32(q[m, 1]), np.float32(q[m, 2])
+        if uv:
+            qx, qy, qz = per * qx, per * qy, np.float32(UV_Z)
+        r, g, b, h, hx, hy, hz = pattern(row, qx, qy, qz, per, per, uv)
         out[m, 0], out[m, 1], out[m, 2], out[m, 3] = r, g, b, h
         out[m, 4], out[m, 5], out[m, 6] = hx, hy, hz
     return out
@@ -224,8 +260,8 @@ def _noise_pass(counter, sid, l1buf, l2buf, st_tri, st_bary, tris, pos, uv, tri_
             if in_uv:
                 u = b0 * uv[i0, 0] + b1 * uv[i1, 0] + b2 * uv[i2, 0]
                 v = b0 * uv[i0, 1] + b1 * uv[i1, 1] + b2 * uv[i2, 1]
-                qx, qy, qz = sc * u, sc * v, np.float32(UV_Z)
-                per = max(_1, np.float32(math.floor(sc + _H)))
+                per = max(_1, np.float32(math.floor(sc + _H)))  # whole: the pattern tiles
+                qx, qy, qz = per * u, per * v, np.float32(UV_Z)
             else:
                 px = b0 * pos[i0, 0] + b1 * pos[i1, 0] + b2 * pos[i2, 0]
                 py = b0 * pos[i0, 1] + b1 * pos[i1, 1] + b2 * pos[i2, 1]
@@ -235,7 +271,7 @@ def _noise_pass(counter, sid, l1buf, l2buf, st_tri, st_bary, tris, pos, uv, tri_
                 qy = row[m + 4] * px + row[m + 5] * py + row[m + 6] * pz + row[m + 7]
                 qz = row[m + 8] * px + row[m + 9] * py + row[m + 10] * pz + row[m + 11]
                 per = np.float32(OBJECT_PERIOD)
-            cr, cg, cb, h, hx, hy, hz = pattern(row, qx, qy, qz, per, per)
+            cr, cg, cb, h, hx, hy, hz = pattern(row, qx, qy, qz, per, per, in_uv)
             kb = row[C.NOISE_BUMP]
             wx = wy = wz = _0
             if kb == 0.0:

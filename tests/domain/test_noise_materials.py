@@ -89,6 +89,23 @@ def test_each_pattern_matches_its_numpy_oracle(kind, f, w):
     assert np.abs((got[:, 4:] - g) / scale).max() < 2e-3
 
 
+@pytest.mark.parametrize("kind", [C.NOISE_MARBLE, C.NOISE_WOOD, C.NOISE_GRASS,
+                                  C.NOISE_GRANITE], ids=["marble", "wood", "grass", "granite"])
+def test_uv_space_patterns_tile_across_the_texture_borders(kind):
+    # u = 0 meets u = 1 and v = 0 meets v = 1, with a scale and frequencies that are
+    # not whole (UV space rounds them); colour, height and slope all continue.
+    row = noise_row(kind, space=C.SPACE_UV, scale=3.3, octaves=4, frequency=2.4, warp=0.7,
+                    sharpness=2.0, color_a=A, color_b=B, color_c=CC)
+    t = np.linspace(0, 1, 97)
+    zero, one = np.zeros_like(t), np.ones_like(t)
+    for a, b in [((zero, t), (one, t)), ((t, zero), (t, one))]:
+        pa = patterns_at(row, np.stack([*a, zero], 1), uv=True)
+        pb = patterns_at(row, np.stack([*b, zero], 1), uv=True)
+        np.testing.assert_allclose(pa, pb, atol=2e-4)
+    # ... and the border is not a constant: the pattern varies along it.
+    assert np.ptp(pa[:, 3]) > 0.05
+
+
 def test_the_pattern_gradient_is_the_height_slope():
     # ∇h from the kernel against central differences of its own h.
     q = RNG.uniform(-2, 2, (2000, 3))
