@@ -151,19 +151,6 @@ def _grad3(h, x, y, z):
 
 
 @njit(**C.INLINE)
-def _gcomp(h, ax):
-    # Component ax (0, 1, 2) of GRAD3[h & 15] from the same bits as _grad3, in integer
-    # arithmetic (no branch: it is inlined 24 times per gradient octave).
-    k = h & 15
-    ay = (_A_IS_Y >> k) & 1
-    sa = 1 - 2 * ((_A_NEG >> k) & 1)
-    sb = 1 - 2 * ((_B_NEG >> k) & 1)
-    bz = int(k >= 4)  # b is z, else y
-    g = (1 - ay) * sa * (ax == 0) + (ay * sa + (1 - ay) * (1 - bz) * sb) * (ax == 1)
-    return np.float32(g + bz * sb * (ax == 2))
-
-
-@njit(**C.INLINE)
 def _fmod(a, r):
     # C's fmod for a float32 a and period r > 0 (held in float64), exact while
     # |a / r| < 2**29: q = trunc(a / r) may be one off, so fix the remainder's range
@@ -320,10 +307,10 @@ def _blend_axis(ax, fx, fy, fz, h000, h100, h010, h110, h001, h101, h011, h111):
     # Component ax of the eight corner gradients, blended like the corner values.
     return _lerp(
         fz,
-        _lerp(fy, _lerp(fx, _gcomp(h000, ax), _gcomp(h100, ax)),
-              _lerp(fx, _gcomp(h010, ax), _gcomp(h110, ax))),
-        _lerp(fy, _lerp(fx, _gcomp(h001, ax), _gcomp(h101, ax)),
-              _lerp(fx, _gcomp(h011, ax), _gcomp(h111, ax))),
+        _lerp(fy, _lerp(fx, GRAD3[h000 & 15, ax], GRAD3[h100 & 15, ax]),
+              _lerp(fx, GRAD3[h010 & 15, ax], GRAD3[h110 & 15, ax])),
+        _lerp(fy, _lerp(fx, GRAD3[h001 & 15, ax], GRAD3[h101 & 15, ax]),
+              _lerp(fx, GRAD3[h011 & 15, ax], GRAD3[h111 & 15, ax])),
     )  # fmt: skip
 
 

@@ -52,7 +52,7 @@ from numba import njit
 
 from . import buffers
 from . import config as C
-from .noise import DIM3_GRAD, octaves, perlin3_grad
+from .noise import DIM3_GRAD, octaves, perlin3, perlin3_grad
 from .surface import original_barycentrics
 from .threads import claim, parallel_items
 
@@ -150,13 +150,11 @@ def pattern(row, qx, qy, qz, rx, ry, uv):
         gx = dr * (ex + w * nx)
         gy = dr * (w * ny)
         gz = dr * (ez + w * nz)
-        if uv:  # stretched along v by 8 (UV space: whole periods)
-            grain, _, _, _ = perlin3_grad(np.float32(8.0) * qx, qy, qz, 8 * int(rx), int(ry),
-                                          rz, base)  # fmt: skip
-        else:
-            grain, _, _, _ = perlin3_grad(
-                np.float32(8.0) * qx, _H * qy, np.float32(8.0) * qz, rz, rz, rz, base
-            )
+        # Grain: one octave stretched along the rings (UV space: along v, whole periods).
+        ux, uy, uz, upx, upy = np.float32(8.0) * qx, _H * qy, np.float32(8.0) * qz, rz, rz
+        if uv:
+            uy, uz, upx, upy = qy, qz, 8 * int(rx), int(ry)
+        grain = perlin3(ux, uy, uz, upx, upy, rz, base)
         r, g, b = _mix(ring, a0, a1, a2, b0, b1, b2)
         r, g, b = _mix(np.float32(0.35) * _clamp01(_H + grain), r, g, b, c0, c1, c2)
         return r, g, b, ring, gx, gy, gz

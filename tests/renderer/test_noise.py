@@ -139,13 +139,12 @@ def test_tables_are_the_reference_permutation_and_gradients():
 
 
 def test_the_select_gradients_are_the_table():
-    # _grad3 (g · p by selects) and _gcomp (g's components by bit arithmetic) stand for
-    # GRAD3[h & 15] without a table lookup; every hash the lattice can produce.
+    # _grad3 (g · p by selects) stands for GRAD3[h & 15] without a table lookup; every
+    # hash the lattice can produce.
     p = np.float32([0.3125, -0.71875, 0.546875])  # exact in float32: the dot is exact
     for h in range(768):
         g = N.GRAD3[h & 15]
         assert N._grad3(h, *p) == np.float32(g @ p.astype(np.float64)), h
-        assert [N._gcomp(h, ax) for ax in range(3)] == list(g), h
 
 
 @pytest.mark.parametrize(
