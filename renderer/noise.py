@@ -76,6 +76,9 @@ _P256 = [
 #: The permutation, three times over: indices up to 255 + 255 + base stay in range.
 PERM = np.array(_P256 * 3, dtype=np.int32)
 PERM.setflags(write=False)
+#: Neighbouring entries packed, PAIR[m] = P[m] | P[m + 1] << 8 (entries are < 256).
+PAIR = PERM[:-1] | (PERM[1:] << 8)
+PAIR.setflags(write=False)
 
 #: Gradient directions: the 12 edge midpoints of a cube, then 4 of them again
 #: (so ``h & 15`` picks one). 2D noise uses the first two components.
@@ -223,9 +226,9 @@ def perlin2(x, y, repeatx, repeaty, base):
 
 @njit(**C.INLINE)
 def _unwrapped(x, base):
-    # _cell's usual case, for a point known to lie in -repeat < x < repeat - 1.
-    i = int(math.floor(x))
-    return (i & 255) + base, ((i + 1) & 255) + base
+    # _cell's i in its usual case, for a point known to lie in -repeat < x < repeat - 1
+    # (there i' = ((i + 1) & 255) + base, and P[i'] = P[i + 1]: see _hashes3_next).
+    return (int(math.floor(x)) & 255) + base
 
 
 @njit(**C.INLINE)
@@ -242,6 +245,22 @@ def _hashes3(i, ii, j, jj, k, kk):
 
 
 @njit(**C.INLINE)
+def _hashes3_next(i, j, k):
+    # _hashes3 (the same values) for the unwrapped neighbours i' = ((i + 1) & 255) + base
+    # and so on. PERM repeats every 256 entries and every index stays below 767, so
+    # P[m'] = P[m + 1]: the two entries each step needs are neighbours, one PAIR read.
+    p = PAIR[i]
+    a, b = p & 255, p >> 8
+    p = PAIR[a + j]
+    aa, ab = p & 255, p >> 8
+    p = PAIR[b + j]
+    ba, bb = p & 255, p >> 8
+    p, q = PAIR[aa + k], PAIR[ba + k]
+    r, t = PAIR[ab + k], PAIR[bb + k]
+    return (p & 255, q & 255, r & 255, t & 255, p >> 8, q >> 8, r >> 8, t >> 8)
+
+
+@njit(**C.INLINE)
 def _fractions3(x, y, z):
     # The fractional parts x - ⌊x⌋, y - ⌊y⌋, z - ⌊z⌋ (float32).
     return (x - np.float32(math.floor(x)), y - np.float32(math.floor(y)),
@@ -250,28 +269,29 @@ def _fractions3(x, y, z):
 
 @njit(**C.INLINE)
 def _lattice3(x, y, z, repeatx, repeaty, repeatz, base):
-    # A point's fractional position in its lattice cell and the cell's wrapped indices,
-    # (x_f, y_f, z_f, i, i', j, j', k, k'), as the package computes them.
+    # A point's fractional position in its lattice cell and the cell's corner hashes,
+    # (x_f, y_f, z_f, h000, h100, h010, h110, h001, h101, h011, h111), with the indices
+    # wrapped as the package does.
     x = np.float32(x)
     y = np.float32(y)
     z = np.float32(z)
-    return (_fractions3(x, y, z) + _cell(x, float(np.float32(repeatx)), base)
-            + _cell(y, float(np.float32(repeaty)), base)
-            + _cell(z, float(np.float32(repeatz)), base))  # fmt: skip
+    i, ii = _cell(x, float(np.float32(repeatx)), base)
+    j, jj = _cell(y, float(np.float32(repeaty)), base)
+    k, kk = _cell(z, float(np.float32(repeatz)), base)
+    return _fractions3(x, y, z) + _hashes3(i, ii, j, jj, k, kk)
 
 
 @njit(**C.INLINE)
 def _lattice3_unwrapped(x, y, z, base):
     # _lattice3 (the same values) for a point inside every period's unwrapped range.
-    return (_fractions3(x, y, z) + _unwrapped(x, base) + _unwrapped(y, base)
-            + _unwrapped(z, base))  # fmt: skip
+    return _fractions3(x, y, z) + _hashes3_next(_unwrapped(x, base), _unwrapped(y, base),
+                                                _unwrapped(z, base))  # fmt: skip
 
 
 @njit(**C.INLINE)
 def _value3(cell):
-    # One octave at the fractional position (x, y, z) of lattice cell (i, j, k).
-    x, y, z, i, ii, j, jj, k, kk = cell
-    h000, h100, h010, h110, h001, h101, h011, h111 = _hashes3(i, ii, j, jj, k, kk)
+    # One octave at the fractional position (x, y, z) in a cell with corner hashes h.
+    x, y, z, h000, h100, h010, h110, h001, h101, h011, h111 = cell
     fx = _fade(x)
     fy = _fade(y)
     fz = _fade(z)
@@ -316,9 +336,8 @@ def _blend_axis(ax, fx, fy, fz, h000, h100, h010, h110, h001, h101, h011, h111):
 
 @njit(**C.INLINE)
 def _value_grad3(cell):
-    # _value3 and its gradient at the fractional position (x, y, z) of cell (i, j, k).
-    x, y, z, i, ii, j, jj, k, kk = cell
-    h000, h100, h010, h110, h001, h101, h011, h111 = _hashes3(i, ii, j, jj, k, kk)
+    # _value3 and its gradient at the fractional position (x, y, z) in a cell.
+    x, y, z, h000, h100, h010, h110, h001, h101, h011, h111 = cell
     fx = _fade(x)
     fy = _fade(y)
     fz = _fade(z)
