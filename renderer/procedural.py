@@ -14,7 +14,8 @@ Pattern space, with scale S (pattern cells per unit):
 - UV space: q = (S u, S v, z₀) with S rounded to a whole number and used as the lattice
   period, and every frequency across u, v whole too, so the pattern tiles across
   u, v = 0/1 (marble's vein direction becomes (⌊F⌉, ⌊0.6 F⌉); wood's rings run along v,
-  ρ = ⌊F⌉ u + W n; grass's blade frequencies round);
+  ρ = ⌊F⌉ u + W n; grass's blade frequencies round). The fBm's octaves tile too with a
+  whole lacunarity (the default 2); a fractional one leaves a seam in its finer octaves;
   ∇_p h = S (∂h/∂q_x ∇u + ∂h/∂q_y ∇v), ∇f of a linear f on the triangle being
   ((f₁ - f₀)(e₂ × ĝ) + (f₂ - f₀)(ĝ × e₁)) / |g|, g = e₁ × e₂.
 
