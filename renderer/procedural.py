@@ -91,6 +91,14 @@ def _smoothstep(e0, e1, x):
 
 
 @njit(**C.INLINE)
+def uv_point(scale, u, v):
+    """UV space's pattern point q = (S u, S v, z₀) and period S, S = the scale rounded to
+    a whole number (≥ 1) so that the pattern tiles across u, v = 0/1."""
+    per = max(_1, np.float32(math.floor(scale + _H)))
+    return per * u, per * v, np.float32(UV_Z), per
+
+
+@njit(**C.INLINE)
 def pattern(row, qx, qy, qz, rx, ry, uv):
     """The pattern of noise row ``row`` at q: colour (3), height h and ∇_q h (3).
 
@@ -223,12 +231,10 @@ def patterns_at(row, q, uv=False):
 def _patterns_at(row, q, uv):
     out = np.empty((q.shape[0], 7), np.float32)
     per = np.float32(OBJECT_PERIOD)
-    if uv:
-        per = max(_1, np.float32(math.floor(row[C.NOISE_SCALE] + _H)))
     for m in range(q.shape[0]):
         qx, qy, qz = np.float32(q[m, 0]), np.float32(q[m, 1]), np.float32(q[m, 2])
         if uv:
-            qx, qy, qz = per * qx, per * qy, np.float32(UV_Z)
+            qx, qy, qz, per = uv_point(row[C.NOISE_SCALE], qx, qy)
         r, g, b, h, hx, hy, hz = pattern(row, qx, qy, qz, per, per, uv)
         out[m, 0], out[m, 1], out[m, 2], out[m, 3] = r, g, b, h
         out[m, 4], out[m, 5], out[m, 6] = hx, hy, hz
@@ -259,8 +265,7 @@ def _noise_pass(counter, sid, l1buf, l2buf, st_tri, st_bary, tris, pos, uv, tri_
             if in_uv:
                 u = b0 * uv[i0, 0] + b1 * uv[i1, 0] + b2 * uv[i2, 0]
                 v = b0 * uv[i0, 1] + b1 * uv[i1, 1] + b2 * uv[i2, 1]
-                per = max(_1, np.float32(math.floor(sc + _H)))  # whole: the pattern tiles
-                qx, qy, qz = per * u, per * v, np.float32(UV_Z)
+                qx, qy, qz, per = uv_point(sc, u, v)
             else:
                 px = b0 * pos[i0, 0] + b1 * pos[i1, 0] + b2 * pos[i2, 0]
                 py = b0 * pos[i0, 1] + b1 * pos[i1, 1] + b2 * pos[i2, 1]
