@@ -27,6 +27,9 @@ from . import config as C
 from .frame import cancel_flag
 from .threads import claim, parallel_items
 
+_0 = np.float32(0.0)
+_1 = np.float32(1.0)
+
 #: Passed to kernels in place of a jitter array when samples sit at pixel centres.
 NO_JITTER = np.zeros((1, 1, 2), np.float32)
 
@@ -117,7 +120,7 @@ def filter_weight(kind, dx, dy):
 
 
 @njit(**C.KERNEL)
-def _accumulate(counter, color, sid, jitter, use_jitter, kind, acc, acc_a, acc_w, cancel):
+def _accumulate(counter, color, sid, jitter, use_jitter, kind, acc, cancel):
     height, width = sid.shape
     r = 0 if kind == C.FILTER_BOX else 1
     while True:
@@ -125,11 +128,11 @@ def _accumulate(counter, color, sid, jitter, use_jitter, kind, acc, acc_a, acc_w
         if y >= height or cancel[0]:
             return
         for x in range(width):
-            sr = 0.0
-            sg = 0.0
-            sb = 0.0
-            sa = 0.0
-            sw = 0.0
+            sr = _0
+            sg = _0
+            sb = _0
+            sa = _0
+            sw = _0
             for j in range(-r, r + 1):
                 yy = y + j
                 if yy < 0 or yy >= height:
@@ -143,7 +146,7 @@ def _accumulate(counter, color, sid, jitter, use_jitter, kind, acc, acc_a, acc_w
                     if use_jitter:
                         dx += jitter[yy, xx, 0]
                         dy += jitter[yy, xx, 1]
-                    w = filter_weight(kind, dx, dy)
+                    w = np.float32(filter_weight(kind, dx, dy))
                     if w > 0.0:
                         sr += w * color[yy, xx, 0]
                         sg += w * color[yy, xx, 1]
@@ -154,12 +157,12 @@ def _accumulate(counter, color, sid, jitter, use_jitter, kind, acc, acc_a, acc_w
             acc[y, x, 0] += sr
             acc[y, x, 1] += sg
             acc[y, x, 2] += sb
-            acc_a[y, x] += sa
-            acc_w[y, x] += sw
+            acc[y, x, 3] += sa
+            acc[y, x, 4] += sw
 
 
 @njit(**C.KERNEL)
-def _splat_tent(counter, phase, color, sid, jitter, use_jitter, acc, acc_a, acc_w, cancel):
+def _splat_tent(counter, phase, color, sid, jitter, use_jitter, acc, cancel):
     # The tent filter from the samples' side: a sample at (x + jx, y + jy), |j| < 1/2,
     # reaches only its own pixel and the neighbour toward its jitter, with weights
     # (1 - |jx|, |jx|) × (1 - |jy|, |jy|): 4 updates instead of gathering 9 neighbours.
@@ -172,35 +175,56 @@ def _splat_tent(counter, phase, color, sid, jitter, use_jitter, acc, acc_a, acc_
             return
         y = phase + 3 * k
         for x in range(width):
-            jx = jitter[y, x, 0] if use_jitter else 0.0
-            jy = jitter[y, x, 1] if use_jitter else 0.0
+            jx = jitter[y, x, 0] if use_jitter else _0
+            jy = jitter[y, x, 1] if use_jitter else _0
             ax, ay = abs(jx), abs(jy)
             x1 = x + (1 if jx > 0.0 else -1)
             y1 = y + (1 if jy > 0.0 else -1)
             r, g, b = color[y, x, 0], color[y, x, 1], color[y, x, 2]
-            a = 1.0 if sid[y, x] >= 0 else 0.0
-            for yy, wy in ((y, 1.0 - ay), (y1, ay)):
+            a = _1 if sid[y, x] >= 0 else _0
+            for yy, wy in ((y, _1 - ay), (y1, ay)):
                 if wy == 0.0 or yy < 0 or yy >= height:
                     continue
-                for xx, wx in ((x, 1.0 - ax), (x1, ax)):
+                for xx, wx in ((x, _1 - ax), (x1, ax)):
                     if wx == 0.0 or xx < 0 or xx >= width:
                         continue
                     w = wx * wy
                     acc[yy, xx, 0] += w * r
                     acc[yy, xx, 1] += w * g
                     acc[yy, xx, 2] += w * b
-                    acc_a[yy, xx] += w * a
-                    acc_w[yy, xx] += w
+                    acc[yy, xx, 3] += w * a
+                    acc[yy, xx, 4] += w
 
 
 class Accumulator:
-    """Running weighted sums of samples per pixel (float64)."""
+    """Running weighted sums of samples per pixel.
+
+    One float32 (H, W, 5) array holds Σ w r, Σ w g, Σ w b, Σ w α and Σ w for each
+    pixel side by side, so a splat touches one cache line per pixel (float32 keeps
+    about 7 digits: over 256 samples of weight ≤ 1 the sums lose about 10⁻⁵ relative).
+    ``rgb``, ``alpha`` and ``weight`` are views of it. The array comes from the
+    buffer pool: a new render does not fault in 13 MB of fresh pages.
+    """
 
     def __init__(self, height: int, width: int, kind: int):
         self.kind = kind
-        self.rgb = np.zeros((height, width, 3), np.float64)
-        self.alpha = np.zeros((height, width), np.float64)
-        self.weight = np.zeros((height, width), np.float64)
+        self.sums = buffers.empty((height, width, 5), np.float32)
+        self.sums.fill(0.0)
+
+    @property
+    def rgb(self) -> np.ndarray:
+        """Σ w c per pixel, (H, W, 3) view."""
+        return self.sums[:, :, :3]
+
+    @property
+    def alpha(self) -> np.ndarray:
+        """Σ w α per pixel (α = 1 on geometry), (H, W) view."""
+        return self.sums[:, :, 3]
+
+    @property
+    def weight(self) -> np.ndarray:
+        """Σ w per pixel, (H, W) view."""
+        return self.sums[:, :, 4]
 
     def add(self, color, sid, jitter=None, cancel=None) -> None:
         """Add one sample per pixel (``color`` float32 H×W×3, ``sid`` its visibility)."""
@@ -215,9 +239,7 @@ class Accumulator:
                     sid,
                     NO_JITTER if jitter is None else jitter,
                     jitter is not None,
-                    self.rgb,
-                    self.alpha,
-                    self.weight,
+                    self.sums,
                     flag,
                 )
             return
@@ -229,31 +251,60 @@ class Accumulator:
             NO_JITTER if jitter is None else jitter,
             jitter is not None,
             self.kind,
-            self.rgb,
-            self.alpha,
-            self.weight,
+            self.sums,
             flag,
         )
 
     def resolve(self) -> tuple[np.ndarray, np.ndarray]:
         """The image so far: (rgb float32 H×W×3, alpha float32 H×W)."""
-        h, w = self.weight.shape
+        h, w = self.sums.shape[:2]
         rgb = buffers.empty((h, w, 3), np.float32)
         alpha = buffers.empty((h, w), np.float32)
-        parallel_items(_resolve, h, self.rgb, self.alpha, self.weight, rgb, alpha)
+        parallel_items(_resolve, h, self.sums, rgb, alpha)
         return rgb, alpha
 
 
 @njit(**C.KERNEL)
-def _resolve(counter, acc, acc_a, acc_w, rgb, alpha):
-    # Normalise the weighted sums: c = Σ w c / Σ w.
+def _resolve(counter, acc, rgb, alpha):
+    # Normalise the weighted sums: c = Σ w c / Σ w. Coverage by a true division, so a
+    # pixel all on geometry (Σ w α = Σ w, the same sums) is exactly 1.
     while True:
         y = claim(counter)
         if y >= acc.shape[0]:
             return
         for x in range(acc.shape[1]):
-            k = 1.0 / acc_w[y, x] if acc_w[y, x] > 0.0 else 0.0
+            sw = acc[y, x, 4]
+            k = _1 / sw if sw > 0.0 else _0
             rgb[y, x, 0] = acc[y, x, 0] * k
             rgb[y, x, 1] = acc[y, x, 1] * k
             rgb[y, x, 2] = acc[y, x, 2] * k
-            alpha[y, x] = acc_a[y, x] * k
+            alpha[y, x] = acc[y, x, 3] / sw if sw > 0.0 else _0
+
+
+@njit(**C.KERNEL)
+def _upsample(counter, src, iy, ix, out):
+    # out[y, x] = src[iy[y], ix[x]], every channel.
+    while True:
+        y = claim(counter)
+        if y >= out.shape[0]:
+            return
+        sy = iy[y]
+        for x in range(out.shape[1]):
+            sx = ix[x]
+            for c in range(out.shape[2]):
+                out[y, x, c] = src[sy, sx, c]
+
+
+def upsample_nearest(src: np.ndarray, height: int, width: int) -> np.ndarray:
+    """Nearest-neighbour enlargement of float32 ``src`` (h, w) or (h, w, c) to height × width.
+
+    Output pixel (y, x) takes source pixel (⌊y h / height⌋, ⌊x w / width⌋). The result
+    is a pooled buffer (:func:`renderer.buffers.empty`), filled on every core.
+    """
+    h, w = src.shape[:2]
+    src3 = src.reshape(h, w, -1)
+    out = buffers.empty((height, width, src3.shape[2]), np.float32)
+    iy = (np.arange(height) * h // height).astype(np.int64)
+    ix = (np.arange(width) * w // width).astype(np.int64)
+    parallel_items(_upsample, height, np.ascontiguousarray(src3, np.float32), iy, ix, out)
+    return out.reshape((height, width) + src.shape[2:])

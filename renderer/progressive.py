@@ -17,7 +17,7 @@ import numpy as np
 
 from . import buffers
 from . import config as C
-from .aa import Accumulator, sample_offsets
+from .aa import Accumulator, sample_offsets, upsample_nearest
 from .clip import setup_triangles
 from .frame import AOVs, CancelToken, Frame
 from .inputs import RenderInputs
@@ -130,11 +130,8 @@ def render_progressive(
         )
         if token.cancelled:
             return
-        # Nearest-neighbour upsampling to the full size.
-        iy = np.arange(height) * ph // height
-        ix = np.arange(width) * pw // width
-        rgb = pp.color[iy][:, ix]
-        alpha = small_alpha[iy][:, ix]
+        rgb = upsample_nearest(pp.color, height, width)
+        alpha = upsample_nearest(small_alpha, height, width)
         yield Frame(rgb, alpha, {}, "preview", 0, samples, (time.perf_counter() - t0) * 1e3)
 
     t0 = time.perf_counter()

@@ -256,18 +256,25 @@ def test_tent_splatting_equals_the_gather_of_the_filter():
     acc.add(color, sid, jitter)
     ref = Accumulator(h, w, C.FILTER_TENT)
     parallel_items(
-        _accumulate,
-        h,
-        color,
-        sid,
-        jitter,
-        True,
-        C.FILTER_TENT,
-        ref.rgb,
-        ref.alpha,
-        ref.weight,
-        cancel_flag(None),
+        _accumulate, h, color, sid, jitter, True, C.FILTER_TENT, ref.sums, cancel_flag(None)
     )
-    np.testing.assert_allclose(acc.rgb, ref.rgb, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(acc.alpha, ref.alpha, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(acc.weight, ref.weight, rtol=1e-12, atol=1e-12)
+    # float32 sums in different orders: equal to a few units in the last place.
+    np.testing.assert_allclose(acc.rgb, ref.rgb, rtol=1e-6, atol=1e-7)
+    np.testing.assert_allclose(acc.alpha, ref.alpha, rtol=1e-6, atol=1e-7)
+    np.testing.assert_allclose(acc.weight, ref.weight, rtol=1e-6, atol=1e-7)
+    assert ref.weight.min() > 0.2  # every pixel got its neighbours' weights
+
+
+def test_preview_upsampling_is_nearest_neighbour():
+    # Against NumPy's fancy indexing: each output pixel takes source (⌊y h/H⌋, ⌊x w/W⌋),
+    # for three-channel and single-channel images and sizes that are not multiples.
+    from renderer.aa import upsample_nearest
+
+    rng = np.random.default_rng(5)
+    for shape, (hh, ww) in (((7, 5, 3), (30, 17)), ((4, 9), (13, 40)), ((3, 3, 3), (3, 3))):
+        src = rng.random(shape, np.float32)
+        out = upsample_nearest(src, hh, ww)
+        iy = np.arange(hh) * shape[0] // hh
+        ix = np.arange(ww) * shape[1] // ww
+        assert out.shape == (hh, ww) + shape[2:]
+        np.testing.assert_array_equal(out, src[iy][:, ix])
