@@ -90,10 +90,11 @@ _ORDER = np.array(
 
 
 @njit(**C.INLINE)
-def _search(qx, qy, qz, seed, third):
-    # The nearest and second-nearest feature points' cells a, b around q and the squared
-    # distances d2 (second) and d3 (third nearest; only searched for when ``third``,
-    # else ≥ d2). A cell is skipped when its lower bound reaches the last distance kept.
+def _search(qx, qy, qz, seed, more):
+    # The three nearest feature points' cells a, b, c around q and the squared distance
+    # d4 of the fourth nearest. A cell is skipped when its lower bound reaches d4 (with
+    # ``more``) or d2 (without: then only a and b are sure). Keeping four instead of
+    # three costs a few more cells per search and makes the hint last about twice as long.
     cx, cy, cz = int(math.floor(qx)), int(math.floor(qy)), int(math.floor(qz))
     lo = np.float32(0.5 - 0.5 * JITTER)  # feature points lie in [lo, 1 - lo] of their cell
     fx, fy, fz = qx - cx, qy - cy, qz - cz
@@ -111,27 +112,36 @@ def _search(qx, qy, qz, seed, third):
     d1 = big
     d2 = big
     d3 = big
+    d4 = big
     n1 = 0
     n2 = 0
+    n3 = 0
     for n in range(27):
         i, j, k = _ORDER[n, 0], _ORDER[n, 1], _ORDER[n, 2]
         gx = _0 if i == 0 else (near_x if i > 0 else far_x)
         gy = _0 if j == 0 else (near_y if j > 0 else far_y)
         gz = _0 if k == 0 else (near_z if k > 0 else far_z)
-        if gx * gx + gy * gy + gz * gz >= (d3 if third else d2):
+        if gx * gx + gy * gy + gz * gz >= (d4 if more else d2):
             continue
         px, py, pz = _point(cx + i * sx, cy + j * sy, cz + k * sz, seed)
         ex, ey, ez = px - qx, py - qy, pz - qz
         dd = ex * ex + ey * ey + ez * ez
         if dd < d1:
-            d3, d2, n2, d1, n1 = d2, d1, n1, dd, n
+            d4, d3, n3, d2, n2, d1, n1 = d3, d2, n2, d1, n1, dd, n
         elif dd < d2:
-            d3, d2, n2 = d2, dd, n
+            d4, d3, n3, d2, n2 = d3, d2, n2, dd, n
         elif dd < d3:
-            d3 = dd
+            d4, d3, n3 = d3, dd, n
+        elif dd < d4:
+            d4 = dd
     a = (cx + _ORDER[n1, 0] * sx, cy + _ORDER[n1, 1] * sy, cz + _ORDER[n1, 2] * sz)
     b = (cx + _ORDER[n2, 0] * sx, cy + _ORDER[n2, 1] * sy, cz + _ORDER[n2, 2] * sz)
-    return a, b, d3
+    c = (cx + _ORDER[n3, 0] * sx, cy + _ORDER[n3, 1] * sy, cz + _ORDER[n3, 2] * sz)
+    # Points beyond the 3×3×3 block lie at least 1 + lo + min(f, 1 - f) away on some
+    # axis (the cell two over starts a cell past the neighbour): no distance bound may
+    # exceed that.
+    out = _1 + lo + min(min(fx, _1 - fx), min(fy, _1 - fy), min(fz, _1 - fz))
+    return a, b, c, min(d4, out * out)
 
 
 @njit(**C.INLINE)
@@ -154,7 +164,7 @@ def worley(qx, qy, qz, seed):
     Searches the 3×3×3 block around q's cell, nearest cells first, skipping cells
     whose feature points cannot beat the current second distance.
     """
-    a, b, _ = _search(qx, qy, qz, seed, False)
+    a, b, _, _ = _search(qx, qy, qz, seed, False)
     return a, b, _cells_edge(a, b, qx, qy, qz, seed)
 
 
@@ -170,38 +180,58 @@ def _cells_edge(a, b, qx, qy, qz, seed):
 def no_hint():
     """An empty :func:`worley_near` hint (object -1: no search to reuse)."""
     z = (0, 0, 0)
-    return -1, _0, _0, _0, _0, z, z
+    p = (_0, _0, _0)
+    return -1, _0, _0, _0, _0, z, z, z, p, p, p
+
+
+@njit(**C.INLINE)
+def _nearest_two(ha, hb, pa, pb, da, db):
+    # The cells and points of a and b, nearer first.
+    if da <= db:
+        return ha, hb, pa, pb
+    return hb, ha, pb, pa
 
 
 @njit(**C.INLINE)
 def worley_near(qx, qy, qz, seed, o, hint):
     """:func:`worley` reusing the search of a nearby point: (a, b, e, new hint).
 
-    ``hint`` = (object, r, L, a, b) from an earlier point r of the same object, with
-    a, b its two nearest cells and L its third-nearest distance. Every other feature
-    point p has |p - r| ≥ L, so |p - q| ≥ L - |q - r| (triangle inequality): if both
-    of a's and b's points are nearer to q than that, they are q's two nearest, with no
-    search. Neighbouring pixels are a small fraction of a cell apart, so along a row
-    most samples take this path; elsewhere (and for a new object) a full search
-    (with the third distance) renews the hint.
+    ``hint`` = (object, r, L, a, b, c, and their feature points) from an earlier
+    point r of the same object, with a, b, c its three nearest cells and L its
+    fourth-nearest distance. Every other feature point p has |p - r| ≥ L, so
+    |p - q| ≥ L - |q - r| (triangle inequality): if the two nearest to q of a's, b's
+    and c's points are nearer than that, they are q's two nearest, with no search.
+    Neighbouring pixels are a small fraction of a cell apart, so along a row most
+    samples take this path; elsewhere (and for a new object) a full search (with the
+    fourth distance) renews the hint.
     """
-    ho, rx, ry, rz, lim, ha, hb = hint
+    ho, rx, ry, rz, lim, ha, hb, hc, pa, pb, pc = hint
     if ho == o:
         dx, dy, dz = qx - rx, qy - ry, qz - rz
         # A hair below L - |q - r|: a near-tie in float32 takes the full search.
         lim = np.float32(0.9999) * lim - np.float32(math.sqrt(dx * dx + dy * dy + dz * dz))
         if lim > 0:
-            ax, ay, az = _point(ha[0], ha[1], ha[2], seed)
-            bx, by, bz = _point(hb[0], hb[1], hb[2], seed)
-            da = (ax - qx) ** 2 + (ay - qy) ** 2 + (az - qz) ** 2
-            db = (bx - qx) ** 2 + (by - qy) ** 2 + (bz - qz) ** 2
-            if max(da, db) < lim * lim:
+            da = (pa[0] - qx) ** 2 + (pa[1] - qy) ** 2 + (pa[2] - qz) ** 2
+            db = (pb[0] - qx) ** 2 + (pb[1] - qy) ** 2 + (pb[2] - qz) ** 2
+            dc = (pc[0] - qx) ** 2 + (pc[1] - qy) ** 2 + (pc[2] - qz) ** 2
+            # The two nearest of the three: c replaces the farther of a and b if nearer.
+            if dc < max(da, db):
                 if da <= db:
-                    return ha, hb, _edge_distance(ax, ay, az, bx, by, bz, qx, qy, qz), hint
-                return hb, ha, _edge_distance(bx, by, bz, ax, ay, az, qx, qy, qz), hint
-    a, b, d3 = _search(qx, qy, qz, seed, True)
-    hint = (o, np.float32(qx), np.float32(qy), np.float32(qz), np.float32(math.sqrt(d3)), a, b)
-    return a, b, _cells_edge(a, b, qx, qy, qz, seed), hint
+                    hb, pb, db = hc, pc, dc
+                else:
+                    ha, pa, da = hc, pc, dc
+            if max(da, db) < lim * lim:
+                a, b, p1, p2 = _nearest_two(ha, hb, pa, pb, da, db)
+                e = _edge_distance(p1[0], p1[1], p1[2], p2[0], p2[1], p2[2], qx, qy, qz)
+                return a, b, e, hint
+    a, b, c, d4 = _search(qx, qy, qz, seed, True)
+    pa = _point(a[0], a[1], a[2], seed)
+    pb = _point(b[0], b[1], b[2], seed)
+    pc = _point(c[0], c[1], c[2], seed)
+    r = (np.float32(qx), np.float32(qy), np.float32(qz))
+    hint = (o, r[0], r[1], r[2], np.float32(math.sqrt(d4)), a, b, c, pa, pb, pc)
+    e = _edge_distance(pa[0], pa[1], pa[2], pb[0], pb[1], pb[2], qx, qy, qz)
+    return a, b, e, hint
 
 
 @njit(**C.JIT)

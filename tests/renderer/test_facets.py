@@ -64,7 +64,7 @@ def test_worley_near_along_rows_matches_the_full_search():
     # row must give the same cells and edge distance as searching afresh every time,
     # while most points skip the search.
     rng = np.random.default_rng(3)
-    for step, most in ((1 / 90, 0.7), (1 / 20, 0.3)):
+    for step, most in ((1 / 90, 0.88), (1 / 20, 0.65)):
         start = rng.uniform(-2.5, 2.5, (40, 1, 3))
         d = rng.normal(size=(40, 1, 3))
         d /= np.linalg.norm(d, axis=-1, keepdims=True)
