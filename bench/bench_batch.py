@@ -112,6 +112,7 @@ def main(argv=None) -> int:
 
     try:
         renderer.warm_up()
+        renderer.warm.wait_all()  # no compile in a second process beside the timings
         cs.render(cs.load_scene("crystal-sphere"), width=args.size, height=args.size)
         with (local_cluster(workers, processes=False) as cluster,
               Client(cluster, set_as_default=False) as client):

@@ -85,6 +85,7 @@ def main() -> int:
     size, n = args.size, args.samples
     t0 = time.perf_counter()
     renderer.warm_up()
+    renderer.warm.wait_all()  # no compile in a second process beside the timings
     print(f"kernels ready in {time.perf_counter() - t0:.1f} s; {N_THREADS} kernel threads")
 
     # Phase lengths, to place the cancels inside them.

@@ -25,6 +25,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=8)
     args = ap.parse_args(argv)
     renderer.warm_up()
+    renderer.warm.wait_all()  # no compile in a second process beside the timings
     inputs = compile_scene(cs.load_scene("crystal-sphere"))
     for _ in renderer.render_progressive(inputs, 800, 800, 4):
         pass

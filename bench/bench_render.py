@@ -105,6 +105,7 @@ def main(argv=None) -> int:
         print(f"needs the test model in {HEAD_DIR}", file=sys.stderr)
         return 1
     renderer.warm_up()
+    renderer.warm.wait_all()  # no compile in a second process beside the timings
     scene = head_scene(args.size)
     inputs = compile_scene(scene)
     n = args.size

@@ -49,6 +49,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args(argv)
     renderer.warm_up()
+    renderer.warm.wait_all()  # no compile in a second process beside the timings
     sphere = {"primitive": "uv_sphere", "segments": 1000, "rings": 500}
     big = cs.load_scene({
         "lights": [{"kind": "directional", "direction": [0.3, -1, 0.2], "shadows": True}],

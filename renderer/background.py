@@ -12,7 +12,7 @@ from . import config as C
 from .texture import sample_bilinear
 
 
-@njit(**C.JIT)
+@njit(**C.INLINE)  # per background sample in two kernels: a call there costs ~10 ns
 def background_at(bg, tf, t8, tl, tex_meta, sx, sy, width, height):
     """Background radiance (r, g, b) at pixel position (sx, sy) of a width × height image."""
     mode = int(bg[0])

@@ -142,6 +142,16 @@ def wait(kernel: str = "aovs") -> None:
         _child = None
 
 
+def wait_all() -> None:
+    """Block until a started child has compiled every kernel it was given (no-op without one).
+
+    :func:`warm_up` returns once the kernels a render needs first are ready; a
+    benchmark calls this too, so that no compile runs beside its timings.
+    """
+    for kernel in _KERNELS:
+        wait(kernel)
+
+
 def warm_up() -> float:
     """Compile (or load from the cache) every kernel by rendering a tiny scene.
 
