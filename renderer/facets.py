@@ -177,11 +177,17 @@ def _cells_edge(a, b, qx, qy, qz, seed):
 
 
 @njit(**C.INLINE)
-def no_hint():
+def no_cells():
     """An empty :func:`worley_near` hint (object -1: no search to reuse)."""
     z = (0, 0, 0)
     p = (_0, _0, _0)
     return -1, _0, _0, _0, _0, z, z, z, p, p, p
+
+
+@njit(**C.INLINE)
+def no_hint():
+    """An empty :func:`solid_facet` hint: no search to reuse, no facet remembered."""
+    return no_cells(), (-1, (0, 0, 0), _0, _0, _0, _0)
 
 
 @njit(**C.INLINE)
@@ -260,7 +266,7 @@ def worley_rows(q, seed):
     e = np.empty((r, n), np.float32)
     searches = 0
     for i in range(r):
-        hint = no_hint()
+        hint = no_cells()
         for m in range(n):
             qx, qy, qz = np.float32(q[i, m, 0]), np.float32(q[i, m, 1]), np.float32(q[i, m, 2])
             ca, cb, ee, new = worley_near(qx, qy, qz, seed, 0, hint)
@@ -290,17 +296,25 @@ def solid_facet(
     """Facet the unit normal n at world point p of object o.
 
     ``xf[o]`` is the world → object affine map as 12 numbers (rows of [A | t]);
-    ``hint`` is the :func:`worley_near` hint of the previous sample (:func:`no_hint`
-    at a row's start). Returns (n', cell id hash in [0, 1), brightness factor for edge
-    darkening, the new hint).
+    ``hint`` is the previous sample's (:func:`no_hint` at a row's start): its
+    :func:`worley_near` hint and its facet's direction and glint. Returns (n', cell id
+    hash in [0, 1), brightness factor for edge darkening, the new hint).
     """
     # Object-space point in cell units.
     qx = (xf[o, 0] * px + xf[o, 1] * py + xf[o, 2] * pz + xf[o, 3]) * inv_cell
     qy = (xf[o, 4] * px + xf[o, 5] * py + xf[o, 6] * pz + xf[o, 7]) * inv_cell
     qz = (xf[o, 8] * px + xf[o, 9] * py + xf[o, 10] * pz + xf[o, 11]) * inv_cell
-    a, b, e, hint = worley_near(qx, qy, qz, seed, o, hint)
+    cells, facet = hint
+    a, b, e, cells = worley_near(qx, qy, qz, seed, o, cells)
+    # The facet's direction and glint, remembered from the last sample in the same cell
+    # of the same object (the seed is the object's).
+    fo, fa, ox, oy, oz, glint = facet
+    if not (fo == o and fa[0] == a[0] and fa[1] == a[1] and fa[2] == a[2]):
+        ox, oy, oz = cell_direction(a[0], a[1], a[2], seed)
+        glint = _unit3(_hash(a[0], a[1], a[2], seed, 2))[0]
+        facet = (o, a, ox, oy, oz, glint)
+    hint = (cells, facet)
     # Directions to world space with the normal matrix Aᵀ (A = world → object).
-    ox, oy, oz = cell_direction(a[0], a[1], a[2], seed)
     dx = xf[o, 0] * ox + xf[o, 4] * oy + xf[o, 8] * oz
     dy = xf[o, 1] * ox + xf[o, 5] * oy + xf[o, 9] * oz
     dz = xf[o, 2] * ox + xf[o, 6] * oy + xf[o, 10] * oz
@@ -321,4 +335,4 @@ def solid_facet(
             rx, ry, rz = hx / hl, hy / hl, hz / hl
         m = _1 - e / bevel
         shade = _1 - darkening * m * m
-    return rx, ry, rz, _unit3(_hash(a[0], a[1], a[2], seed, 2))[0], shade, hint
+    return rx, ry, rz, glint, shade, hint

@@ -172,6 +172,41 @@ def test_facets_are_deterministic_by_seed():
     assert np.abs(a - c).max() > 0.05
 
 
+def test_side_by_side_objects_keep_their_own_facets():
+    # Two faceted planes meeting in every image row, the right one turned half a turn
+    # about z so that both have object point (1, 0, z) at the seam: the same cells on
+    # either side, with different seeds. What the shading pass carries along a row (the
+    # cell search, the last facet) must not leak from one object into the other: each
+    # plane's pixels equal its render alone.
+    def scene(which):
+        objects = []
+        for k, (x, turn, seed) in enumerate(((-1.0, 0, 3), (1.0, 180, 8))):
+            if k in which:
+                facets = {"enabled": True, "cell_size": 0.4, "tilt_deg": 25, "seed": seed}
+                objects.append({
+                    "name": f"plane{k}",
+                    "mesh": {"primitive": "plane"},
+                    "material": {"facets": facets},
+                    "transform": {"translate": [x, 0, 0], "rotate_deg": [0, 0, turn]},
+                })  # fmt: skip
+        return cs.load_scene({
+            "image": {"width": 96, "height": 96},
+            "camera": {"position": [0, 4, 0], "target": [0, 0, 0], "up": [0, 0, -1],
+                       "fov_y_deg": 40},
+            "lights": [{"kind": "directional", "direction": [0.3, -1, 0.2]}],
+            "objects": objects,
+        })  # fmt: skip
+
+    both = cs.render(scene((0, 1)), samples=1)
+    ids = both.aovs["object_id"]
+    assert (ids == 0).sum() > 1000 and (ids == 1).sum() > 1000
+    for k in (0, 1):
+        alone = cs.render(scene((k,)), samples=1)
+        mask = ids == k
+        np.testing.assert_array_equal(both.rgb[mask], alone.rgb[mask])
+        np.testing.assert_array_equal(both.aovs["normal"][mask], alone.aovs["normal"][mask])
+
+
 def test_a_generated_voronoi_normal_map_renders_and_zero_tilt_is_flat():
     flat = {
         "normal_map": {"voronoi": {"cells": 8, "tilt_deg": 0, "edge_width": 0.0, "resolution": 64}}
