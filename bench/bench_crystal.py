@@ -4,6 +4,12 @@ Prints the whole progressive render (preview → full → AA waves) and its firs
 preview, median of several runs, and the cost of each crystal feature at 1 sample.
 Goals (issue 5): whole render ≤ 250 ms, preview ≤ 30 ms.
 
+Peer, measured in the same run in alternating blocks: pyvista offscreen (VTK on Mesa
+llvmpipe) drawing the same sphere mesh at the same size with smooth Phong shading and
+4× supersampling (SSAA), render + read-back. VTK draws no facets, Fresnel or
+environment, so the ratio is a yardstick of the machine's speed at the moment (this
+host's speed drifts by ±50 % over a day), not a like-for-like race.
+
 Usage: ``.venv/bin/python bench/bench_crystal.py [--repeat 8]``
 """
 
@@ -20,15 +26,46 @@ from crystal_studio.compile import compile_scene
 from renderer import config as C
 
 
+def vtk_sphere(scene, inputs, size: int):
+    """A pyvista offscreen plotter with the scene's world mesh, first light and camera, 4× SSAA."""
+    import numpy as np
+    import pyvista as pv
+
+    faces = np.column_stack([np.full(len(inputs.triangles), 3), inputs.triangles]).ravel()
+    poly = pv.PolyData(inputs.positions.astype(np.float64), faces)
+    poly.point_data["Normals"] = inputs.normals
+    poly.point_data.active_normals_name = "Normals"
+    pl = pv.Plotter(off_screen=True, window_size=(size, size), lighting="none")
+    pl.add_mesh(poly, color=(0.1, 0.2, 0.6), smooth_shading=True, specular=0.9,
+                specular_power=100)
+    light = pv.Light(light_type="scene light")
+    light.positional = False
+    light.position = tuple(-np.asarray(scene.lights[0].direction, float))
+    light.focal_point = (0, 0, 0)
+    pl.add_light(light)
+    c = scene.camera
+    pl.camera.position, pl.camera.focal_point, pl.camera.up = c.position, c.target, c.up
+    pl.camera.view_angle = c.fov_y_deg
+    pl.camera.clipping_range = (c.near, c.far)
+    pl.enable_anti_aliasing("ssaa")
+    pl.show(auto_close=False)
+    return pl
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=8)
     args = ap.parse_args(argv)
     renderer.warm_up()
     renderer.warm.wait_all()  # no compile in a second process beside the timings
-    inputs = compile_scene(cs.load_scene("crystal-sphere"))
-    for _ in renderer.render_progressive(inputs, 800, 800, 4):
-        pass
+    scene = cs.load_scene("crystal-sphere")
+    inputs = compile_scene(scene)
+
+    def whole_render():
+        for _ in renderer.render_progressive(inputs, 800, 800, 4):
+            pass
+
+    whole_render()
     whole, preview = [], []
     for _ in range(args.repeat):
         t0 = time.perf_counter()
@@ -41,6 +78,27 @@ def main(argv=None) -> int:
           f"   goal ≤ 250 ms: {'met' if w <= 250 else 'NOT met'}")
     print(f"first preview:               median {p:7.1f} ms"
           f"   goal ≤ 30 ms: {'met' if p <= 30 else 'NOT met'}")
+    try:
+        pl = vtk_sphere(scene, inputs, 800)
+
+        def vtk_frame():
+            pl.render()
+            return pl.screenshot(return_img=True)
+
+        ours_t, vtk_t = [], []
+        for _ in range(max(1, args.repeat // 2)):  # alternate: both meet the same noise
+            for fn, ts in ((whole_render, ours_t), (vtk_frame, vtk_t)):
+                fn()  # a block's first call is not timed
+                for _ in range(2):
+                    t0 = time.perf_counter()
+                    fn()
+                    ts.append(time.perf_counter() - t0)
+        pl.close()
+        o, v = statistics.median(ours_t) * 1e3, statistics.median(vtk_t) * 1e3
+        print(f"peer, same minutes: ours {o:.1f} ms, VTK llvmpipe smooth Phong 4x SSAA "
+              f"{v:.1f} ms: ratio {o / v:.2f}x")
+    except Exception as e:  # no VTK / no GL here: ours still stands
+        print(f"VTK peer unavailable: {e.__class__.__name__}: {e}")
 
     def one(x):
         renderer.render(x, 800, 800, 1)
