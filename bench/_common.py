@@ -22,3 +22,19 @@ def best_of(fn, repeat: int, before=None) -> tuple[float, object]:
         out = fn()
         best = min(best, time.perf_counter() - t0)
     return best, out
+
+
+def vtk_light_and_camera(pl, scene) -> None:
+    """Give a pyvista plotter the scene's first light (directional) and its camera."""
+    import numpy as np
+    import pyvista as pv
+
+    light = pv.Light(light_type="scene light")
+    light.positional = False
+    light.position = tuple(-np.asarray(scene.lights[0].direction, float))
+    light.focal_point = (0, 0, 0)
+    pl.add_light(light)
+    c = scene.camera
+    pl.camera.position, pl.camera.focal_point, pl.camera.up = c.position, c.target, c.up
+    pl.camera.view_angle = c.fov_y_deg
+    pl.camera.clipping_range = (c.near, c.far)

@@ -20,6 +20,8 @@ import dataclasses
 import statistics
 import time
 
+from _common import vtk_light_and_camera
+
 import crystal_studio as cs
 import renderer
 from crystal_studio.compile import compile_scene
@@ -38,15 +40,7 @@ def vtk_sphere(scene, inputs, size: int):
     pl = pv.Plotter(off_screen=True, window_size=(size, size), lighting="none")
     pl.add_mesh(poly, color=(0.1, 0.2, 0.6), smooth_shading=True, specular=0.9,
                 specular_power=100)
-    light = pv.Light(light_type="scene light")
-    light.positional = False
-    light.position = tuple(-np.asarray(scene.lights[0].direction, float))
-    light.focal_point = (0, 0, 0)
-    pl.add_light(light)
-    c = scene.camera
-    pl.camera.position, pl.camera.focal_point, pl.camera.up = c.position, c.target, c.up
-    pl.camera.view_angle = c.fov_y_deg
-    pl.camera.clipping_range = (c.near, c.far)
+    vtk_light_and_camera(pl, scene)
     pl.enable_anti_aliasing("ssaa")
     pl.show(auto_close=False)
     return pl

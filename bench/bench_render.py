@@ -20,7 +20,7 @@ import sys
 import time
 
 import numpy as np
-from _common import HEAD_DIR
+from _common import HEAD_DIR, vtk_light_and_camera
 
 import crystal_studio as cs
 import renderer
@@ -81,16 +81,7 @@ def vtk_plotter(scene: cs.Scene, size: int):
         tex = pv.Texture(np.ascontiguousarray(np.asarray(im.convert("RGB"))[::-1]))
     pl = pv.Plotter(off_screen=True, window_size=(size, size), lighting="none")
     pl.add_mesh(poly, texture=tex, smooth_shading=True, specular=0.4, specular_power=24)
-    d = np.array(scene.lights[0].direction, float)
-    light = pv.Light(light_type="scene light")
-    light.positional = False
-    light.position = tuple(-d)
-    light.focal_point = (0, 0, 0)
-    pl.add_light(light)
-    c = scene.camera
-    pl.camera.position, pl.camera.focal_point, pl.camera.up = c.position, c.target, c.up
-    pl.camera.view_angle = c.fov_y_deg
-    pl.camera.clipping_range = (c.near, c.far)
+    vtk_light_and_camera(pl, scene)
     pl.show(auto_close=False)
     return pl
 
