@@ -200,8 +200,9 @@ class Accumulator:
     """Running weighted sums of samples per pixel.
 
     One float32 (H, W, 5) array holds Σ w r, Σ w g, Σ w b, Σ w α and Σ w for each
-    pixel side by side, so a splat touches one cache line per pixel (float32 keeps
-    about 7 digits: over 256 samples of weight ≤ 1 the sums lose about 10⁻⁵ relative).
+    pixel side by side, so a splat's five updates of a pixel are 20 neighbouring bytes
+    (float32 keeps about 7 digits: over 256 samples of weight ≤ 1 the sums lose about
+    10⁻⁵ relative).
     ``rgb``, ``alpha`` and ``weight`` are views of it. The array comes from the
     buffer pool: a new render does not fault in 13 MB of fresh pages.
     """
