@@ -24,6 +24,18 @@ def best_of(fn, repeat: int, before=None) -> tuple[float, object]:
     return best, out
 
 
+def warm_all() -> None:
+    """Compile (or load) every kernel and wait for the second process's compiles too.
+
+    ``renderer.warm_up`` returns once the kernels a first render needs are ready (the
+    studio wants that); a benchmark must not time anything beside a compile.
+    """
+    import renderer
+
+    renderer.warm_up()
+    renderer.warm.wait_all()
+
+
 def vtk_light_and_camera(pl, scene) -> None:
     """Give a pyvista plotter the scene's first light (directional) and its camera."""
     import numpy as np

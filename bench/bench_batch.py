@@ -39,8 +39,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from _common import warm_all
+
 import crystal_studio as cs
-import renderer
 from crystal_studio.batch import plan_batch, run_batch
 from crystal_studio.batch.cluster import local_cluster, render_threads
 from crystal_studio.images import save_image
@@ -111,8 +112,7 @@ def main(argv=None) -> int:
     from distributed import Client
 
     try:
-        renderer.warm_up()
-        renderer.warm.wait_all()  # no compile in a second process beside the timings
+        warm_all()
         cs.render(cs.load_scene("crystal-sphere"), width=args.size, height=args.size)
         with (local_cluster(workers, processes=False) as cluster,
               Client(cluster, set_as_default=False) as client):

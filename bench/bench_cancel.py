@@ -26,8 +26,9 @@ import sys
 import threading
 import time
 
+from _common import warm_all
+
 import crystal_studio as cs
-import renderer
 from renderer.threads import N_THREADS
 
 GOAL_MS = 150.0
@@ -84,8 +85,7 @@ def main() -> int:
     base = cs.load_scene("crystal-sphere")
     size, n = args.size, args.samples
     t0 = time.perf_counter()
-    renderer.warm_up()
-    renderer.warm.wait_all()  # no compile in a second process beside the timings
+    warm_all()
     print(f"kernels ready in {time.perf_counter() - t0:.1f} s; {N_THREADS} kernel threads")
 
     # Phase lengths, to place the cancels inside them.

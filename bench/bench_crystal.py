@@ -20,7 +20,7 @@ import dataclasses
 import statistics
 import time
 
-from _common import vtk_light_and_camera
+from _common import vtk_light_and_camera, warm_all
 
 import crystal_studio as cs
 import renderer
@@ -50,49 +50,52 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=8)
     args = ap.parse_args(argv)
-    renderer.warm_up()
-    renderer.warm.wait_all()  # no compile in a second process beside the timings
+    warm_all()
     scene = cs.load_scene("crystal-sphere")
     inputs = compile_scene(scene)
 
     def whole_render():
-        for _ in renderer.render_progressive(inputs, 800, 800, 4):
-            pass
-
-    whole_render()
-    whole, preview = [], []
-    for _ in range(args.repeat):
+        # One whole progressive render: (seconds to the first preview, seconds in all).
         t0 = time.perf_counter()
+        first = None
         for f in renderer.render_progressive(inputs, 800, 800, 4):
             if f.pass_name == "preview":
-                preview.append(time.perf_counter() - t0)
-        whole.append(time.perf_counter() - t0)
+                first = time.perf_counter() - t0
+        return first, time.perf_counter() - t0
+
+    try:
+        pl = vtk_sphere(scene, inputs, 800)
+
+        def vtk_frame():
+            t0 = time.perf_counter()
+            pl.render()
+            pl.screenshot(return_img=True)
+            return time.perf_counter() - t0
+    except Exception as e:  # no VTK / no GL here: ours still stands
+        print(f"VTK peer unavailable: {e.__class__.__name__}: {e}")
+        pl = None
+    # Ours and the peer in alternating blocks of two, so both meet the same noise; each
+    # block's first call is not timed.
+    whole, preview, peer = [], [], []
+    for _ in range(max(1, args.repeat // 2)):
+        whole_render()
+        for _ in range(2):
+            p, w = whole_render()
+            preview.append(p)
+            whole.append(w)
+        if pl is not None:
+            vtk_frame()
+            peer += [vtk_frame(), vtk_frame()]
     w, p = statistics.median(whole) * 1e3, statistics.median(preview) * 1e3
     print(f"crystal-sphere 800x800 4 spp: median {w:7.1f} ms (best {min(whole) * 1e3:.1f})"
           f"   goal ≤ 250 ms: {'met' if w <= 250 else 'NOT met'}")
     print(f"first preview:               median {p:7.1f} ms"
           f"   goal ≤ 30 ms: {'met' if p <= 30 else 'NOT met'}")
-    try:
-        pl = vtk_sphere(scene, inputs, 800)
-
-        def vtk_frame():
-            pl.render()
-            return pl.screenshot(return_img=True)
-
-        ours_t, vtk_t = [], []
-        for _ in range(max(1, args.repeat // 2)):  # alternate: both meet the same noise
-            for fn, ts in ((whole_render, ours_t), (vtk_frame, vtk_t)):
-                fn()  # a block's first call is not timed
-                for _ in range(2):
-                    t0 = time.perf_counter()
-                    fn()
-                    ts.append(time.perf_counter() - t0)
+    if pl is not None:
         pl.close()
-        o, v = statistics.median(ours_t) * 1e3, statistics.median(vtk_t) * 1e3
-        print(f"peer, same minutes: ours {o:.1f} ms, VTK llvmpipe smooth Phong 4x SSAA "
-              f"{v:.1f} ms: ratio {o / v:.2f}x")
-    except Exception as e:  # no VTK / no GL here: ours still stands
-        print(f"VTK peer unavailable: {e.__class__.__name__}: {e}")
+        v = statistics.median(peer) * 1e3
+        print(f"peer, same minutes: VTK llvmpipe smooth Phong 4x SSAA {v:.1f} ms: "
+              f"ratio ours / VTK {w / v:.2f}x")
 
     def one(x):
         renderer.render(x, 800, 800, 1)

@@ -20,7 +20,7 @@ import sys
 import time
 
 import numpy as np
-from _common import HEAD_DIR, vtk_light_and_camera
+from _common import HEAD_DIR, vtk_light_and_camera, warm_all
 
 import crystal_studio as cs
 import renderer
@@ -95,8 +95,7 @@ def main(argv=None) -> int:
     if not (HEAD_DIR / "african_head.obj").exists():
         print(f"needs the test model in {HEAD_DIR}", file=sys.stderr)
         return 1
-    renderer.warm_up()
-    renderer.warm.wait_all()  # no compile in a second process beside the timings
+    warm_all()
     scene = head_scene(args.size)
     inputs = compile_scene(scene)
     n = args.size

@@ -17,7 +17,7 @@ import argparse
 import os
 
 import numpy as np
-from _common import best_of
+from _common import best_of, warm_all
 
 import crystal_studio as cs
 import renderer
@@ -48,8 +48,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args(argv)
-    renderer.warm_up()
-    renderer.warm.wait_all()  # no compile in a second process beside the timings
+    warm_all()
     sphere = {"primitive": "uv_sphere", "segments": 1000, "rings": 500}
     big = cs.load_scene({
         "lights": [{"kind": "directional", "direction": [0.3, -1, 0.2], "shadows": True}],
