@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import gc
 import json
+import time
 
 import pytest
 
@@ -41,6 +42,44 @@ def no_leaks(qapp):
         t.wait(5000)
     assert not running, f"QThreads still running after the test: {running}"
     assert not open_plotters, f"interactors left open: {open_plotters}"
+
+
+MODAL_LIMIT_S = 60.0
+
+
+@pytest.fixture(autouse=True)
+def no_stuck_modals(qapp):
+    """Fail, instead of hanging, a test that leaves a modal dialog up.
+
+    A test answers each dialog it opens with a timer; if that answer never lands, the
+    dialog's ``exec()`` would wait for ever. A timer that fires inside any event loop,
+    nested ones included, rejects a modal widget that has been up for MODAL_LIMIT_S
+    and the test fails, naming it.
+    """
+    from PySide6.QtCore import QTimer
+    from PySide6.QtWidgets import QApplication, QDialog
+
+    stuck: list[str] = []
+    seen: list = [None, 0.0]  # the modal widget now up, and since when
+
+    def check():
+        box = QApplication.activeModalWidget()
+        now = time.monotonic()
+        if box is not seen[0]:
+            seen[:] = [box, now]
+        elif box is not None and now - seen[1] > MODAL_LIMIT_S:
+            stuck.append(f"{type(box).__name__} {box.objectName()!r} "
+                         f"titled {box.windowTitle()!r}")
+            box.reject() if isinstance(box, QDialog) else box.close()
+            seen[:] = [None, now]
+
+    timer = QTimer()
+    timer.timeout.connect(check)
+    timer.start(500)
+    yield
+    timer.stop()
+    assert not stuck, (f"modal dialogs left up for {MODAL_LIMIT_S:.0f} s, "
+                       f"rejected by the test harness: {stuck}")
 
 
 @pytest.fixture

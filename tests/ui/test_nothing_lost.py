@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -16,7 +17,13 @@ from pathlib import Path
 
 import pytest
 from PySide6.QtCore import QTimer
-from PySide6.QtWidgets import QApplication, QFileDialog, QMessageBox, QPushButton
+from PySide6.QtWidgets import (
+    QApplication,
+    QFileDialog,
+    QLineEdit,
+    QMessageBox,
+    QPushButton,
+)
 
 import crystal_studio as cs
 from crystal_studio.autosave import SCENE_FILE, autosave_root, find_orphans
@@ -114,12 +121,21 @@ def test_close_save_writes_the_file_then_closes(qtbot, studio, small_scene):
 
 
 def _answer_save_as(name: Path | None):
+    """Cancel the Save As dialog, or type ``name`` into its file name box and press Save.
+
+    Typing, not ``selectFile``: Qt's ``selectFile`` leaves the box alone while it has the
+    keyboard focus, and ``accept()`` with an empty box keeps the dialog open (which
+    hung CI once the window manager-less Xvfb gave the dialog focus in time).
+    """
+
     def act(dialog):
         if name is None:
             dialog.reject()
-        else:
-            dialog.selectFile(str(name))
-            dialog.accept()
+            return
+        box = dialog.findChild(QLineEdit, "fileNameEdit")
+        box.setText(str(name))
+        dialog.accept()
+        assert not dialog.isVisible(), f"the Save As dialog did not take {name}"
 
     return act
 
@@ -226,8 +242,9 @@ def _crash_a_studio(path: Path, tmp_path: Path) -> dict:
     child = subprocess.Popen([sys.executable, "-c", CHILD, str(path),
                               str(tmp_path / "child-settings.ini")],
                              stdout=subprocess.PIPE, text=True, env=env)
-    try:
-        line = child.stdout.readline()
+    try:  # wait for its line, but not for ever: a stuck child fails the test
+        ready, _, _ = select.select([child.stdout], [], [], 120)
+        line = child.stdout.readline() if ready else ""
     finally:
         child.send_signal(signal.SIGKILL)
         assert child.wait(60) == -signal.SIGKILL
