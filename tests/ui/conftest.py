@@ -70,7 +70,10 @@ def no_stuck_modals(qapp):
         elif box is not None and now - seen[1] > MODAL_LIMIT_S:
             stuck.append(f"{type(box).__name__} {box.objectName()!r} "
                          f"titled {box.windowTitle()!r}")
-            box.reject() if isinstance(box, QDialog) else box.close()
+            if isinstance(box, QDialog):
+                box.reject()
+            else:
+                box.close()
             seen[:] = [None, now]
 
     timer = QTimer()
