@@ -2,7 +2,8 @@
 
 1. ``preview``: one sample per pixel at 1/PREVIEW_SCALE resolution, upsampled.
 2. ``full``: one sample at every pixel centre; the AOVs come from this pass.
-3. ``aa``: jittered samples 1 … N-1 in waves of about WAVE_SECONDS each.
+3. ``aa``: jittered samples 1 … N-1 in waves of about WAVE_SECONDS each; they take the
+   full pass's shadow visibility where it is flat around the pixel (``shadow_reuse``).
 
 A cancel token is checked between samples and polled inside the kernels;
 a cancelled render stops without yielding more frames.
@@ -24,6 +25,7 @@ from .inputs import RenderInputs
 from .raster import VisibilityBuffer, bin_triangles, rasterize
 from .shade import shade, surface_aovs
 from .shadow import shadow_maps
+from .shadow_reuse import SampleShadows
 from .vertex import to_clip
 
 
@@ -43,7 +45,8 @@ class _Pass:
         self.shadows = shadows
         self.width, self.height = width, height
 
-    def sample(self, s: int, seed: int, flag, alpha=None, bg_scale=(1.0, 1.0), full_size=None):
+    def sample(self, s: int, seed: int, flag, alpha=None, bg_scale=(1.0, 1.0), full_size=None,
+               sample_shadows=None):
         jitter = sample_offsets(self.width, self.height, s, seed)
         rasterize(self.tris, self.bins, self.vbuf, self.inputs.camera.far, jitter, flag)
         shade(
@@ -57,6 +60,7 @@ class _Pass:
             alpha=alpha,
             cancel=flag,
             shadows=self.shadows,
+            sample_shadows=sample_shadows,
         )
         return jitter
 
@@ -81,6 +85,7 @@ def render_progressive(
     cancel: CancelToken | None = None,
     preview: bool = True,
     wave_seconds: float = C.WAVE_SECONDS,
+    shadow_reuse: bool = True,
 ) -> Iterator[Frame]:
     """Render ``inputs`` progressively, yielding :class:`Frame` objects.
 
@@ -97,6 +102,9 @@ def render_progressive(
         Yield the coarse preview first.
     wave_seconds : float
         Target duration of one anti-aliasing wave.
+    shadow_reuse : bool
+        AA samples take the pixel-centre pass's shadow visibility where it is flat
+        around them (:mod:`renderer.shadow_reuse`); False looks every sample up.
 
     Yields
     ------
@@ -137,7 +145,13 @@ def render_progressive(
     t0 = time.perf_counter()
     p = _Pass(inputs, width, height, clip, depth, shadows)
     centre_alpha = buffers.empty((height, width), np.float32)
-    p.sample(0, seed, flag, alpha=centre_alpha)
+    # The centre pass's shadow lookups, for the AA samples to reuse where flat.
+    recorder = (
+        SampleShadows.record(shadows.lights, height, width)
+        if samples > 1 and shadow_reuse
+        else SampleShadows()
+    )
+    p.sample(0, seed, flag, alpha=centre_alpha, sample_shadows=recorder)
     if token.cancelled:
         return
     # Depth at pixel centres (inf where nothing was hit) now; the rest when first read.
@@ -149,6 +163,7 @@ def render_progressive(
         acc = Accumulator(height, width, int(inputs.aa_filter))
         acc.add(p.color, p.vbuf.sid, None, flag)
         rgb, alpha = acc.resolve()
+        reuse = recorder.for_samples(p.vbuf.sid, flag)
         p.vbuf = VisibilityBuffer(height, width)  # the first one now belongs to the AOVs
         p.color = buffers.empty(p.color.shape, np.float32)
     t_first = time.perf_counter() - t0
@@ -167,7 +182,7 @@ def render_progressive(
         for _ in range(n):
             if token.cancelled:
                 return
-            jitter = p.sample(s, seed, flag)
+            jitter = p.sample(s, seed, flag, sample_shadows=reuse)
             acc.add(p.color, p.vbuf.sid, jitter, flag)
             s += 1
         if token.cancelled:

@@ -26,6 +26,7 @@ from .facets import no_hint, solid_facet
 from .frame import cancel_flag
 from .procedural import bump, noise_samples, uses_noise
 from .shadow import ShadowMaps, shadow_maps, visibility
+from .shadow_reuse import RECORD, REUSE, SampleShadows
 from .surface import light_toward, norm3, original_barycentrics, surface
 from .tangent import normal_mapped
 from .texture import fetch, same_footprint, slot_footprint
@@ -188,6 +189,10 @@ def _shade(
     smaps,
     sblocks,
     srows,
+    vis_mode,
+    vis_sid,
+    vis_buf,
+    vis_chan,
     all_gbuf,
     nbuf,
     abuf,
@@ -235,7 +240,13 @@ def _shade(
                     out[y, x, 0], out[y, x, 1], out[y, x, 2] = r, g, b
                 if want_alpha:
                     alpha[y, x] = 0.0
+                if vis_mode == RECORD:
+                    for c in range(vis_buf.shape[0]):
+                        vis_buf[c, y, x] = -_1
                 continue
+            if vis_mode == RECORD:  # -1 for each light that looks no map up here
+                for c in range(vis_buf.shape[0]):
+                    vis_buf[c, y, x] = -_1
             t, b0, b1, b2 = original_barycentrics(s, l1buf[y, x], l2buf[y, x], st_tri, st_bary)
             i0, i1, i2 = tris[t, 0], tris[t, 1], tris[t, 2]
             px, py, pz, nx, ny, nz, vx, vy, vz, fl, gx, gy, gz = surface(
@@ -325,7 +336,16 @@ def _shade(
                     continue
                 m = int(lights[li, C.LIGHT_MAP])
                 if m >= 0:  # shadowed: this light's share scales by the lit fraction
-                    vis = visibility(smaps, sblocks, srows, m, px, py, pz, gx, gy, gz, lx, ly, lz)
+                    # The centre pass's flat value on the same triangle (shadow_reuse).
+                    vis = -_1
+                    if vis_mode == REUSE and vis_sid[y, x] == s:
+                        vis = vis_buf[vis_chan[li], y, x]
+                    if vis < 0.0:
+                        vis = visibility(
+                            smaps, sblocks, srows, m, px, py, pz, gx, gy, gz, lx, ly, lz
+                        )
+                        if vis_mode == RECORD:
+                            vis_buf[vis_chan[li], y, x] = vis
                     if vis <= 0.0:
                         continue
                     att *= vis
@@ -374,6 +394,7 @@ def shade(
     alpha=None,
     cancel=None,
     shadows: ShadowMaps | None = None,
+    sample_shadows: SampleShadows | None = None,
 ) -> None:
     """Shade every sample of a visibility buffer into ``out`` (float32 H×W×3).
 
@@ -396,8 +417,12 @@ def shade(
         Cancel flag polled per row.
     shadows : renderer.shadow.ShadowMaps, optional
         The render's shadow maps (made here when not given).
+    sample_shadows : renderer.shadow_reuse.SampleShadows, optional
+        Record the lookups (pixel-centre pass) or reuse them (AA samples); neither
+        when not given.
     """
     _wait_for_warm_up("shade")
+    ss = sample_shadows if sample_shadows is not None else SampleShadows()
     if shadows is None:
         shadows = shadow_maps(inputs)  # on a cold cache it may be compiling in a second process
     h, w = vbuf.sid.shape
@@ -448,6 +473,10 @@ def shade(
         shadows.maps,
         shadows.blocks,
         shadows.rows,
+        ss.mode,
+        ss.sid,
+        ss.vis,
+        ss.channel,
         toon,
         nbuf,
         abuf,

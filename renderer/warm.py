@@ -169,7 +169,16 @@ def warm_up() -> float:
         _warm_toon()
     for _ in render_progressive(tiny_inputs(), 16, 16, 2):
         pass
+    _warm_shadow_reuse()  # the tiny scene casts no shadows
     return time.perf_counter() - t0
+
+
+def _warm_shadow_reuse() -> None:
+    import numpy as np
+
+    from .shadow_reuse import flat_visibility
+
+    flat_visibility(np.zeros((1, 1, 1), np.float32), np.zeros(1, np.uint8))
 
 
 def _warm_aa() -> None:
