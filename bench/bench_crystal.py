@@ -1,7 +1,8 @@
 """The default crystal look: crystal-sphere at 800×800, 4 AA samples, full refinement, warm.
 
 Prints the whole progressive render (preview → full → AA waves) and its first coarse
-preview, median of several runs, and the cost of each crystal feature at 1 sample.
+preview, median of several runs; the same render with every AA sample's shadow looked up
+(``shadow_reuse=False``); and the cost of each crystal feature at 1 sample.
 Goals (issue 5): whole render ≤ 250 ms, preview ≤ 30 ms.
 
 Peer, measured in the same run in alternating blocks: pyvista offscreen (VTK on Mesa
@@ -54,11 +55,11 @@ def main(argv=None) -> int:
     scene = cs.load_scene("crystal-sphere")
     inputs = compile_scene(scene)
 
-    def whole_render():
+    def whole_render(reuse=True):
         # One whole progressive render: (seconds to the first preview, seconds in all).
         t0 = time.perf_counter()
         first = None
-        for f in renderer.render_progressive(inputs, 800, 800, 4):
+        for f in renderer.render_progressive(inputs, 800, 800, 4, shadow_reuse=reuse):
             if f.pass_name == "preview":
                 first = time.perf_counter() - t0
         return first, time.perf_counter() - t0
@@ -76,19 +77,23 @@ def main(argv=None) -> int:
         pl = None
     # Ours and the peer in alternating blocks of two, so both meet the same noise; each
     # block's first call is not timed.
-    whole, preview, peer = [], [], []
+    whole, preview, peer, lookup = [], [], [], []
     for _ in range(max(1, args.repeat // 2)):
         whole_render()
         for _ in range(2):
             p, w = whole_render()
             preview.append(p)
             whole.append(w)
+        whole_render(False)
+        lookup += [whole_render(False)[1], whole_render(False)[1]]
         if pl is not None:
             vtk_frame()
             peer += [vtk_frame(), vtk_frame()]
     w, p = statistics.median(whole) * 1e3, statistics.median(preview) * 1e3
     print(f"crystal-sphere 800x800 4 spp: median {w:7.1f} ms (best {min(whole) * 1e3:.1f})"
           f"   goal ≤ 250 ms: {'met' if w <= 250 else 'NOT met'}")
+    print(f"  the same, every AA sample's shadow looked up (no reuse): median "
+          f"{statistics.median(lookup) * 1e3:.1f} ms")
     print(f"first preview:               median {p:7.1f} ms"
           f"   goal ≤ 30 ms: {'met' if p <= 30 else 'NOT met'}")
     if pl is not None:
