@@ -4,16 +4,18 @@ The centre pass (sample 0) records, per pixel and shadowed light, the lit fracti
 V(x, y) it looked up (-1 where it looked up none: background, a light behind the
 shading normal). Then, per pixel,
 
-    U(x, y) = V(x, y)  if V(x, y) ≥ 0 and V equals it at all in-image 8-neighbours,
+    U(x, y) = V(x, y)  if V(x, y) is 0 or 1 and equals V at all in-image 8-neighbours,
               -1       otherwise.
 
 An AA sample lies inside its pixel, so inside the square of the 3×3 pixel centres
 around it. When it also lies on the centre sample's screen triangle (the same plane,
-the same offset and bias) and U ≥ 0, every lookup around it gave the same answer, and
-the sample takes U instead of looking the map up again. Near a shadow edge, a
-silhouette or a light's terminator U is -1 and the sample looks up its own value, so
-edges keep their anti-aliasing. What can differ from a lookup per sample is a shadow
-feature narrower than the pixel spacing that falls between all nine centres.
+the same offset and bias) and U ≥ 0, every filter around it was wholly lit (or wholly
+shadowed), and the sample takes U instead of looking the map up again. Near a shadow
+edge, in a penumbra, at a silhouette or a light's terminator U is -1 and the sample
+looks up its own value, so edges keep their anti-aliasing. (Only 0 and 1: equal
+fractions in between, 7/9 at all nine centres say, happen inside penumbrae too.) What
+can differ from a lookup per sample is a shadow feature narrower than the pixel
+spacing that falls between all nine centres.
 """
 
 from __future__ import annotations
@@ -73,7 +75,7 @@ def _flat_at(vis, c, y, yu, yd, x, xl, xr):
     # U at one pixel; & rather than "and", so the row loop can vectorise.
     v = vis[c, y, x]
     flat = (
-        (v >= 0.0)
+        ((v == 0.0) | (v == 1.0))
         & (vis[c, y, xl] == v)
         & (vis[c, y, xr] == v)
         & (vis[c, yu, xl] == v)

@@ -16,12 +16,12 @@ from tests.renderer.test_shadow import H, W, _scene
 
 
 def _flat_oracle(v):
-    # U = V where V ≥ 0 equals every in-image 8-neighbour, else -1 (edge padding
-    # repeats the border, which adds no new values).
+    # U = V where V is 0 or 1 and equals every in-image 8-neighbour, else -1 (edge
+    # padding repeats the border, which adds no new values).
     out = np.full(v.shape, -1.0, np.float32)
     for c in range(v.shape[0]):
         pad = np.pad(v[c], 1, mode="edge")
-        eq = v[c] >= 0
+        eq = (v[c] == 0) | (v[c] == 1)
         for dy in range(3):
             for dx in range(3):
                 eq &= pad[dy : dy + v.shape[1], dx : dx + v.shape[2]] == v[c]
@@ -33,10 +33,13 @@ def _flat_oracle(v):
 def test_flat_visibility_equals_the_neighbourhood_oracle(shape):
     rng = np.random.default_rng(sum(shape))
     v = rng.choice(np.array([-1.0, 0.0, 0.5, 1.0], np.float32), size=shape, p=[.1, .2, .1, .6])
-    v[:, : shape[1] // 2] = 1.0  # and a flat block, so some U ≥ 0 survive
+    v[:, : shape[1] // 2] = 1.0  # and flat blocks, so some U ≥ 0 survive
+    v[:, -(shape[1] // 3) :, : shape[2] // 2] = 0.5  # but never a flat penumbra
+    v[:, -(shape[1] // 3) :, shape[2] // 2 :] = 0.0
     got = flat_visibility(np.ascontiguousarray(v), np.zeros(1, np.uint8))
     assert np.array_equal(got, _flat_oracle(v))
     assert (got >= 0).any()
+    assert not np.any(got == 0.5)
 
 
 def _final(inputs, reuse):
@@ -45,16 +48,32 @@ def _final(inputs, reuse):
     return last
 
 
+LAMP = {"kind": "point", "position": [0.8, 3.0, 0.5], "intensity": 8.0, "shadows": True}
+
+
+@pytest.mark.parametrize("light", [None, LAMP], ids=["sun", "lamp"])
 @pytest.mark.parametrize("pcf", ["off", "3x3"])
-def test_reusing_flat_visibility_gives_the_image_of_a_lookup_per_sample(pcf):
+def test_reusing_flat_visibility_gives_the_image_of_a_lookup_per_sample(pcf, light):
     # A ball's shadow on a floor: edge pixels look their samples up, flat ones reuse.
-    inputs = compile_scene(_scene((0.6, -1, 0.3), pcf=pcf))
+    inputs = compile_scene(_scene((0.6, -1, 0.3), pcf=pcf, light=light))
     a, b = _final(inputs, True), _final(inputs, False)
     assert np.array_equal(a.rgb, b.rgb)
     # The shadow edge is still anti-aliased: fractional values between its sides.
     lum = a.rgb.mean(axis=2)[a.aovs["object_id"] == 1]
     lit, dark = np.percentile(lum, 95), np.percentile(lum, 1)
     assert ((lum > dark + 0.05) & (lum < lit - 0.05)).sum() > 50
+
+
+def test_a_wide_poisson_filter_differs_only_in_sub_pixel_speckles():
+    # Where one pixel spans several texels (the far floor seen at a grazing angle), a
+    # 16-tap disc of 3 texels catches acne speckles that all nine centres missed: the
+    # documented sub-pixel difference. Few pixels, and few of them by a visible level.
+    inputs = compile_scene(_scene(None, pcf="poisson", poisson_radius=3.0, light=LAMP))
+    a, b = _final(inputs, True), _final(inputs, False)
+    d = np.abs(a.rgb - b.rgb).max(axis=2)
+    assert 0 < (d > 0).mean() < 0.03
+    assert (d > 1 / 255).mean() < 1e-3
+    assert d.max() < 0.06
 
 
 def _centre_and_sample_one(inputs):
