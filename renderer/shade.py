@@ -217,6 +217,9 @@ def _shade(
         hint = no_hint()
         for x in range(width):
             s = sid[y, x]
+            if vis_mode == RECORD:  # -1 for each light that looks no map up here
+                for c in range(vis_buf.shape[0]):
+                    vis_buf[c, y, x] = -_1
             if s < 0:
                 if bg_mode == C.BG_COLOR:
                     out[y, x, 0], out[y, x, 1], out[y, x, 2] = bg[1], bg[2], bg[3]
@@ -240,13 +243,7 @@ def _shade(
                     out[y, x, 0], out[y, x, 1], out[y, x, 2] = r, g, b
                 if want_alpha:
                     alpha[y, x] = 0.0
-                if vis_mode == RECORD:
-                    for c in range(vis_buf.shape[0]):
-                        vis_buf[c, y, x] = -_1
                 continue
-            if vis_mode == RECORD:  # -1 for each light that looks no map up here
-                for c in range(vis_buf.shape[0]):
-                    vis_buf[c, y, x] = -_1
             t, b0, b1, b2 = original_barycentrics(s, l1buf[y, x], l2buf[y, x], st_tri, st_bary)
             i0, i1, i2 = tris[t, 0], tris[t, 1], tris[t, 2]
             px, py, pz, nx, ny, nz, vx, vy, vz, fl, gx, gy, gz = surface(

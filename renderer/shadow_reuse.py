@@ -32,6 +32,7 @@ OFF, RECORD, REUSE = 0, 1, 2
 
 _NO_SID = np.zeros((1, 1), np.int32)
 _NO_VIS = np.zeros((1, 1, 1), np.float32)
+_NO_CHANNEL = np.zeros(1, np.int32)
 
 
 class SampleShadows:
@@ -42,9 +43,8 @@ class SampleShadows:
 
     __slots__ = ("mode", "sid", "vis", "channel")
 
-    def __init__(self, mode=OFF, sid=_NO_SID, vis=_NO_VIS, channel=None):
-        self.mode, self.sid, self.vis = mode, sid, vis
-        self.channel = np.zeros(1, np.int32) if channel is None else channel
+    def __init__(self, mode=OFF, sid=_NO_SID, vis=_NO_VIS, channel=_NO_CHANNEL):
+        self.mode, self.sid, self.vis, self.channel = mode, sid, vis, channel
 
     @classmethod
     def record(cls, lights: np.ndarray, height: int, width: int) -> SampleShadows:
