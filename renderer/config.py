@@ -99,6 +99,12 @@ if "numba" in sys.modules:  # numba was imported before us: its config is alread
     _numba_config.THREADING_LAYER_PRIORITY = os.environ["NUMBA_THREADING_LAYER_PRIORITY"].split()
     _numba_config.THREADING_LAYER = os.environ["NUMBA_THREADING_LAYER"]
 
+# Diagnostics: every compile of this process recorded for bench/bench_cold.py.
+if os.environ.get("CRYSTAL_STUDIO_COMPILE_LOG"):
+    from . import compile_log
+
+    compile_log.install(os.environ["CRYSTAL_STUDIO_COMPILE_LOG"])
+
 #: Options every kernel is compiled with.
 JIT = dict(nogil=True, cache=True, error_model="numpy")
 #: Small helpers called per sample: inlined into the kernel at the Numba IR level
