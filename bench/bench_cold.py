@@ -52,7 +52,8 @@ def cold_render(preset: str, size: str, aa: int, tmp: str) -> dict:
     compiles = []
     for p in sorted(Path(log).glob("compile-*.jsonl")) if os.path.isdir(log) else []:
         lines = [json.loads(line) for line in p.read_text().splitlines() if line.strip()]
-        child = "renderer.warm" in " ".join(lines[0]["argv"])
+        argv0 = (lines[0]["argv"] or [""])[0]  # "-m" while `python -m renderer.warm` imports
+        child = argv0 == "-m" or argv0.endswith("warm.py")
         for c in lines[1:]:
             c["process"] = "child" if child else "main"
             compiles.append(c)

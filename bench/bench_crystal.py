@@ -26,7 +26,7 @@ from _common import vtk_light_and_camera, warm_all
 import crystal_studio as cs
 import renderer
 from crystal_studio.compile import compile_scene
-from renderer import config as C
+from renderer import layout as L
 
 
 def vtk_sphere(scene, inputs, size: int):
@@ -119,9 +119,9 @@ def main(argv=None) -> int:
 
     full = one(inputs)
     print(f"1 spp: all features {full:.1f} ms; without solid facets "
-          f"{one(without(C.FLAG_SOLID_FACETS)):.1f}; without crystal "
-          f"{one(without(C.FLAG_CRYSTAL)):.1f}; plain Blinn-Phong "
-          f"{one(without(C.FLAG_SOLID_FACETS, C.FLAG_CRYSTAL)):.1f}")
+          f"{one(without(L.FLAG_SOLID_FACETS)):.1f}; without crystal "
+          f"{one(without(L.FLAG_CRYSTAL)):.1f}; plain Blinn-Phong "
+          f"{one(without(L.FLAG_SOLID_FACETS, L.FLAG_CRYSTAL)):.1f}")
     return 0
 
 

@@ -73,29 +73,34 @@ def main() -> None:
 
     import crystal_studio as cs
     from crystal_studio.compile import compile_scene
-    from renderer.aa import sample_offsets
     from renderer.frame import cancel_flag
+    from renderer.pipeline import Pass, prepare
     from renderer.procedural import noise_samples
-    from renderer.progressive import _Pass
     from renderer.raster import rasterize
     from renderer.shade import shade
-    from renderer.shadow import shadow_maps
+    from renderer.shadow_reuse import SampleShadows
     from renderer.vertex import to_clip
 
     inputs = compile_scene(cs.load_scene("marble-teapot"))
     w, h = 800, 600
     cam = inputs.camera
     clip, depth = to_clip(inputs.positions, cam.view(), cam.projection(w / h))
-    shadows = shadow_maps(inputs)
-    p = _Pass(inputs, w, h, clip, depth, shadows)
+    prep = prepare(inputs)
+    p = Pass(prep, w, h, clip, depth)
     flag = cancel_flag(None)
-    rasterize(p.tris, p.bins, p.vbuf, cam.far, sample_offsets(w, h, 0, 0), flag)
-    vbuf, tris = p.vbuf, p.tris
-    noise_samples(vbuf, tris, inputs, flag)
-    t_pass, _ = best_of(lambda: noise_samples(vbuf, tris, inputs, flag), args.repeat)
+    rasterize(p.tris, p.bins, p.vbuf, cam.far, None, flag)
+    smp = p.samples()
+    noise_samples(smp, prep, flag)
+    t_pass, _ = best_of(lambda: noise_samples(smp, prep, flag), args.repeat)
     out = np.empty((h, w, 3), np.float32)
-    shade(vbuf, tris, inputs, out, shadows=shadows)
-    t_shade, _ = best_of(lambda: shade(vbuf, tris, inputs, out, shadows=shadows), args.repeat)
+
+    def shading():
+        gbuf = p.gbuffer()._replace(noise=noise_samples(smp, prep, flag))
+        shade(smp, prep, gbuf, out, SampleShadows(), flag)
+
+    shading()
+    t_shade, _ = best_of(shading, args.repeat)
+    vbuf = p.vbuf
     covered = int((vbuf.sid >= 0).sum())
     print(f"marble-teapot {w}×{h}: noise pass {t_pass * 1e3:.1f} ms over {covered} samples "
           f"({t_pass / max(covered, 1) * 1e9:.0f} ns each); whole shading pass with it "

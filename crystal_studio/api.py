@@ -42,7 +42,7 @@ def load_scene(source) -> Scene:
     return _load_scene_file(source)
 
 
-def _resolve(scene, width, height, samples):
+def _resolve(scene, width, height, samples, compile=True):
     scene = load_scene(scene) if not isinstance(scene, Scene) else scene
     w = int(width if width is not None else scene.image.width)
     h = int(height if height is not None else scene.image.height)
@@ -53,7 +53,7 @@ def _resolve(scene, width, height, samples):
         raise SceneError(f"samples: expected 1…4096, found {n}")
     from .compile import compile_scene  # imports the Numba kernels: on first render
 
-    return compile_scene(scene), w, h, n
+    return compile_scene(scene) if compile else None, w, h, n
 
 
 def render_progressive(
@@ -64,6 +64,7 @@ def render_progressive(
     *,
     cancel: CancelToken | None = None,
     preview: bool = True,
+    inputs=None,
 ) -> Iterator[Frame]:
     """Yield Frames coarse → fine (preview, full resolution, AA waves).
 
@@ -76,8 +77,11 @@ def render_progressive(
         Stops the render; no frame follows a cancel.
     preview : bool
         Start with a quarter-resolution preview.
+    inputs : renderer.RenderInputs, optional
+        ``scene`` compiled already (``crystal_studio.compile.compile_scene``).
     """
-    inputs, w, h, n = _resolve(scene, width, height, samples)
+    compiled, w, h, n = _resolve(scene, width, height, samples, compile=inputs is None)
+    inputs = compiled if inputs is None else inputs
     yield from renderer.render_progressive(inputs, w, h, n, cancel=cancel, preview=preview)
 
 

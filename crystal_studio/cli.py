@@ -263,14 +263,14 @@ def aov_path(output: str | os.PathLike, name: str) -> Path:
     return out.with_name(f"{out.stem}.{name}.npy")
 
 
-def _warm_up(quiet: bool) -> None:
+def _warm_up(groups: list[str], quiet: bool) -> None:
     """Load (or, on a fresh machine, compile) the renderer's kernels, saying so."""
     import renderer
 
     if not quiet:
         sys.stderr.write("loading renderer kernels (the first run compiles them) …")
         sys.stderr.flush()
-    seconds = renderer.warm_up()
+    seconds = renderer.warm_up(groups)
     if not quiet:
         sys.stderr.write(f" {seconds:.1f} s\n")
 
@@ -290,13 +290,17 @@ def cmd_render(args) -> int:
         raise CrystalStudioError("output folder does not exist", source=out.parent)
     import renderer.warm
 
-    renderer.warm.start()  # on a cold cache, compile the shading kernels meanwhile
+    from .compile import compile_scene, kernel_groups
+
     scene = load_scene(args.scene)
+    groups = kernel_groups(scene, aovs=bool(set(args.aov) - {"depth"}))
+    renderer.warm.start(groups)  # on a cold cache, other processes compile meanwhile
     w, h = args.size if args.size else (None, None)
-    _warm_up(args.quiet)
+    inputs = compile_scene(scene)  # meshes, tangents, textures, generated maps
+    _warm_up(groups, args.quiet)
     progress = _Progress(args.quiet)
     final = None
-    for frame in render_progressive(scene, w, h, args.aa, preview=False):
+    for frame in render_progressive(scene, w, h, args.aa, preview=False, inputs=inputs):
         progress.update(frame)
         final = frame
     progress.done()

@@ -20,19 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from renderer import config as RC
+from renderer import layout as L
 from renderer.crystal import f0_from_ior
 from renderer.inputs import Camera as RCamera
-from renderer.inputs import (
-    RenderInputs,
-    Texture8,
-    Textures,
-    background_row,
-    default_material,
-    light_row,
-    noise_row,
-    shadow_settings_row,
-    toon_row,
-)
+from renderer.inputs import RenderInputs, Texture8, Textures, default_material
 from renderer.transforms import model_matrix, uv_affine
 from renderer.vertex import transform_normals, transform_points, transform_tangents
 
@@ -46,13 +37,11 @@ from .scene import Scene
 from .textures.environment import STUDIO_PATH, load_environment
 from .textures.voronoi import bake_voronoi_map, encode_normal_map
 
-_FIT = {"stretch": RC.FIT_STRETCH, "fit": RC.FIT_FIT, "fill": RC.FIT_FILL, "tile": RC.FIT_TILE}
-_WRAP = {"repeat": RC.WRAP_REPEAT, "clamp": RC.WRAP_CLAMP}
 #: Material field, renderer slot, colour space, channels kept, MTL field.
 _SLOT_FIELDS = (
-    ("texture", RC.SLOT_DIFFUSE, "srgb", None, "diffuse_map"),
-    ("specular_map", RC.SLOT_SPECULAR, "linear", 1, "specular_map"),  # red channel
-    ("normal_map", RC.SLOT_NORMAL, "normal", 3, "normal_map"),
+    ("texture", L.SLOT_DIFFUSE, "srgb", None, "diffuse_map"),
+    ("specular_map", L.SLOT_SPECULAR, "linear", 1, "specular_map"),  # red channel
+    ("normal_map", L.SLOT_NORMAL, "normal", 3, "normal_map"),
 )
 
 
@@ -190,52 +179,53 @@ def _at(err: CrystalStudioError, scene: Scene, json_path: str) -> CrystalStudioE
     return type(err)(detail, source=scene.source, location=json_path)
 
 
+def material_row(mat, tangents: str = "mikktspace") -> np.ndarray:
+    """A scene material's MATERIAL row (every field by name; see renderer.layout)."""
+    cr, fa = mat.crystal, mat.facets
+    return L.MATERIAL.pack(
+        base_color=mat.base_color, ambient=mat.ambient, diffuse=mat.diffuse,
+        specular=mat.specular, shininess=mat.shininess, normal_strength=mat.normal_strength,
+        normal_green=mat.normal_map_convention,
+        tangent_mode="fragment" if tangents == "per_fragment" else "vertex",
+        crystal=cr.enabled, f0=f0_from_ior(cr.ior), reflection=cr.reflection,
+        sparkle=cr.sparkle, sparkle_sharpness=cr.sparkle_sharpness, tint=cr.tint,
+        transparency=cr.transparency, refraction=cr.refraction,
+        facets=fa.enabled, inv_cell=1.0 / fa.cell_size,
+        tan_tilt=math.tan(math.radians(fa.tilt_deg)), facet_seed=fa.seed, bevel=fa.bevel,
+        edge_darkening=fa.edge_darkening, noise=mat.noise.enabled,
+    )  # fmt: skip
+
+
+def slot_row(texture: int = -1, ref=None) -> np.ndarray:
+    """A SLOT row: texture index and a map's UV transform and wrap (identity, repeat
+    without ``ref``)."""
+    if ref is None:
+        return L.SLOT.pack(texture=texture, uv=uv_affine(), wrap="repeat")
+    return L.SLOT.pack(texture=texture, uv=uv_affine(ref.scale, ref.offset, ref.rotation_deg),
+                       wrap=ref.wrap)
+
+
 def _material_rows(obj, mesh: Mesh, scene: Scene, table: _TextureTable, where: str):
     mat = obj.material
-    row, slots = default_material(
-        mat.base_color, mat.ambient, mat.diffuse, mat.specular, mat.shininess
-    )
-    row[RC.MAT_NORMAL_STRENGTH] = mat.normal_strength
-    row[RC.MAT_NORMAL_GREEN] = 1.0 if mat.normal_map_convention == "opengl" else -1.0
-    row[RC.MAT_TANGENT_MODE] = (
-        RC.TANGENT_FRAGMENT if obj.tangents == "per_fragment" else RC.TANGENT_VERTEX
-    )
-    cr, fa = mat.crystal, mat.facets
-    row[RC.MAT_CRYSTAL] = cr.enabled
-    row[RC.MAT_F0] = f0_from_ior(cr.ior)
-    row[RC.MAT_REFLECT] = cr.reflection
-    row[RC.MAT_SPARKLE] = cr.sparkle
-    row[RC.MAT_SPARKLE_EXP] = cr.sparkle_sharpness
-    row[RC.MAT_TINT_R : RC.MAT_TINT_B + 1] = cr.tint
-    row[RC.MAT_TRANSPARENCY] = cr.transparency
-    row[RC.MAT_REFRACTION] = cr.refraction
-    row[RC.MAT_FACETS] = fa.enabled
-    row[RC.MAT_INV_CELL] = 1.0 / fa.cell_size
-    row[RC.MAT_TAN_TILT] = math.tan(math.radians(fa.tilt_deg))
-    row[RC.MAT_FACET_SEED] = fa.seed
-    row[RC.MAT_BEVEL] = fa.bevel
-    row[RC.MAT_EDGE_DARK] = fa.edge_darkening
-    row[RC.MAT_NOISE] = mat.noise.enabled
+    row = material_row(mat, obj.tangents)
+    slots = np.stack([slot_row() for _ in range(L.N_SLOTS)])
     mtl = mesh.materials[0] if mesh.materials else None
     for field, slot, space, channels, mtl_field in _SLOT_FIELDS:
         ref = getattr(mat, field)
         if ref is not None and ref.voronoi is not None:
             # A generated facet map: kept as its 8-bit encoding, decoded like a PNG of it.
             params = ref.voronoi
-            slots[slot, 0] = table.add_generated(
+            index = table.add_generated(
                 ("voronoi", params.cache_key()),
                 lambda p=params: Texture8(encode_normal_map(bake_voronoi_map(p)), NORMAL8),
             )
-            slots[slot, 1:7] = uv_affine(ref.scale, ref.offset, ref.rotation_deg)
-            slots[slot, 7] = _WRAP[ref.wrap]
+            slots[slot] = slot_row(index, ref)
             continue
         if ref is not None:
             path, extra = ref, ()  # a path and/or a backup URL
-            affine, wrap = uv_affine(ref.scale, ref.offset, ref.rotation_deg), _WRAP[ref.wrap]
         elif mtl is not None and getattr(mtl, mtl_field):
             # The OBJ's MTL names the map and the scene does not: use the MTL's.
             path, extra = getattr(mtl, mtl_field), (mtl.base_dir,) if mtl.base_dir else ()
-            affine, wrap = uv_affine(), RC.WRAP_REPEAT
         else:
             continue
         try:
@@ -243,26 +233,28 @@ def _material_rows(obj, mesh: Mesh, scene: Scene, table: _TextureTable, where: s
             index = table.add(resolved, space, channels)
         except CrystalStudioError as e:
             raise _at(e, scene, f"{where}.material.{field}") from None
-        slots[slot, 0] = index
-        slots[slot, 1:7] = affine
-        slots[slot, 7] = wrap
+        slots[slot] = slot_row(index, ref)
     return row, slots
+
+
+def noise_row(nz, xf) -> np.ndarray:
+    """A scene noise material's NOISE row; ``xf`` its world → pattern map (12 numbers)."""
+    return L.NOISE.pack(
+        kind=nz.pattern, space=nz.space, scale=nz.scale, octaves=nz.octaves,
+        persistence=nz.persistence, lacunarity=nz.lacunarity, base=nz.seed,
+        color_a=nz.color_a, color_b=nz.color_b, color_c=nz.color_c, frequency=nz.frequency,
+        warp=nz.warp, sharpness=nz.sharpness, color_amount=nz.color_amount,
+        specular_variation=nz.specular_variation, bump=nz.bump, xf=xf,
+    )  # fmt: skip
 
 
 def _noise_rows(scene: Scene) -> np.ndarray:
     """One noise-material row per object (zeros where its noise is off or it is hidden)."""
-    rows = np.zeros((max(len(scene.objects), 1), RC.NOISE_STRIDE), np.float32)
+    rows = np.zeros((max(len(scene.objects), 1), L.NOISE_STRIDE), np.float32)
     for i, obj in enumerate(scene.objects):
         nz = obj.material.noise
-        if not (obj.visible and nz.enabled):
-            continue
-        rows[i] = noise_row(
-            RC.NOISE_KINDS[nz.pattern],
-            RC.SPACE_UV if nz.space == "uv" else RC.SPACE_OBJECT,
-            nz.scale, nz.octaves, nz.persistence, nz.lacunarity, nz.seed,
-            nz.color_a, nz.color_b, nz.color_c, nz.frequency, nz.warp, nz.sharpness,
-            nz.color_amount, nz.specular_variation, nz.bump, _pattern_xf(obj),
-        )  # fmt: skip
+        if obj.visible and nz.enabled:
+            rows[i] = noise_row(nz, _pattern_xf(obj))
     return rows
 
 
@@ -276,40 +268,39 @@ def _pattern_xf(obj) -> np.ndarray:
     return (nz.scale * (turn @ world_to_obj))[:3].reshape(12)
 
 
+def light_row(light) -> np.ndarray:
+    """A scene light's LIGHT row: rgb = colour × intensity, the unit direction it travels
+    or its position."""
+    rgb = np.asarray(light.color, np.float64) * light.intensity
+    if light.kind == "ambient":
+        vector, falloff, shadows = (0.0, 0.0, 0.0), False, False
+    elif light.kind == "directional":
+        d = np.asarray(light.direction, np.float64)
+        vector, falloff, shadows = d / np.linalg.norm(d), False, light.shadows
+    else:
+        vector, falloff = light.position, light.falloff == "inverse_square"
+        shadows = light.shadows
+    return L.LIGHT.pack(kind=light.kind, rgb=rgb, vector=vector, falloff=falloff,
+                        shadows=shadows, map=-1)
+
+
 def _lights(scene: Scene) -> np.ndarray:
-    rows = []
-    for light in scene.lights:
-        if light.kind == "ambient":
-            rows.append(light_row(RC.LIGHT_AMBIENT, light.color, light.intensity))
-        elif light.kind == "directional":
-            rows.append(
-                light_row(
-                    RC.LIGHT_DIRECTIONAL,
-                    light.color,
-                    light.intensity,
-                    light.direction,
-                    shadows=light.shadows,
-                )
-            )
-        else:
-            rows.append(
-                light_row(
-                    RC.LIGHT_POINT,
-                    light.color,
-                    light.intensity,
-                    light.position,
-                    1.0 if light.falloff == "inverse_square" else 0.0,
-                    shadows=light.shadows,
-                )
-            )
-    return np.array(rows, np.float32).reshape(-1, RC.LIGHT_STRIDE)
+    rows = [light_row(light) for light in scene.lights]
+    return np.array(rows, np.float32).reshape(-1, L.LIGHT_STRIDE)
 
 
-def _shadow_settings(scene: Scene) -> np.ndarray:
-    m = scene.shading.shadow_map
-    return shadow_settings_row(
-        m.resolution, m.pcf, m.bias, m.slope_bias, m.normal_offset, m.poisson_radius
-    )
+def shadow_settings_row(m) -> np.ndarray:
+    """The SHADOW row of a scene's shadow-map settings."""
+    return L.SHADOW.pack(resolution=m.resolution, pcf=m.pcf, bias=m.bias,
+                         slope_bias=m.slope_bias, normal_offset=m.normal_offset,
+                         poisson_radius=m.poisson_radius)
+
+
+def background_row(bg, texture: int = -1) -> np.ndarray:
+    """The BACKGROUND row of a scene's background (``texture``: its image's index)."""
+    fit = bg.image.fit if bg.mode == "image" else "fill"
+    return L.BACKGROUND.pack(mode=bg.mode, color=bg.color, top=bg.gradient.top,
+                             bottom=bg.gradient.bottom, texture=texture, fit=fit)
 
 
 def _background(scene: Scene, table: _TextureTable) -> np.ndarray:
@@ -320,9 +311,15 @@ def _background(scene: Scene, table: _TextureTable) -> np.ndarray:
             index = table.add(path, "srgb")
         except CrystalStudioError as e:
             raise _at(e, scene, "image.background.image") from None
-        return background_row(RC.BG_IMAGE, bg.color, tex_index=index, fit=_FIT[bg.image.fit])
-    mode = RC.BG_GRADIENT if bg.mode == "gradient" else RC.BG_COLOR
-    return background_row(mode, bg.color, bg.gradient.top, bg.gradient.bottom)
+        return background_row(bg, index)
+    return background_row(bg)
+
+
+def environment_row(env, texture: int = -1) -> np.ndarray:
+    """The ENVIRONMENT row (``texture`` -1: no environment)."""
+    t = math.radians(env.rotation_deg)
+    return L.ENVIRONMENT.pack(texture=texture, intensity=env.intensity, cos=math.cos(t),
+                              sin=math.sin(t))
 
 
 def _environment(scene: Scene, table: _TextureTable) -> np.ndarray:
@@ -332,7 +329,7 @@ def _environment(scene: Scene, table: _TextureTable) -> np.ndarray:
         o.visible and o.material.crystal.enabled for o in scene.objects
     )
     if not wanted:
-        return np.float32([-1, 0, 1, 0])
+        return environment_row(env)
     try:
         if env.image is None:
             path = STUDIO_PATH
@@ -345,8 +342,7 @@ def _environment(scene: Scene, table: _TextureTable) -> np.ndarray:
         )
     except CrystalStudioError as e:
         raise _at(e, scene, "environment.image") from None
-    t = math.radians(env.rotation_deg)
-    return np.float32([index, env.intensity, math.cos(t), math.sin(t)])
+    return environment_row(env, index)
 
 
 def toon_texture_path(texture: str, base_dir=None):
@@ -369,12 +365,28 @@ def _depth_range(scene: Scene, positions: np.ndarray) -> tuple[float, float]:
     return near, max(float(d.max()), near * 1.0001)
 
 
+def toon_row(shading, texture: int = -1, zmin: float = 1.0, r: float = 2.0) -> np.ndarray:
+    """The TOON row of a scene's shading: mode, bands, X-Toon (``texture`` its toon
+    texture's index, the depth detail's z_min and r) and outlines."""
+    s = shading
+    thr, tones = s.toon_style.resolved()
+    x, o, t = s.xtoon_style, s.outlines, s.toon_style
+    return L.TOON.pack(
+        mode="xtoon" if s.xtoon else ("toon" if s.toon else "off"), bands=len(tones),
+        thresholds=thr, tones=tones, specular=t.specular,
+        specular_threshold=t.specular_threshold, specular_tone=t.specular_tone,
+        xtoon_texture=texture, detail=x.detail, zmin=zmin, log_r=math.log(max(r, 1.0 + 1e-6)),
+        orientation_r=x.orientation_r, highlight_s=x.highlight_s, outline=o.enabled,
+        outline_width=o.width, outline_depth=o.depth_threshold,
+        outline_angle=o.crease_angle_deg, outline_color=o.color,
+    )  # fmt: skip
+
+
 def _toon_style(scene: Scene, table, positions: np.ndarray) -> np.ndarray:
     s = scene.shading
     if not (s.toon or s.xtoon):
-        return toon_row()
-    thr, tones = s.toon_style.resolved()
-    x, o, t = s.xtoon_style, s.outlines, s.toon_style
+        return toon_row(s)
+    x = s.xtoon_style
     tex = -1
     if s.xtoon:
         try:
@@ -384,25 +396,7 @@ def _toon_style(scene: Scene, table, positions: np.ndarray) -> np.ndarray:
     zmin, zmax = _depth_range(scene, positions)
     zmin = x.z_min if x.z_min is not None else zmin
     r = x.r if x.r is not None else max(zmax / zmin, 1.0001)
-    return toon_row(
-        RC.TOON_MODE_XTOON if s.xtoon else RC.TOON_MODE_TOON,
-        thr,
-        tones,
-        t.specular,
-        t.specular_threshold,
-        t.specular_tone,
-        tex,
-        RC.XTOON_DETAILS[x.detail],
-        zmin,
-        r,
-        x.orientation_r,
-        x.highlight_s,
-        o.enabled,
-        o.width,
-        o.depth_threshold,
-        o.crease_angle_deg,
-        o.color,
-    )
+    return toon_row(s, tex, zmin, r)
 
 
 def _object_xf(scene: Scene) -> np.ndarray:
@@ -429,18 +423,36 @@ def _camera(scene: Scene) -> RCamera:
     )
 
 
-def _flags(scene: Scene) -> np.ndarray:
+def flags_row(shading) -> np.ndarray:
+    """The FLAGS row of a scene's shading switches."""
+    s = shading
+    return L.FLAGS.pack(texture=s.texture_mapping, specular_map=s.specular_mapping,
+                        normal_map=s.normal_mapping, shadows=s.shadows,
+                        cull_back=s.backface_culling, crystal=s.crystal,
+                        solid_facets=s.solid_facets, noise=s.noise)
+
+
+def kernel_groups(scene: Scene, aovs: bool = False) -> list[str]:
+    """The renderer's kernel groups (renderer.warm.GROUPS) a render of ``scene`` needs,
+    in the order it needs them: known before the scene is compiled, so that a cold cache
+    can compile them in other processes meanwhile (``aovs``: the normal, shadow or object
+    id AOVs are read)."""
     s = scene.shading
-    f = np.zeros(RC.N_FLAGS, np.int32)
-    f[RC.FLAG_TEXTURE] = s.texture_mapping
-    f[RC.FLAG_SPECULAR_MAP] = s.specular_mapping
-    f[RC.FLAG_NORMAL_MAP] = s.normal_mapping
-    f[RC.FLAG_SHADOWS] = s.shadows
-    f[RC.FLAG_CULL_BACK] = s.backface_culling
-    f[RC.FLAG_CRYSTAL] = s.crystal
-    f[RC.FLAG_SOLID_FACETS] = s.solid_facets
-    f[RC.FLAG_NOISE] = s.noise
-    return f
+    shown = [o for o in scene.objects if o.visible]
+    mats = [o.material for o in shown]
+    refs = [getattr(m, f) for m in mats for f, *_ in _SLOT_FIELDS]
+    out = ["voronoi"] if any(r is not None and r.voronoi is not None for r in refs) else []
+    out.append("frame")
+    if s.shadows and shown and any(getattr(light, "shadows", False) for light in scene.lights):
+        out.append("shadows")
+    if s.noise and any(m.noise.enabled for m in mats):
+        out.append("noise")
+    out.append("shade")
+    if s.toon or s.xtoon:
+        out.append("toon")
+    if s.crystal and any(m.crystal.enabled for m in mats):
+        out.append("crystal")
+    return out + (["aovs"] if aovs else [])
 
 
 def compile_scene(scene: Scene) -> RenderInputs:
@@ -495,7 +507,7 @@ def compile_scene(scene: Scene) -> RenderInputs:
         slots=np.array(slots),
         lights=_lights(scene),
         background=background,
-        flags=_flags(scene),
+        flags=flags_row(scene.shading),
         camera=_camera(scene),
         textures=table.pack(),
         aa_filter=RC.FILTERS[aa.filter],
@@ -503,7 +515,7 @@ def compile_scene(scene: Scene) -> RenderInputs:
         tangents=tangents,
         object_xf=_object_xf(scene) if scene.objects else None,
         environment=environment,
-        shadow_settings=_shadow_settings(scene),
+        shadow_settings=shadow_settings_row(scene.shading.shadow_map),
         toon_style=toon,
         noise=_noise_rows(scene),
     )

@@ -15,6 +15,7 @@ makes the top-left fill rule exact on shared edges.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -152,7 +153,7 @@ def _setup_one(
     if n_far == 3 or n_px == 3 or n_nx == 3 or n_py == 3 or n_ny == 3:
         return 0
     poly = scratch[0]
-    n = 3
+    n = np.int64(3)  # not a literal: _emit compiles for one signature
     needs_clip = False
     for j in range(3):
         v = tris[t, j]
@@ -268,16 +269,23 @@ def _setup_range(
             counts[t] = n
 
 
-class ScreenTriangles:
-    """The set-up triangles of one camera at one resolution (see module docs)."""
+class ScreenTriangles(NamedTuple):
+    """The set-up triangles of one camera at one resolution (see module docs): per screen
+    triangle its snapped pixel coordinates, 1/w and eye depth per vertex, its vertices'
+    barycentrics in the original triangle, that triangle, and its pixel box."""
 
-    __slots__ = ("xy", "inv_w", "depth", "bary", "tri", "box", "width", "height")
+    xy: np.ndarray  # (S, 6) float64
+    inv_w: np.ndarray  # (S, 3) float32
+    depth: np.ndarray  # (S, 3) float32
+    bary: np.ndarray  # (S, 9) float32
+    tri: np.ndarray  # (S,) int32
+    box: np.ndarray  # (S, 4) int32: x0, y0, x1, y1
+    width: int
+    height: int
 
-    def __init__(self, xy, inv_w, depth, bary, tri, box, width, height):
-        self.xy, self.inv_w, self.depth, self.bary = xy, inv_w, depth, bary
-        self.tri, self.box, self.width, self.height = tri, box, width, height
-
-    def __len__(self) -> int:
+    @property
+    def count(self) -> int:
+        """How many screen triangles there are."""
         return len(self.tri)
 
 

@@ -1,4 +1,4 @@
-"""One home for the renderer's Numba set-up, flags and tunables.
+"""One home for the renderer's Numba set-up and tunables (the packed rows: renderer.layout).
 
 Importing this module (every renderer module does, first) points Numba's cache
 at a writable folder and selects a thread-safe threading layer *before* the
@@ -107,16 +107,20 @@ if os.environ.get("CRYSTAL_STUDIO_COMPILE_LOG"):
 
 #: Options every kernel is compiled with.
 JIT = dict(nogil=True, cache=True, error_model="numpy")
-#: Small helpers called per sample: inlined into the kernel at the Numba IR level
-#: (a call with array arguments costs reference-count updates per sample).
-INLINE = dict(JIT, inline="always")
 #: Shading kernels may reorder float maths (not nan/inf semantics): same binary, same bits.
 FAST = dict(JIT, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"})
 #: Per-pixel kernels allocate nothing, so they run without Numba's runtime (``_nrt``):
-#: with it, every call of an inlined helper that takes arrays costs atomic reference-count
+#: with it, every call of a helper that takes arrays costs atomic reference-count
 #: updates on counters both threads share — measured at about 40% of the shading pass.
 KERNEL = dict(JIT, _nrt=False)
 FAST_KERNEL = dict(FAST, _nrt=False)
+#: Helpers the kernels call per sample: functions of their own, compiled once per
+#: signature and linked in (LLVM inlines the small ones), without the runtime either.
+#: Inlining them into every caller at the Numba IR level instead made the kernels
+#: huge: minutes and GiBs to compile (see bench/bench_cold.py).
+HELPER = KERNEL
+FAST_HELPER = FAST_KERNEL
+INLINE = dict(JIT, inline="always")
 
 # ---------------------------------------------------------------- raster
 #: Tile edge in pixels for binning and parallel rasterization.
@@ -131,183 +135,14 @@ GUARD_BAND_PX = 8192.0
 # ---------------------------------------------------------------- shading
 #: Specular terms (n·h)^s below this are skipped: 1e-4 linear is a third of an 8-bit sRGB step.
 SPEC_CUTOFF = 1e-4
+#: How far (in image heights) the refraction look shifts the background at refraction = 1.
+REFRACTION_SHIFT = 0.15
 
 # ---------------------------------------------------------------- progressive
 #: Preview pass resolution divisor.
 PREVIEW_SCALE = 4
 #: Target duration of one AA wave (seconds).
 WAVE_SECONDS = 0.1
-
-# ---------------------------------------------------------------- flags (int32 array)
-FLAG_TEXTURE = 0
-FLAG_SPECULAR_MAP = 1
-FLAG_NORMAL_MAP = 2
-FLAG_SHADOWS = 3
-FLAG_CULL_BACK = 4
-FLAG_CRYSTAL = 5
-FLAG_SOLID_FACETS = 6
-FLAG_NOISE = 7
-N_FLAGS = 8
-
-# ---------------------------------------------------------------- materials (float32 rows)
-MAT_BASE_R, MAT_BASE_G, MAT_BASE_B = 0, 1, 2
-MAT_AMBIENT = 3
-MAT_DIFFUSE = 4
-MAT_SPECULAR = 5
-MAT_SHININESS = 6
-MAT_NORMAL_STRENGTH = 7
-MAT_NORMAL_GREEN = 8  # +1 OpenGL, -1 DirectX
-MAT_TANGENT_MODE = 9  # where the normal map's frame comes from:
-TANGENT_VERTEX = 0  # the per-vertex tangents (seed, mikktspace or from the file)
-TANGENT_FRAGMENT = 1  # per pixel, from the triangle's position and UV deltas
-# Crystal shading (renderer.crystal): on/off, Fresnel F0, reflection, glint intensity and
-# exponent, tint, transparency, refraction offset.
-MAT_CRYSTAL = 10
-MAT_F0 = 11
-MAT_REFLECT = 12
-MAT_SPARKLE = 13
-MAT_SPARKLE_EXP = 14
-MAT_TINT_R, MAT_TINT_G, MAT_TINT_B = 15, 16, 17
-MAT_TRANSPARENCY = 18
-MAT_REFRACTION = 19
-# Solid facets (renderer.facets): on/off, 1 / cell size, tan(tilt), seed, bevel, darkening.
-MAT_FACETS = 20
-MAT_INV_CELL = 21
-MAT_TAN_TILT = 22
-MAT_FACET_SEED = 23
-MAT_BEVEL = 24
-MAT_EDGE_DARK = 25
-# Noise materials (renderer.procedural): 1 = the object's row of RenderInputs.noise is used.
-MAT_NOISE = 26
-MAT_STRIDE = 32
-
-# ---------------------------------------------------------------- noise materials (float32 rows)
-# RenderInputs.noise, one row per material: [kind, space, scale, octaves, persistence,
-# lacunarity, base, colour A (3), colour B (3), colour C (3), frequency, warp, sharpness,
-# colour amount, specular variation, bump strength, -, -, world → pattern map (12)].
-NOISE_KIND = 0
-NOISE_NONE = 0
-NOISE_MARBLE = 1
-NOISE_WOOD = 2
-NOISE_GRASS = 3
-NOISE_GRANITE = 4
-NOISE_KINDS = {"none": NOISE_NONE, "marble": NOISE_MARBLE, "wood": NOISE_WOOD,
-               "grass": NOISE_GRASS, "granite": NOISE_GRANITE}
-NOISE_SPACE = 1
-SPACE_OBJECT = 0
-SPACE_UV = 1
-NOISE_SCALE = 2
-NOISE_OCTAVES = 3
-NOISE_PERSISTENCE = 4
-NOISE_LACUNARITY = 5
-NOISE_BASE = 6
-NOISE_COLOR_A = 7  # 7 … 9
-NOISE_COLOR_B = 10  # 10 … 12
-NOISE_COLOR_C = 13  # 13 … 15
-NOISE_FREQUENCY = 16
-NOISE_WARP = 17
-NOISE_SHARPNESS = 18
-NOISE_COLOR_AMOUNT = 19
-NOISE_SPEC_VAR = 20
-NOISE_BUMP = 21
-# World → pattern affine map of object space (rows of [M | m], 12 numbers): the object's
-# world → object map, then the pattern's rotation, offset and scale.
-NOISE_XF = 24  # 24 … 35
-NOISE_STRIDE = 36
-# The per-sample buffer the noise pass writes: albedo (3), specular factor, ∇h (3, world).
-NOISE_SAMPLE = 8
-
-# Texture slots of a material: each row is [tex_index, a, b, c, d, e, f, wrap] where the
-# UV transform is (u', v') = (a u + b v + c, d u + e v + f).
-SLOT_DIFFUSE = 0
-SLOT_SPECULAR = 1
-SLOT_NORMAL = 2
-N_SLOTS = 3
-SLOT_STRIDE = 8
-WRAP_REPEAT = 0
-WRAP_CLAMP = 1
-# Texture storage kinds (Textures.meta[:, 4]).
-TEX_F32 = 0
-TEX_U8 = 1
-
-# ---------------------------------------------------------------- lights (float32 rows)
-LIGHT_AMBIENT = 0
-LIGHT_DIRECTIONAL = 1
-LIGHT_POINT = 2
-# [kind, r, g, b, x, y, z, falloff, shadows, map, -, -]: rgb = colour * intensity; xyz =
-# direction the light travels (directional, unit) or position (point); falloff 1 =
-# inverse square; shadows 1 = casts shadows; map = its shadow map's index (-1 = none,
-# filled in per render by renderer.shadow).
-LIGHT_STRIDE = 12
-LIGHT_SHADOWS = 8
-LIGHT_MAP = 9
-
-# ---------------------------------------------------------------- shadow maps
-# Settings row (RenderInputs.shadow_settings): [resolution, pcf, bias, slope bias,
-# normal offset, Poisson radius]; biases and offsets in texels of the map.
-SHADOW_SETTINGS = 6
-PCF_OFF = 0
-PCF_3X3 = 1
-PCF_5X5 = 2
-PCF_POISSON = 3
-PCF_KINDS = {"off": PCF_OFF, "3x3": PCF_3X3, "5x5": PCF_5X5, "poisson": PCF_POISSON}
-# Per-map row: [0:16] light clip matrix M = P V (row-major), [16:20] the depth row
-# (eye depth along the light = -V[2]·[p, 1]), [20] size S, [21] pcf, [22] texel size
-# (world; for a cube face the texel size per unit of eye depth), [23] bias, [24] slope
-# bias, [25] normal offset, [26] Poisson radius, [27] 1 = a point light's cube face
-# (perspective; its six faces are consecutive maps, +X -X +Y -Y +Z -Z), [28:31] the
-# point light's position.
-SHADOW_ROW = 32
-SHADOW_CUBE = 27
-
-# ---------------------------------------------------------------- background (float32 row)
-BG_COLOR = 0
-BG_GRADIENT = 1
-BG_IMAGE = 2
-FIT_STRETCH = 0
-FIT_FIT = 1
-FIT_FILL = 2
-FIT_TILE = 3
-# [mode, r, g, b, top r, g, b, bottom r, g, b, tex_index, fit]
-BG_STRIDE = 12
-
-# ---------------------------------------------------------------- environment (float32 row)
-# [tex_index (-1 = none), intensity, cos θ, sin θ] with θ the turn about +Y.
-ENV_STRIDE = 4
-#: How far (in image heights) the refraction look shifts the background at refraction = 1.
-REFRACTION_SHIFT = 0.15
-
-# ---------------------------------------------------------------- toon (float32 row)
-# RenderInputs.toon_style: mode; toon bands, thresholds (up to 7), tones (up to 8) and
-# the specular band; X-Toon texture, detail kind and its parameters; outlines.
-TOON_MODE = 0
-TOON_MODE_OFF = 0
-TOON_MODE_TOON = 1
-TOON_MODE_XTOON = 2
-TOON_BANDS = 1
-TOON_THRESHOLDS = 2  # 2 … 8
-TOON_TONES = 9  # 9 … 16
-TOON_MAX_BANDS = 8
-TOON_SPEC = 17
-TOON_SPEC_THRESHOLD = 18
-TOON_SPEC_TONE = 19
-XTOON_TEXTURE = 20
-XTOON_DETAIL = 21
-XTOON_ZMIN = 22
-XTOON_LOG_R = 23  # log r of the depth detail
-XTOON_ORIENT_R = 24
-XTOON_HIGHLIGHT_S = 25
-XTOON_DEPTH = 0
-XTOON_ORIENTATION = 1
-XTOON_HIGHLIGHT = 2
-XTOON_DETAILS = {"depth": XTOON_DEPTH, "orientation": XTOON_ORIENTATION,
-                 "highlight": XTOON_HIGHLIGHT}
-OUTLINE_ON = 26
-OUTLINE_WIDTH = 27  # pixels at full resolution
-OUTLINE_DEPTH = 28  # relative depth jump
-OUTLINE_ANGLE = 29  # degrees between normals
-OUTLINE_COLOR = 30  # 30 … 32
-TOON_STRIDE = 34
 
 # ---------------------------------------------------------------- AA filters
 FILTER_BOX = 0

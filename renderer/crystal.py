@@ -26,9 +26,8 @@ import numpy as np
 from numba import njit
 
 from . import config as C
-from .aa import NO_JITTER
+from . import layout as L
 from .background import background_at
-from .frame import cancel_flag
 from .texture import sample_bilinear
 from .threads import claim, parallel_items
 
@@ -38,7 +37,7 @@ _INV_2PI = np.float32(0.5 / math.pi)
 _INV_PI = np.float32(1.0 / math.pi)
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def schlick(f0, cos_theta):
     """Schlick's Fresnel reflectance for F0 and cos θ = n·v (clamped to [0, 1])."""
     c = min(max(cos_theta, _0), _1)
@@ -65,7 +64,7 @@ _HALF_PI = np.float32(0.5 * math.pi)
 _PI = np.float32(math.pi)
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def fast_atan2(y, x):
     """atan2(y, x) in float32 by a polynomial (no libm call); 0 at the origin."""
     ax, ay = abs(x), abs(y)
@@ -84,12 +83,13 @@ def fast_atan2(y, x):
 
 
 @njit(**C.INLINE)
-def environment(env, tf, t8, tl, meta, rx, ry, rz):
-    """Radiance of the environment in direction r (any length); black when there is none."""
-    ti = int(env[0])
+def environment(env, tex, rx, ry, rz):
+    """Radiance of the environment (the ENVIRONMENT row ``env``) in direction r (any
+    length); black when there is none."""
+    ti = int(env[L.ENV_TEXTURE])
     if ti < 0:
         return _0, _0, _0
-    c, s = env[2], env[3]
+    c, s = env[L.ENV_COS], env[L.ENV_SIN]
     x = c * rx + s * rz  # turn about +Y by -θ
     z = -s * rx + c * rz
     n = math.sqrt(x * x + ry * ry + z * z)
@@ -98,8 +98,8 @@ def environment(env, tf, t8, tl, meta, rx, ry, rz):
     y = min(max(ry / n, -_1), _1)
     u = np.float32(0.5) + fast_atan2(x, -z) * _INV_2PI
     v = np.float32(0.5) + fast_atan2(y, np.float32(math.sqrt(_1 - y * y))) * _INV_PI  # asin y
-    r, g, b, _ = sample_bilinear(tf, t8, tl, meta, ti, u, v, C.WRAP_REPEAT)
-    k = env[1]
+    r, g, b, _ = sample_bilinear(tex, ti, u, v, L.WRAP_REPEAT)
+    k = env[L.ENV_INTENSITY]
     return r * k, g * k, b * k
 
 
@@ -113,32 +113,12 @@ def fast_atan2_many(y, x):
 
 
 @njit(**C.FAST_KERNEL)
-def _composite(
-    counter,
-    sid,
-    jitter,
-    use_jitter,
-    bg_scale_x,
-    bg_scale_y,
-    st_tri,
-    tri_obj,
-    mats,
-    tf,
-    t8,
-    tl,
-    meta,
-    bg,
-    env,
-    right,
-    up,
-    full_w,
-    full_h,
-    nbuf,
-    out,
-    cancel,
-):
+def _composite(counter, smp, tri_obj, tex, mat, look, view, gbuf, out, cancel):
+    sid, jitter, nbuf, mats = smp.sid, smp.jitter, gbuf.surface, mat.rows
     height, width = sid.shape
-    shift = C.REFRACTION_SHIFT * full_h
+    shift = C.REFRACTION_SHIFT * smp.full_h
+    right, up = view.right, view.up
+    n, w = L.SURF_NORMAL, L.SURF_VIEW
     while True:
         y = claim(counter)
         if y >= height or cancel[0]:
@@ -147,27 +127,27 @@ def _composite(
             s = sid[y, x]
             if s < 0:
                 continue
-            o = tri_obj[st_tri[s]]
-            if mats[o, C.MAT_CRYSTAL] == 0.0:
+            o = tri_obj[smp.tri[s]]
+            if mats[o, L.MAT_CRYSTAL] == 0.0:
                 continue
-            nx, ny, nz = nbuf[y, x, 0], nbuf[y, x, 1], nbuf[y, x, 2]
-            vx, vy, vz = nbuf[y, x, 3], nbuf[y, x, 4], nbuf[y, x, 5]
+            nx, ny, nz = nbuf[y, x, n], nbuf[y, x, n + 1], nbuf[y, x, n + 2]
+            vx, vy, vz = nbuf[y, x, w], nbuf[y, x, w + 1], nbuf[y, x, w + 2]
             ndv = nx * vx + ny * vy + nz * vz
-            f = schlick(mats[o, C.MAT_F0], ndv)
-            er, eg, eb = environment(
-                env, tf, t8, tl, meta, 2 * ndv * nx - vx, 2 * ndv * ny - vy, 2 * ndv * nz - vz
-            )
+            f = schlick(mats[o, L.MAT_F0], ndv)
+            er, eg, eb = environment(look.environment, tex, 2 * ndv * nx - vx,
+                                     2 * ndv * ny - vy, 2 * ndv * nz - vz)  # fmt: skip
             # The background seen through the crystal, shifted by n's screen-plane part.
-            k = mats[o, C.MAT_REFRACTION] * shift
-            sx = (x + 0.5 + (jitter[y, x, 0] if use_jitter else _0)) * bg_scale_x
-            sy = (y + 0.5 + (jitter[y, x, 1] if use_jitter else _0)) * bg_scale_y
+            k = mats[o, L.MAT_REFRACTION] * shift
+            sx = (x + 0.5 + (jitter[y, x, 0] if smp.jittered else _0)) * smp.scale_x
+            sy = (y + 0.5 + (jitter[y, x, 1] if smp.jittered else _0)) * smp.scale_y
             sx += k * (nx * right[0] + ny * right[1] + nz * right[2])
             sy -= k * (nx * up[0] + ny * up[1] + nz * up[2])
-            br, bgc, bb = background_at(bg, tf, t8, tl, meta, sx, sy, full_w, full_h)
-            tt = mats[o, C.MAT_TRANSPARENCY]
+            br, bgc, bb = background_at(look.background, tex, sx, sy, smp.full_w, smp.full_h)
+            tt = mats[o, L.MAT_TRANSPARENCY]
             through = tt * (_1 - f)
-            refl = f * mats[o, C.MAT_REFLECT]
-            kr, kg, kb = mats[o, C.MAT_TINT_R], mats[o, C.MAT_TINT_G], mats[o, C.MAT_TINT_B]
+            refl = f * mats[o, L.MAT_REFLECTION]
+            t = L.MAT_TINT
+            kr, kg, kb = mats[o, t], mats[o, t + 1], mats[o, t + 2]
             out[y, x, 0] = (_1 - tt) * out[y, x, 0] + kr * (through * br + refl * er)
             out[y, x, 1] = (_1 - tt) * out[y, x, 1] + kg * (through * bgc + refl * eg)
             out[y, x, 2] = (_1 - tt) * out[y, x, 2] + kb * (through * bb + refl * eb)
@@ -188,43 +168,16 @@ def screen_axes(camera):
 
 def uses_crystal(inputs) -> bool:
     """Is crystal shading on and used by some material?"""
-    return bool(inputs.flags[C.FLAG_CRYSTAL]) and bool(
-        np.any(inputs.materials[:, C.MAT_CRYSTAL] != 0.0)
+    return bool(inputs.flags[L.FLAG_CRYSTAL]) and bool(
+        np.any(inputs.materials[:, L.MAT_CRYSTAL] != 0.0)
     )
 
 
-def composite(
-    vbuf, tris, inputs, nbuf, out, *, jitter=None, bg_scale=(1.0, 1.0), full_size=None,
-    cancel=None,
-) -> None:
+def composite(smp, prep, gbuf, out, cancel) -> None:
     """Composite the crystal look over the shaded samples ``out`` (in place).
 
-    ``nbuf`` (float32 H×W×6) holds the shading pass's final normal and view vector of
-    each crystal sample; the other arguments are those of :func:`renderer.shade.shade`.
+    ``gbuf.surface`` holds the shading pass's final normal and view vector of each
+    crystal sample (see :func:`renderer.shade.shade` for the other arguments).
     """
-    h, w = vbuf.sid.shape
-    fw, fh = full_size if full_size is not None else (w, h)
-    right, up = screen_axes(inputs.camera)
-    parallel_items(
-        _composite,
-        h,
-        vbuf.sid,
-        NO_JITTER if jitter is None else jitter,
-        jitter is not None,
-        float(bg_scale[0]),
-        float(bg_scale[1]),
-        tris.tri,
-        inputs.tri_object,
-        inputs.materials,
-        *inputs.textures.texels,
-        inputs.textures.meta,
-        inputs.background,
-        inputs.environment,
-        right,
-        up,
-        float(fw),
-        float(fh),
-        nbuf,
-        out,
-        cancel_flag(cancel),
-    )
+    parallel_items(_composite, smp.sid.shape[0], smp, prep.geometry.tri_object, prep.textures,
+                   prep.materials, prep.look, prep.view, gbuf, out, cancel)  # fmt: skip

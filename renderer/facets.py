@@ -30,7 +30,7 @@ _1 = np.float32(1.0)
 JITTER = 0.8
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def _hash(x, y, z, seed, k):
     # 32-bit integer mix of a cell, a seed and a channel k.
     h = (x * 73856093) ^ (y * 19349663) ^ (z * 83492791) ^ (seed * 2654435761) ^ (k * 40503)
@@ -43,7 +43,7 @@ def _hash(x, y, z, seed, k):
     return h
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def _unit3(h):
     # Three 10-bit fractions of one 32-bit hash, each in [0, 1).
     k = np.float32(1.0 / 1024.0)
@@ -54,7 +54,7 @@ def _unit3(h):
     )
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def _point(x, y, z, seed):
     j = np.float32(JITTER)
     h = np.float32(0.5)
@@ -62,7 +62,7 @@ def _point(x, y, z, seed):
     return x + h + j * (ux - h), y + h + j * (uy - h), z + h + j * (uz - h)
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def cell_direction(x, y, z, seed):
     """The random direction of cell (x, y, z), in the unit ball (cube points pulled inside)."""
     ux, uy, uz = _unit3(_hash(x, y, z, seed, 1))
@@ -89,7 +89,7 @@ _ORDER = np.array(
 )
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def _search(qx, qy, qz, seed, more):
     # The three nearest feature points' cells a, b, c around q and the squared distance
     # d4 of the fourth nearest. A cell is skipped when its lower bound reaches d4 (with
@@ -144,7 +144,7 @@ def _search(qx, qy, qz, seed, more):
     return a, b, c, min(d4, out * out)
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def _edge_distance(ax, ay, az, bx, by, bz, qx, qy, qz):
     # Distance from q to the bisector plane of the points a and b:
     # e = ((a + b)/2 - q) · (b - a) / |b - a|.
@@ -157,7 +157,7 @@ def _edge_distance(ax, ay, az, bx, by, bz, qx, qy, qz):
     return e
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def worley(qx, qy, qz, seed):
     """Nearest cell (ix, iy, iz), second nearest cell, and the distance e to their bisector.
 
@@ -168,7 +168,7 @@ def worley(qx, qy, qz, seed):
     return a, b, _cells_edge(a, b, qx, qy, qz, seed)
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def _cells_edge(a, b, qx, qy, qz, seed):
     # The bisector distance of the feature points of cells a and b.
     ax, ay, az = _point(a[0], a[1], a[2], seed)
@@ -176,21 +176,28 @@ def _cells_edge(a, b, qx, qy, qz, seed):
     return _edge_distance(ax, ay, az, bx, by, bz, qx, qy, qz)
 
 
+# The hints are tuples of fixed types (int64 cells, float64 points and directions), so
+# that the helpers that take them compile once: a literal 0 or -1 in an empty hint would
+# give them a signature of its own.
+
+
 @njit(**C.INLINE)
 def no_cells():
     """An empty :func:`worley_near` hint (object -1: no search to reuse)."""
-    z = (0, 0, 0)
-    p = (_0, _0, _0)
-    return -1, _0, _0, _0, _0, z, z, z, p, p, p
+    i = np.int64(0)
+    z = (i, i, i)
+    p = (0.0, 0.0, 0.0)
+    return np.int64(-1), _0, _0, _0, _0, z, z, z, p, p, p
 
 
 @njit(**C.INLINE)
 def no_hint():
     """An empty :func:`solid_facet` hint: no search to reuse, no facet remembered."""
-    return no_cells(), (-1, (0, 0, 0), _0, _0, _0, _0)
+    i = np.int64(0)
+    return no_cells(), (np.int64(-1), (i, i, i), 0.0, 0.0, 0.0, _0)
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def _nearest_two(ha, hb, pa, pb, da, db):
     # The cells and points of a and b, nearer first.
     if da <= db:
@@ -235,7 +242,7 @@ def worley_near(qx, qy, qz, seed, o, hint):
     pb = _point(b[0], b[1], b[2], seed)
     pc = _point(c[0], c[1], c[2], seed)
     r = (np.float32(qx), np.float32(qy), np.float32(qz))
-    hint = (o, r[0], r[1], r[2], np.float32(math.sqrt(d4)), a, b, c, pa, pb, pc)
+    hint = (np.int64(o), r[0], r[1], r[2], np.float32(math.sqrt(d4)), a, b, c, pa, pb, pc)
     e = _edge_distance(pa[0], pa[1], pa[2], pb[0], pb[1], pb[2], qx, qy, qz)
     return a, b, e, hint
 
@@ -278,7 +285,7 @@ def worley_rows(q, seed):
     return a, b, e, searches
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def _lean(nx, ny, nz, dx, dy, dz, k):
     # n + k (d - (d·n) n), normalised.
     dn = dx * nx + dy * ny + dz * nz
@@ -312,7 +319,7 @@ def solid_facet(
     if not (fo == o and fa[0] == a[0] and fa[1] == a[1] and fa[2] == a[2]):
         ox, oy, oz = cell_direction(a[0], a[1], a[2], seed)
         glint = _unit3(_hash(a[0], a[1], a[2], seed, 2))[0]
-        facet = (o, a, ox, oy, oz, glint)
+        facet = (np.int64(o), a, np.float64(ox), np.float64(oy), np.float64(oz), glint)
     hint = (cells, facet)
     # Directions to world space with the normal matrix Aᵀ (A = world → object).
     dx = xf[o, 0] * ox + xf[o, 4] * oy + xf[o, 8] * oz

@@ -7,11 +7,14 @@ camera, which is a handful of float64 numbers.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from . import config as C
+from . import layout as L
 from .transforms import look_at, orthographic, perspective
 
 
@@ -42,14 +45,20 @@ class Camera:
     ortho_height: float = 2.0
 
     def view(self) -> np.ndarray:
-        """World-to-view matrix."""
-        return look_at(self.position, self.target, self.up)
+        """World-to-view matrix (a fresh copy; the camera computes it once)."""
+        return _view_matrix(tuple(self.position), tuple(self.target), tuple(self.up)).copy()
 
     def projection(self, aspect: float) -> np.ndarray:
         """View-to-clip matrix for an image of the given width / height."""
         if self.orthographic:
             return orthographic(self.ortho_height, aspect, self.near, self.far)
         return perspective(self.fov_y_deg, aspect, self.near, self.far)
+
+
+@functools.lru_cache(maxsize=64)
+def _view_matrix(position, target, up) -> np.ndarray:
+    # Every pass and stage of a render asks for its camera's view: computed once.
+    return look_at(position, target, up)
 
 
 def _f32(a, shape_tail, name):
@@ -78,30 +87,24 @@ class Texture8:
     lut: np.ndarray  # (256,) float32
 
 
-@dataclass(frozen=True)
-class Textures:
-    """All textures packed in two flat arrays: float32 texels and 8-bit ones.
+class Textures(NamedTuple):
+    """All textures packed in flat arrays: float32 texels and 8-bit ones (a kernel bundle).
 
-    ``meta[i] = [offset, width, height, channels, kind, lut]`` (int64); texel
-    (x, y, c) of texture i is at ``offset + (y * width + x) * channels + c`` of
-    ``data`` (kind TEX_F32) or of ``data8`` (kind TEX_U8, decoded through
-    ``luts[lut]``; alpha through ``luts[0]``, the linear table byte / 255); row 0 = top.
+    ``meta[i]`` is texture i's :data:`renderer.layout.TEXTURE` row (int64): texel
+    (x, y, c) is at ``offset + (y * width + x) * channels + c`` of ``data`` (storage
+    TEX_F32) or of ``data8`` (TEX_U8, decoded through ``luts[lut]``; alpha through
+    ``luts[0]``, the linear table byte / 255); row 0 = top.
     """
 
-    data: np.ndarray = field(default_factory=lambda: np.zeros(1, np.float32))
-    meta: np.ndarray = field(default_factory=lambda: np.zeros((0, 6), np.int64))
-    data8: np.ndarray = field(default_factory=lambda: np.zeros(1, np.uint8))
-    luts: np.ndarray = field(default_factory=lambda: LINEAR8[None].copy())
-
-    @property
-    def texels(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(data, data8, luts)``: what the kernels take beside ``meta``."""
-        return self.data, self.data8, self.luts
+    data: np.ndarray = np.zeros(1, np.float32)
+    meta: np.ndarray = np.zeros((0, L.TEX_STRIDE), np.int64)
+    data8: np.ndarray = np.zeros(1, np.uint8)
+    luts: np.ndarray = LINEAR8[None].copy()
 
     @staticmethod
     def pack(images: list) -> Textures:
         """Pack images: H×W×C float arrays or :class:`Texture8` (C in 1..4)."""
-        meta = np.zeros((len(images), 6), np.int64)
+        meta = np.zeros((len(images), L.TEX_STRIDE), np.int64)
         parts, parts8, luts = [], [], [LINEAR8]
         off = off8 = 0
         for i, im in enumerate(images):
@@ -117,7 +120,8 @@ class Textures:
                     li = len(luts)
                     luts.append(lut)
                 h, w, c = t.shape
-                meta[i] = (off8, w, h, c, C.TEX_U8, li)
+                meta[i] = L.TEXTURE.pack(offset=off8, width=w, height=h, channels=c,
+                                         storage="u8", lut=li)
                 parts8.append(t.reshape(-1))
                 off8 += t.size
                 continue
@@ -125,7 +129,8 @@ class Textures:
             if im.ndim == 2:
                 im = im[:, :, None]
             h, w, c = im.shape
-            meta[i] = (off, w, h, c, C.TEX_F32, 0)
+            meta[i] = L.TEXTURE.pack(offset=off, width=w, height=h, channels=c, storage="f32",
+                                     lut=0)
             parts.append(im.reshape(-1))
             off += im.size
         return Textures(
@@ -142,8 +147,8 @@ class RenderInputs:
 
     Geometry is in world space and merged over objects: ``triangles`` index the
     global vertex arrays and ``tri_object`` gives each triangle's object (and
-    material) index. Rows of ``materials``, ``slots``, ``lights`` and
-    ``background`` follow the layouts in :mod:`renderer.config`.
+    material) index. Rows of ``materials``, ``slots``, ``lights``, ``background``,
+    ``flags`` and the others follow the layouts of :mod:`renderer.layout`.
     """
 
     positions: np.ndarray  # (V, 3) float32 world
@@ -151,7 +156,7 @@ class RenderInputs:
     uvs: np.ndarray  # (V, 2) float32 (zeros where a mesh has none)
     triangles: np.ndarray  # (T, 3) int32
     tri_object: np.ndarray  # (T,) int32
-    materials: np.ndarray  # (n_obj, MAT_STRIDE) float32
+    materials: np.ndarray  # (n_obj, L.MAT_STRIDE) float32
     slots: np.ndarray  # (n_obj, N_SLOTS, SLOT_STRIDE) float32
     lights: np.ndarray  # (L, LIGHT_STRIDE) float32
     background: np.ndarray  # (BG_STRIDE,) float32
@@ -184,21 +189,21 @@ class RenderInputs:
         tris = np.ascontiguousarray(self.triangles, dtype=np.int32).reshape(-1, 3)
         set_(self, "triangles", tris)
         set_(self, "tri_object", np.ascontiguousarray(self.tri_object, dtype=np.int32).reshape(-1))
-        set_(self, "materials", _f32(self.materials, (C.MAT_STRIDE,), "materials"))
+        set_(self, "materials", _f32(self.materials, (L.MAT_STRIDE,), "materials"))
         set_(
             self,
             "slots",
             np.ascontiguousarray(self.slots, dtype=np.float32).reshape(
-                -1, C.N_SLOTS, C.SLOT_STRIDE
+                -1, L.N_SLOTS, L.SLOT_STRIDE
             ),
         )
-        set_(self, "lights", _f32(self.lights, (C.LIGHT_STRIDE,), "lights"))
+        set_(self, "lights", _f32(self.lights, (L.LIGHT_STRIDE,), "lights"))
         set_(
             self,
             "background",
-            np.ascontiguousarray(self.background, np.float32).reshape(C.BG_STRIDE),
+            np.ascontiguousarray(self.background, np.float32).reshape(L.BG_STRIDE),
         )
-        set_(self, "flags", np.ascontiguousarray(self.flags, np.int32).reshape(C.N_FLAGS))
+        set_(self, "flags", np.ascontiguousarray(self.flags, np.int32).reshape(L.N_FLAGS))
         n_v, n_t = len(self.positions), len(tris)
         tan = np.zeros((n_v, 4), np.float32) if self.tangents is None else self.tangents
         set_(self, "tangents", _f32(tan, (4,), "tangents"))
@@ -211,20 +216,20 @@ class RenderInputs:
         set_(self, "object_xf", _f32(xf, (12,), "object_xf"))
         if len(self.object_xf) != n_obj:
             raise ValueError("object_xf must have one row per material")
-        nz = np.zeros((n_obj, C.NOISE_STRIDE), np.float32) if self.noise is None else self.noise
-        set_(self, "noise", _f32(nz, (C.NOISE_STRIDE,), "noise"))
+        nz = np.zeros((n_obj, L.NOISE_STRIDE), np.float32) if self.noise is None else self.noise
+        set_(self, "noise", _f32(nz, (L.NOISE_STRIDE,), "noise"))
         if len(self.noise) != n_obj:
             raise ValueError("noise must have one row per material")
         env = self.environment
-        env = np.float32([-1, 0, 1, 0]) if env is None else env
-        set_(self, "environment", np.ascontiguousarray(env, np.float32).reshape(C.ENV_STRIDE))
-        ts = toon_row() if self.toon_style is None else self.toon_style
-        set_(self, "toon_style", np.ascontiguousarray(ts, np.float32).reshape(C.TOON_STRIDE))
-        ss = shadow_settings_row() if self.shadow_settings is None else self.shadow_settings
+        env = L.ENVIRONMENT.defaults(intensity=0.0) if env is None else env
+        set_(self, "environment", np.ascontiguousarray(env, np.float32).reshape(L.ENV_STRIDE))
+        ts = L.TOON.defaults() if self.toon_style is None else self.toon_style
+        set_(self, "toon_style", np.ascontiguousarray(ts, np.float32).reshape(L.TOON_STRIDE))
+        ss = L.SHADOW.defaults() if self.shadow_settings is None else self.shadow_settings
         set_(
             self,
             "shadow_settings",
-            np.ascontiguousarray(ss, np.float32).reshape(C.SHADOW_SETTINGS),
+            np.ascontiguousarray(ss, np.float32).reshape(L.SHADOW_STRIDE),
         )
         if len(self.normals) != n_v or len(self.uvs) != n_v:
             raise ValueError("positions, normals and uvs must have the same length")
@@ -238,149 +243,57 @@ class RenderInputs:
             raise ValueError("slots must have one row per material")
 
 
-def shadow_settings_row(
-    resolution=2048, pcf="3x3", bias=1.0, slope_bias=1.5, normal_offset=1.0, poisson_radius=2.0
-) -> np.ndarray:
-    """The shadow-map settings row (biases, offset and radius in texels)."""
-    return np.float32(
-        [resolution, C.PCF_KINDS[pcf], bias, slope_bias, normal_offset, poisson_radius]
-    )
+# Rows for tools and tests: each fills a layout's declared defaults with the given values
+# (the domain's compile step packs every field itself; see renderer.layout).
 
 
-def toon_row(
-    mode=C.TOON_MODE_OFF,
-    thresholds=(0.25, 0.65),
-    tones=(0.15, 0.55, 1.0),
-    specular=False,
-    specular_threshold=0.5,
-    specular_tone=1.0,
-    texture=-1,
-    detail=C.XTOON_ORIENTATION,
-    zmin=1.0,
-    r=2.0,
-    orientation_r=1.0,
-    highlight_s=20.0,
-    outline=False,
-    outline_width=2.0,
-    outline_depth=0.08,
-    outline_angle=50.0,
-    outline_color=(0.02, 0.02, 0.03),
-) -> np.ndarray:
-    """The toon style row: ``len(tones)`` bands split at ``thresholds`` (see renderer.toon)."""
-    if len(tones) != len(thresholds) + 1 or not 1 <= len(tones) <= C.TOON_MAX_BANDS:
+def toon_row(*, thresholds=(1 / 3, 2 / 3), tones=(0.12, 0.56, 1.0), r=2.0, **fields) -> np.ndarray:
+    """The toon style row: ``len(tones)`` bands split at ``thresholds`` (see renderer.toon);
+    ``r`` is the depth detail's ratio (the row keeps log r); other fields by name."""
+    if len(tones) != len(thresholds) + 1 or not 1 <= len(tones) <= L.TOON_MAX_BANDS:
         raise ValueError("need one more tone than thresholds, at most 8 tones")
-    row = np.zeros(C.TOON_STRIDE, np.float32)
-    row[C.TOON_MODE] = mode
-    row[C.TOON_BANDS] = len(tones)
-    row[C.TOON_THRESHOLDS : C.TOON_THRESHOLDS + len(thresholds)] = thresholds
-    row[C.TOON_TONES : C.TOON_TONES + len(tones)] = tones
-    row[C.TOON_SPEC] = 1.0 if specular else 0.0
-    row[C.TOON_SPEC_THRESHOLD] = specular_threshold
-    row[C.TOON_SPEC_TONE] = specular_tone
-    row[C.XTOON_TEXTURE] = texture
-    row[C.XTOON_DETAIL] = detail
-    row[C.XTOON_ZMIN] = zmin
-    row[C.XTOON_LOG_R] = np.log(max(r, 1.0 + 1e-6))
-    row[C.XTOON_ORIENT_R] = orientation_r
-    row[C.XTOON_HIGHLIGHT_S] = highlight_s
-    row[C.OUTLINE_ON] = 1.0 if outline else 0.0
-    row[C.OUTLINE_WIDTH] = outline_width
-    row[C.OUTLINE_DEPTH] = outline_depth
-    row[C.OUTLINE_ANGLE] = outline_angle
-    row[C.OUTLINE_COLOR : C.OUTLINE_COLOR + 3] = outline_color
-    return row
+    return L.TOON.defaults(bands=len(tones), thresholds=thresholds, tones=tones,
+                           log_r=float(np.log(max(r, 1.0 + 1e-6))), **fields)
 
 
-def default_material(
-    base_color=(0.8, 0.8, 0.8), ambient=1.0, diffuse=0.8, specular=0.5, shininess=32.0
-) -> tuple[np.ndarray, np.ndarray]:
-    """One material row and its (empty) texture slots, for tests and tools."""
-    m = np.zeros(C.MAT_STRIDE, np.float32)
-    m[C.MAT_BASE_R : C.MAT_BASE_B + 1] = base_color
-    m[C.MAT_AMBIENT], m[C.MAT_DIFFUSE] = ambient, diffuse
-    m[C.MAT_SPECULAR], m[C.MAT_SHININESS] = specular, shininess
-    m[C.MAT_NORMAL_STRENGTH], m[C.MAT_NORMAL_GREEN] = 1.0, 1.0
-    s = np.zeros((C.N_SLOTS, C.SLOT_STRIDE), np.float32)
-    s[:, 0] = -1.0  # no texture
-    s[:, 1], s[:, 5] = 1.0, 1.0  # identity UV transform
-    return m, s
+def default_material(**fields) -> tuple[np.ndarray, np.ndarray]:
+    """One material row (the declared defaults, ``fields`` by name) and its empty slots."""
+    return L.MATERIAL.defaults(**fields), np.tile(L.SLOT.defaults(), (L.N_SLOTS, 1))
 
 
 def light_row(
     kind: int, color=(1, 1, 1), intensity=1.0, vector=(0, 0, 0), falloff=1.0, shadows=False
 ) -> np.ndarray:
-    """One light row; ``vector`` is the travel direction or the position."""
-    row = np.zeros(C.LIGHT_STRIDE, np.float32)
-    row[C.LIGHT_SHADOWS] = 1.0 if shadows else 0.0
-    row[C.LIGHT_MAP] = -1.0
-    row[0] = kind
-    row[1:4] = np.asarray(color, np.float32) * np.float32(intensity)
+    """One light row; ``vector`` is the travel direction (normalised here) or the position."""
     v = np.asarray(vector, np.float64)
-    if kind == C.LIGHT_DIRECTIONAL:
+    if kind == L.LIGHT_DIRECTIONAL:
         v = v / np.linalg.norm(v)
-    row[4:7] = v
-    row[7] = falloff
-    return row
+    rgb = np.asarray(color, np.float32) * np.float32(intensity)
+    return L.LIGHT.pack(kind=kind, rgb=rgb, vector=v, falloff=bool(falloff), shadows=shadows,
+                        map=-1)
 
 
 def background_row(
-    mode=C.BG_COLOR, color=(0, 0, 0), top=(0, 0, 0), bottom=(0, 0, 0), tex_index=-1, fit=C.FIT_FILL
+    mode=L.BG_MODE_COLOR, color=(0, 0, 0), top=(0, 0, 0), bottom=(0, 0, 0), tex_index=-1,
+    fit=L.FIT_FILL,
 ) -> np.ndarray:
     """The background row."""
-    row = np.zeros(C.BG_STRIDE, np.float32)
-    row[0] = mode
-    row[1:4], row[4:7], row[7:10] = color, top, bottom
-    row[10], row[11] = tex_index, fit
-    return row
+    return L.BACKGROUND.pack(mode=mode, color=color, top=top, bottom=bottom, texture=tex_index,
+                             fit=fit)
 
 
-def noise_row(
-    kind=C.NOISE_MARBLE,
-    space=C.SPACE_OBJECT,
-    scale=2.0,
-    octaves=4,
-    persistence=0.5,
-    lacunarity=2.0,
-    base=0,
-    color_a=(0.9, 0.9, 0.88),
-    color_b=(0.75, 0.74, 0.72),
-    color_c=(0.25, 0.25, 0.3),
-    frequency=1.0,
-    warp=2.0,
-    sharpness=4.0,
-    color_amount=1.0,
-    specular_variation=0.0,
-    bump=0.0,
-    xf=None,
-) -> np.ndarray:
+def noise_row(kind=L.NOISE_MARBLE, **fields) -> np.ndarray:
     """One noise-material row (see :mod:`renderer.procedural` for what each value does).
 
-    ``xf`` is the world → pattern affine map (12 numbers, rows of [M | m]) of object
-    space; None = ``scale`` times the identity.
+    ``xf``, the world → pattern affine map (12 numbers, rows of [M | m]) of object
+    space, defaults to ``scale`` times the identity.
     """
-    row = np.zeros(C.NOISE_STRIDE, np.float32)
-    row[C.NOISE_KIND], row[C.NOISE_SPACE], row[C.NOISE_SCALE] = kind, space, scale
-    row[C.NOISE_OCTAVES], row[C.NOISE_PERSISTENCE] = octaves, persistence
-    row[C.NOISE_LACUNARITY], row[C.NOISE_BASE] = lacunarity, base
-    row[C.NOISE_COLOR_A : C.NOISE_COLOR_A + 3] = color_a
-    row[C.NOISE_COLOR_B : C.NOISE_COLOR_B + 3] = color_b
-    row[C.NOISE_COLOR_C : C.NOISE_COLOR_C + 3] = color_c
-    row[C.NOISE_FREQUENCY], row[C.NOISE_WARP], row[C.NOISE_SHARPNESS] = frequency, warp, sharpness
-    row[C.NOISE_COLOR_AMOUNT], row[C.NOISE_SPEC_VAR] = color_amount, specular_variation
-    row[C.NOISE_BUMP] = bump
-    if xf is None:
-        xf = np.float32(scale) * np.float32([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0])
-    row[C.NOISE_XF : C.NOISE_XF + 12] = np.asarray(xf, np.float32).reshape(12)
-    return row
+    if "xf" not in fields:
+        scale = fields.get("scale", L.NOISE.defaults()[L.NOISE_SCALE])
+        fields["xf"] = float(scale) * np.float64([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0])
+    return L.NOISE.defaults(kind=kind, **fields)
 
 
 def default_flags(**on) -> np.ndarray:
-    """Flag array with texture and specular mapping on unless overridden."""
-    f = np.zeros(C.N_FLAGS, np.int32)
-    f[C.FLAG_TEXTURE] = on.get("texture", 1)
-    f[C.FLAG_SPECULAR_MAP] = on.get("specular_map", 1)
-    f[C.FLAG_NORMAL_MAP] = on.get("normal_map", 1)
-    f[C.FLAG_SHADOWS] = on.get("shadows", 1)
-    f[C.FLAG_CULL_BACK] = on.get("cull_back", 0)
-    f[C.FLAG_NOISE] = on.get("noise", 1)
-    return f
+    """The flag row: the declared defaults (every feature on but culling), ``on`` by name."""
+    return L.FLAGS.defaults(**on)

@@ -51,6 +51,9 @@ __all__ = [
     "fractal3",
     "noise3",
     "octaves",
+    "octaves2",
+    "octaves3",
+    "octaves3_grad",
     "perlin3_grad",
     "pnoise2",
     "pnoise3",
@@ -103,31 +106,31 @@ _10 = np.float32(10.0)
 _15 = np.float32(15.0)
 
 
-@njit(**C.INLINE)
+@njit(**C.HELPER)
 def _fade(t):
     # f(t) = t³ (t (6t - 15) + 10): f(0) = 0, f(1) = 1, f' = f'' = 0 at both ends.
     return t * t * t * (t * (t * _6 - _15) + _10)
 
 
-@njit(**C.INLINE)
+@njit(**C.HELPER)
 def _dfade(t):
     # f'(t) = 30 t² (t - 1)².
     m = t - _1
     return np.float32(30.0) * t * t * m * m
 
 
-@njit(**C.INLINE)
+@njit(**C.HELPER)
 def _lerp(t, a, b):
     return a + t * (b - a)
 
 
-@njit(**C.INLINE)
+@njit(**C.HELPER)
 def _signed(g, v):
     # g · v for a gradient component g in {-1, 0, 1}.
     return v if g > 0 else (-v if g < 0 else _0)
 
 
-@njit(**C.INLINE)
+@njit(**C.HELPER)
 def _grad2(h, x, y):
     # g · (x, y) with g = GRAD3[h & 15] (its first two components).
     k = h & 15
@@ -142,7 +145,7 @@ _A_NEG = 0x6AAA
 _B_NEG = 0x3CCC
 
 
-@njit(**C.INLINE)
+@njit(**C.HELPER)
 def _grad3(h, x, y, z):
     # g · (x, y, z) = ±a ± b for g = GRAD3[h & 15] (the table's value up to a zero's sign).
     k = h & 15
@@ -201,6 +204,12 @@ def perlin2(x, y, repeatx, repeaty, base):
     base : int
         Permutation offset, 0…255.
     """
+    return _perlin2(np.float32(x), np.float32(y), np.float64(repeatx), np.float64(repeaty),
+                    np.int64(base))
+
+
+@njit(**C.HELPER)
+def _perlin2(x, y, repeatx, repeaty, base):
     x = np.float32(x)
     y = np.float32(y)
     i, ii = _cell(x, float(np.float32(repeatx)), base)
@@ -224,7 +233,7 @@ def perlin2(x, y, repeatx, repeaty, base):
     )
 
 
-@njit(**C.INLINE)
+@njit(**C.HELPER)
 def _unwrapped(x, base):
     # _cell's i in its usual case, for a point known to lie in -repeat < x < repeat - 1
     # (there i' = ((i + 1) & 255) + base, and P[i'] = P[i + 1]: see _hashes3_next).
@@ -260,7 +269,7 @@ def _hashes3_next(i, j, k):
     return (p & 255, q & 255, r & 255, t & 255, p >> 8, q >> 8, r >> 8, t >> 8)
 
 
-@njit(**C.INLINE)
+@njit(**C.HELPER)
 def _fractions3(x, y, z):
     # The fractional parts x - ⌊x⌋, y - ⌊y⌋, z - ⌊z⌋ (float32).
     return (x - np.float32(math.floor(x)), y - np.float32(math.floor(y)),
@@ -319,6 +328,12 @@ def perlin3(x, y, z, repeatx, repeaty, repeatz, base):
 
     ``repeatx``, ``repeaty``, ``repeatz`` are integer periods (> 0); ``base`` 0…255.
     """
+    return _perlin3(np.float32(x), np.float32(y), np.float32(z), np.int64(repeatx),
+                    np.int64(repeaty), np.int64(repeatz), np.int64(base))
+
+
+@njit(**C.HELPER)
+def _perlin3(x, y, z, repeatx, repeaty, repeatz, base):
     return _value3(_lattice3(x, y, z, repeatx, repeaty, repeatz, base))
 
 
@@ -375,6 +390,12 @@ def perlin3_grad(x, y, z, repeatx, repeaty, repeatz, base):
     blend of the c_ijk by (u, v, w): ∂n/∂x = f'(x_f) ∂n/∂u + Σ weight_ijk g_ijk,x
     (the corner gradients blended like the values), f'(t) = 30 t² (t - 1)².
     """
+    return _perlin3_grad(np.float32(x), np.float32(y), np.float32(z), np.int64(repeatx),
+                         np.int64(repeaty), np.int64(repeatz), np.int64(base))
+
+
+@njit(**C.HELPER)
+def _perlin3_grad(x, y, z, repeatx, repeaty, repeatz, base):
     return _value_grad3(_lattice3(x, y, z, repeatx, repeaty, repeatz, base))
 
 
@@ -394,43 +415,71 @@ def octaves(dims, x, y, z, n, persistence, lacunarity, repeatx, repeaty, repeatz
     not); turbulence sums |s| instead. The gradient is Σ_k p^k l^k ∇s / Σ_k p^k
     (zero unless ``dims`` is DIM3_GRAD). ``dims`` picks s: DIM2 (z unused),
     DIM3 or DIM3_GRAD. Returns (value, ∂/∂x, ∂/∂y, ∂/∂z).
+
+    A kernel that knows its kind calls :func:`octaves2`, :func:`octaves3` or
+    :func:`octaves3_grad` instead (the same arguments but ``dims``): this compiles all
+    three.
     """
-    x = np.float32(x)
-    y = np.float32(y)
-    z = np.float32(z)
-    rx = np.float32(repeatx)
-    ry = np.float32(repeaty)
-    rz = np.float32(repeatz)
-    pers = np.float32(persistence)
-    lac = np.float32(lacunarity)
-    freq = _1
-    amp = _1
-    total = _0
-    top = _0
-    gx = gy = gz = _0
-    for _ in range(n):
-        dx = dy = dz = _0
-        if dims == DIM2:
-            s = perlin2(x * freq, y * freq, rx * freq, ry * freq, base)
-        elif dims == DIM3:
-            s = perlin3(x * freq, y * freq, z * freq,
-                        int(rx * freq), int(ry * freq), int(rz * freq), base)  # fmt: skip
-        else:
-            s, dx, dy, dz = perlin3_grad(
-                x * freq, y * freq, z * freq, int(rx * freq), int(ry * freq), int(rz * freq), base
-            )
-        if turbulent and s < _0:
-            s, dx, dy, dz = -s, -dx, -dy, -dz
-        total += s * amp
-        top += amp
-        k = amp * freq
-        gx += dx * k
-        gy += dy * k
-        gz += dz * k
-        freq *= lac
-        amp *= pers
-    inv = _1 / top
-    return total / top, gx * inv, gy * inv, gz * inv
+    if dims == DIM2:
+        return octaves2(x, y, z, n, persistence, lacunarity, repeatx, repeaty, repeatz, base,
+                        turbulent)
+    if dims == DIM3:
+        return octaves3(x, y, z, n, persistence, lacunarity, repeatx, repeaty, repeatz, base,
+                        turbulent)
+    return octaves3_grad(x, y, z, n, persistence, lacunarity, repeatx, repeaty, repeatz, base,
+                         turbulent)
+
+
+def _fractal_sum(dims: int):
+    """:func:`octaves` of one kind of noise, a compile of its own: ``dims`` is a constant
+    of the closure, so the branches for the other kinds are pruned before typing and
+    their octave functions never compile for it."""
+
+    @njit(**C.INLINE)
+    def entry(x, y, z, n, persistence, lacunarity, repeatx, repeaty, repeatz, base,
+              turbulent):
+        # Fixed argument types (no literals): one compile however callers pass them.
+        return fractal_sum(np.float32(x), np.float32(y), np.float32(z), np.int64(n),
+                           np.float32(persistence), np.float32(lacunarity),
+                           np.float32(repeatx), np.float32(repeaty), np.float32(repeatz),
+                           np.int64(base), bool(turbulent))  # fmt: skip
+
+    @njit(**C.HELPER)
+    def fractal_sum(x, y, z, n, pers, lac, rx, ry, rz, base, turbulent):
+        freq = _1
+        amp = _1
+        total = _0
+        top = _0
+        gx = gy = gz = _0
+        for _ in range(n):
+            dx = dy = dz = _0
+            if dims == DIM2:
+                s = perlin2(x * freq, y * freq, rx * freq, ry * freq, base)
+            elif dims == DIM3:
+                s = perlin3(x * freq, y * freq, z * freq,
+                            int(rx * freq), int(ry * freq), int(rz * freq), base)  # fmt: skip
+            else:
+                s, dx, dy, dz = perlin3_grad(x * freq, y * freq, z * freq, int(rx * freq),
+                                             int(ry * freq), int(rz * freq), base)  # fmt: skip
+            if turbulent and s < _0:
+                s, dx, dy, dz = -s, -dx, -dy, -dz
+            total += s * amp
+            top += amp
+            k = amp * freq
+            gx += dx * k
+            gy += dy * k
+            gz += dz * k
+            freq *= lac
+            amp *= pers
+        inv = _1 / top
+        return total / top, gx * inv, gy * inv, gz * inv
+
+    return entry
+
+
+#: :func:`octaves` of one kind each: (x, y, z, n, persistence, lacunarity, repeatx,
+#: repeaty, repeatz, base, turbulent) → (value, ∂/∂x, ∂/∂y, ∂/∂z).
+octaves2, octaves3, octaves3_grad = (_fractal_sum(d) for d in (DIM2, DIM3, DIM3_GRAD))
 
 
 @njit(**C.INLINE)
@@ -440,15 +489,15 @@ def fractal2(x, y, octaves_, persistence, lacunarity, repeatx, repeaty, base):
     Octave k samples (l^k x, l^k y) with period l^k · repeat and weight p^k,
     l = ``lacunarity``, p = ``persistence``; ``octaves_`` ≥ 1.
     """
-    return octaves(DIM2, x, y, _0, octaves_, persistence, lacunarity, repeatx, repeaty, _1,
-                   base, False)[0]
+    return octaves2(x, y, _0, octaves_, persistence, lacunarity, repeatx, repeaty, _1, base,
+                    False)[0]
 
 
 @njit(**C.INLINE)
 def fractal3(x, y, z, octaves_, persistence, lacunarity, repeatx, repeaty, repeatz, base):
     """Octaves of :func:`perlin3` (``noise.pnoise3`` semantics; periods truncated to ints)."""
-    return octaves(DIM3, x, y, z, octaves_, persistence, lacunarity, repeatx, repeaty, repeatz,
-                   base, False)[0]
+    return octaves3(x, y, z, octaves_, persistence, lacunarity, repeatx, repeaty, repeatz,
+                    base, False)[0]
 
 
 @njit(**C.KERNEL)

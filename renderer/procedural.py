@@ -53,7 +53,9 @@ from numba import njit
 
 from . import buffers
 from . import config as C
-from .noise import DIM3_GRAD, octaves, perlin3, perlin3_grad
+from . import layout as L
+from .bundles import NO_NOISE
+from .noise import octaves3_grad, perlin3, perlin3_grad
 from .surface import original_barycentrics
 from .threads import claim, parallel_items
 
@@ -98,7 +100,7 @@ def uv_point(scale, u, v):
     return per * u, per * v, np.float32(UV_Z), per
 
 
-@njit(**C.INLINE)
+@njit(**C.HELPER)
 def pattern(row, qx, qy, qz, rx, ry, uv):
     """The pattern of noise row ``row`` at q: colour (3), height h and ∇_q h (3).
 
@@ -106,22 +108,22 @@ def pattern(row, qx, qy, qz, rx, ry, uv):
     UV space (``uv``) the whole scale S, and every frequency across u and v is then
     whole too, so the pattern tiles across u, v = 0/1.
     """
-    kind = int(row[C.NOISE_KIND])
-    s = rx if uv else row[C.NOISE_SCALE]
-    nocts = int(row[C.NOISE_OCTAVES])
-    pers = row[C.NOISE_PERSISTENCE]
-    lac = row[C.NOISE_LACUNARITY]
-    base = int(row[C.NOISE_BASE])
-    f = row[C.NOISE_FREQUENCY]
-    w = row[C.NOISE_WARP]
-    k = row[C.NOISE_SHARPNESS]
-    a0, a1, a2 = row[C.NOISE_COLOR_A], row[C.NOISE_COLOR_A + 1], row[C.NOISE_COLOR_A + 2]
-    b0, b1, b2 = row[C.NOISE_COLOR_B], row[C.NOISE_COLOR_B + 1], row[C.NOISE_COLOR_B + 2]
-    c0, c1, c2 = row[C.NOISE_COLOR_C], row[C.NOISE_COLOR_C + 1], row[C.NOISE_COLOR_C + 2]
+    kind = int(row[L.NOISE_KIND])
+    s = rx if uv else row[L.NOISE_SCALE]
+    nocts = int(row[L.NOISE_OCTAVES])
+    pers = row[L.NOISE_PERSISTENCE]
+    lac = row[L.NOISE_LACUNARITY]
+    base = int(row[L.NOISE_BASE])
+    f = row[L.NOISE_FREQUENCY]
+    w = row[L.NOISE_WARP]
+    k = row[L.NOISE_SHARPNESS]
+    a0, a1, a2 = row[L.NOISE_COLOR_A], row[L.NOISE_COLOR_A + 1], row[L.NOISE_COLOR_A + 2]
+    b0, b1, b2 = row[L.NOISE_COLOR_B], row[L.NOISE_COLOR_B + 1], row[L.NOISE_COLOR_B + 2]
+    c0, c1, c2 = row[L.NOISE_COLOR_C], row[L.NOISE_COLOR_C + 1], row[L.NOISE_COLOR_C + 2]
     rz = OBJECT_PERIOD
-    turb = kind == C.NOISE_MARBLE
-    n, nx, ny, nz = octaves(DIM3_GRAD, qx, qy, qz, nocts, pers, lac, rx, ry, rz, base, turb)
-    if kind == C.NOISE_MARBLE:
+    turb = kind == L.NOISE_MARBLE
+    n, nx, ny, nz = octaves3_grad(qx, qy, qz, nocts, pers, lac, rx, ry, rz, base, turb)
+    if kind == L.NOISE_MARBLE:
         fu, fv = f, f * np.float32(0.6)
         if uv:  # whole vein periods across u and v
             fu, fv = np.float32(round(fu)), np.float32(round(fv))
@@ -140,7 +142,7 @@ def pattern(row, qx, qy, qz, rx, ry, uv):
         r, g, b = _mix(_clamp01(n), a0, a1, a2, b0, b1, b2)
         r, g, b = _mix(vein, r, g, b, c0, c1, c2)
         return r, g, b, vein, gx, gy, gz
-    if kind == C.NOISE_WOOD:
+    if kind == L.NOISE_WOOD:
         if uv:  # rings along v, as a board's face shows them: ρ from u, whole periods
             f = np.float32(round(f))
             rho = f * qx / s + w * n
@@ -167,7 +169,7 @@ def pattern(row, qx, qy, qz, rx, ry, uv):
         r, g, b = _mix(ring, a0, a1, a2, b0, b1, b2)
         r, g, b = _mix(np.float32(0.35) * _clamp01(_H + grain), r, g, b, c0, c1, c2)
         return r, g, b, ring, gx, gy, gz
-    if kind == C.NOISE_GRASS:
+    if kind == L.NOISE_GRASS:
         patch = _clamp01(_H + w * n)
         # Blades: two octaves of noise, the finer one shifted off the coarser's lattice.
         f2 = np.float32(2.7) * f
@@ -234,7 +236,7 @@ def _patterns_at(row, q, uv):
     for m in range(q.shape[0]):
         qx, qy, qz = np.float32(q[m, 0]), np.float32(q[m, 1]), np.float32(q[m, 2])
         if uv:
-            qx, qy, qz, per = uv_point(row[C.NOISE_SCALE], qx, qy)
+            qx, qy, qz, per = uv_point(row[L.NOISE_SCALE], qx, qy)
         r, g, b, h, hx, hy, hz = pattern(row, qx, qy, qz, per, per, uv)
         out[m, 0], out[m, 1], out[m, 2], out[m, 3] = r, g, b, h
         out[m, 4], out[m, 5], out[m, 6] = hx, hy, hz
@@ -242,9 +244,12 @@ def _patterns_at(row, q, uv):
 
 
 @njit(**C.KERNEL)
-def _noise_pass(counter, sid, l1buf, l2buf, st_tri, st_bary, tris, pos, uv, tri_obj, mats, rows,
-                out, cancel):
-    # out[y, x] = albedo (3), specular factor, bump gradient G (3, world), for noise samples.
+def _noise_pass(counter, smp, geo, mat, out, cancel):
+    # out[y, x] = a NOISE_SAMPLE row (albedo, specular factor, bump gradient G in world
+    # space) for the samples of noise materials.
+    sid = smp.sid
+    tris, pos, uv, tri_obj = geo.triangles, geo.positions, geo.uvs, geo.tri_object
+    mats, rows = mat.rows, mat.noise
     height, width = sid.shape
     while True:
         y = claim(counter)
@@ -254,14 +259,15 @@ def _noise_pass(counter, sid, l1buf, l2buf, st_tri, st_bary, tris, pos, uv, tri_
             s = sid[y, x]
             if s < 0:
                 continue
-            t, b0, b1, b2 = original_barycentrics(s, l1buf[y, x], l2buf[y, x], st_tri, st_bary)
+            t, b0, b1, b2 = original_barycentrics(s, smp.l1[y, x], smp.l2[y, x], smp.tri,
+                                                  smp.bary)
             o = tri_obj[t]
-            if mats[o, C.MAT_NOISE] == 0.0:
+            if mats[o, L.MAT_NOISE] == 0.0:
                 continue
             row = rows[o]
             i0, i1, i2 = tris[t, 0], tris[t, 1], tris[t, 2]
-            sc = row[C.NOISE_SCALE]
-            in_uv = int(row[C.NOISE_SPACE]) == C.SPACE_UV
+            sc = row[L.NOISE_SCALE]
+            in_uv = int(row[L.NOISE_SPACE]) == L.SPACE_UV
             if in_uv:
                 u = b0 * uv[i0, 0] + b1 * uv[i1, 0] + b2 * uv[i2, 0]
                 v = b0 * uv[i0, 1] + b1 * uv[i1, 1] + b2 * uv[i2, 1]
@@ -270,13 +276,13 @@ def _noise_pass(counter, sid, l1buf, l2buf, st_tri, st_bary, tris, pos, uv, tri_
                 px = b0 * pos[i0, 0] + b1 * pos[i1, 0] + b2 * pos[i2, 0]
                 py = b0 * pos[i0, 1] + b1 * pos[i1, 1] + b2 * pos[i2, 1]
                 pz = b0 * pos[i0, 2] + b1 * pos[i1, 2] + b2 * pos[i2, 2]
-                m = C.NOISE_XF
+                m = L.NOISE_XF
                 qx = row[m] * px + row[m + 1] * py + row[m + 2] * pz + row[m + 3]
                 qy = row[m + 4] * px + row[m + 5] * py + row[m + 6] * pz + row[m + 7]
                 qz = row[m + 8] * px + row[m + 9] * py + row[m + 10] * pz + row[m + 11]
                 per = np.float32(OBJECT_PERIOD)
             cr, cg, cb, h, hx, hy, hz = pattern(row, qx, qy, qz, per, per, in_uv)
-            kb = row[C.NOISE_BUMP]
+            kb = row[L.NOISE_BUMP]
             wx = wy = wz = _0
             if kb == 0.0:
                 pass
@@ -305,41 +311,34 @@ def _noise_pass(counter, sid, l1buf, l2buf, st_tri, st_bary, tris, pos, uv, tri_
             else:
                 # G = b ∇(h / S) = (b / S) Mᵀ ∇_q h.
                 k = kb / sc
-                m = C.NOISE_XF
+                m = L.NOISE_XF
                 wx = k * (row[m] * hx + row[m + 4] * hy + row[m + 8] * hz)
                 wy = k * (row[m + 1] * hx + row[m + 5] * hy + row[m + 9] * hz)
                 wz = k * (row[m + 2] * hx + row[m + 6] * hy + row[m + 10] * hz)
-            amt = row[C.NOISE_COLOR_AMOUNT]
-            r, g, b = _mix(amt, mats[o, C.MAT_BASE_R], mats[o, C.MAT_BASE_G],
-                           mats[o, C.MAT_BASE_B], cr, cg, cb)
-            out[y, x, 0], out[y, x, 1], out[y, x, 2] = r, g, b
-            out[y, x, 3] = max(_0, _1 - row[C.NOISE_SPEC_VAR] * h)
-            out[y, x, 4], out[y, x, 5], out[y, x, 6] = wx, wy, wz
-
-
-#: The buffer passed when no material uses noise (the shading pass never reads it).
-NO_NOISE = np.zeros((1, 1, C.NOISE_SAMPLE), np.float32)
+            amt = row[L.NOISE_COLOR_AMOUNT]
+            b = L.MAT_BASE_COLOR
+            r, g, bl = _mix(amt, mats[o, b], mats[o, b + 1], mats[o, b + 2], cr, cg, cb)
+            a = L.NZ_ALBEDO
+            out[y, x, a], out[y, x, a + 1], out[y, x, a + 2] = r, g, bl
+            out[y, x, L.NZ_SPEC] = max(_0, _1 - row[L.NOISE_SPECULAR_VARIATION] * h)
+            d = L.NZ_GRAD
+            out[y, x, d], out[y, x, d + 1], out[y, x, d + 2] = wx, wy, wz
 
 
 def uses_noise(inputs) -> bool:
     """Is the noise feature on and used by some material?"""
-    return bool(inputs.flags[C.FLAG_NOISE]) and bool(
-        np.any(inputs.materials[:, C.MAT_NOISE] != 0.0)
+    return bool(inputs.flags[L.FLAG_NOISE]) and bool(
+        np.any(inputs.materials[:, L.MAT_NOISE] != 0.0)
     )
 
 
-def noise_samples(vbuf, tris, inputs, cancel) -> np.ndarray:
-    """The noise pass over a visibility buffer: float32 (H, W, NOISE_SAMPLE), or NO_NOISE.
-
-    Entries of samples whose material uses no noise are left unset.
+def noise_samples(smp, prep, cancel) -> np.ndarray:
+    """The noise pass over a pass's samples: float32 (H, W, NZ_STRIDE) NOISE_SAMPLE rows,
+    or NO_NOISE when no material uses noise. Samples of other materials are left unset.
     """
-    if not uses_noise(inputs):
+    if not prep.noise:
         return NO_NOISE
-    h, w = vbuf.sid.shape
-    out = buffers.empty((h, w, C.NOISE_SAMPLE), np.float32)
-    parallel_items(
-        _noise_pass, h, vbuf.sid, vbuf.l1, vbuf.l2, tris.tri, tris.bary, inputs.triangles,
-        inputs.positions, inputs.uvs, inputs.tri_object, inputs.materials, inputs.noise,
-        out, cancel,
-    )  # fmt: skip
+    h, w = smp.sid.shape
+    out = buffers.empty((h, w, L.NZ_STRIDE), np.float32)
+    parallel_items(_noise_pass, h, smp, prep.geometry, prep.materials, out, cancel)
     return out

@@ -18,51 +18,14 @@ import numpy as np
 
 from . import buffers
 from . import config as C
-from .aa import Accumulator, sample_offsets, upsample_nearest
-from .clip import setup_triangles
+from .aa import Accumulator, upsample_nearest
 from .frame import AOVs, CancelToken, Frame
 from .inputs import RenderInputs
-from .raster import VisibilityBuffer, bin_triangles, rasterize
-from .shade import shade, surface_aovs
-from .shadow import shadow_maps
+from .pipeline import Pass, aovs_of, prepare
+from .raster import VisibilityBuffer
 from .shadow_reuse import SampleShadows
 from .vertex import to_clip
-
-
-class _Pass:
-    """Set-up geometry of one resolution: clipped, projected, binned triangles."""
-
-    def __init__(self, inputs: RenderInputs, width: int, height: int, clip, depth, shadows):
-        cam = inputs.camera
-        cull = bool(inputs.flags[C.FLAG_CULL_BACK])
-        self.tris = setup_triangles(
-            clip, depth, inputs.triangles, width, height, cam.near, cam.far, cull
-        )
-        self.bins = bin_triangles(self.tris)
-        self.vbuf = VisibilityBuffer(height, width)
-        self.color = buffers.empty((height, width, 3), np.float32)
-        self.inputs = inputs
-        self.shadows = shadows
-        self.width, self.height = width, height
-
-    def sample(self, s: int, seed: int, flag, alpha=None, bg_scale=(1.0, 1.0), full_size=None,
-               sample_shadows=None):
-        jitter = sample_offsets(self.width, self.height, s, seed)
-        rasterize(self.tris, self.bins, self.vbuf, self.inputs.camera.far, jitter, flag)
-        shade(
-            self.vbuf,
-            self.tris,
-            self.inputs,
-            self.color,
-            jitter=jitter,
-            bg_scale=bg_scale,
-            full_size=full_size,
-            alpha=alpha,
-            cancel=flag,
-            shadows=self.shadows,
-            sample_shadows=sample_shadows,
-        )
-        return jitter
+from .warm import ensure
 
 
 def _check(inputs, width, height, samples, wave_seconds):
@@ -118,24 +81,19 @@ def render_progressive(
     seed = int(inputs.seed)
     # Clip coordinates depend on the aspect only, so the preview shares them.
     cam = inputs.camera
+    ensure("frame")  # on a cold cache maybe compiling in a second process (renderer.warm)
     clip, depth = to_clip(inputs.positions, cam.view(), cam.projection(width / height))
-    shadows = shadow_maps(inputs, flag)  # camera-independent: every pass shares them
+    prep = prepare(inputs, flag)  # bundles and shadow maps: every pass shares them
     if token.cancelled:
         return
 
     if preview and width >= 2 * C.PREVIEW_SCALE and height >= 2 * C.PREVIEW_SCALE:
         t0 = time.perf_counter()
         pw, ph = width // C.PREVIEW_SCALE, height // C.PREVIEW_SCALE
-        pp = _Pass(inputs, pw, ph, clip, depth, shadows)
+        pp = Pass(prep, pw, ph, clip, depth, scale=(width / pw, height / ph),
+                  full_size=(width, height))
         small_alpha = buffers.empty((ph, pw), np.float32)
-        pp.sample(
-            0,
-            seed,
-            flag,
-            alpha=small_alpha,
-            bg_scale=(width / pw, height / ph),
-            full_size=(width, height),
-        )
+        pp.sample(0, seed, flag, alpha=small_alpha)
         if token.cancelled:
             return
         rgb = upsample_nearest(pp.color, height, width)
@@ -143,25 +101,24 @@ def render_progressive(
         yield Frame(rgb, alpha, {}, "preview", 0, samples, (time.perf_counter() - t0) * 1e3)
 
     t0 = time.perf_counter()
-    p = _Pass(inputs, width, height, clip, depth, shadows)
+    p = Pass(prep, width, height, clip, depth)
     centre_alpha = buffers.empty((height, width), np.float32)
     # The centre pass's shadow lookups, for the AA samples to reuse where flat.
     recorder = (
-        SampleShadows.record(shadows.lights, height, width)
+        SampleShadows.record(prep.shadows.lights, height, width)
         if samples > 1 and shadow_reuse
         else SampleShadows()
     )
-    p.sample(0, seed, flag, alpha=centre_alpha, sample_shadows=recorder)
+    acc = Accumulator(height, width, int(inputs.aa_filter)) if samples > 1 else None
+    p.sample(0, seed, flag, alpha=centre_alpha, sample_shadows=recorder, acc=acc)
     if token.cancelled:
         return
     # Depth at pixel centres (inf where nothing was hit) now; the rest when first read.
-    vbuf, tris = p.vbuf, p.tris
-    aovs = AOVs(vbuf.depth, lambda: surface_aovs(vbuf, tris, inputs, shadows))
-    if samples == 1:  # no reconstruction filter: the image is the centre sample
+    centre = p.samples()
+    aovs = AOVs(centre.depth, lambda: aovs_of(centre, prep))
+    if acc is None:  # no reconstruction filter: the image is the centre sample
         rgb, alpha = p.color, centre_alpha
     else:
-        acc = Accumulator(height, width, int(inputs.aa_filter))
-        acc.add(p.color, p.vbuf.sid, None, flag)
         rgb, alpha = acc.resolve()
         reuse = recorder.for_samples(p.vbuf.sid, flag)
         p.vbuf = VisibilityBuffer(height, width)  # the first one now belongs to the AOVs
@@ -182,8 +139,7 @@ def render_progressive(
         for _ in range(n):
             if token.cancelled:
                 return
-            jitter = p.sample(s, seed, flag, sample_shadows=reuse)
-            acc.add(p.color, p.vbuf.sid, jitter, flag)
+            p.sample(s, seed, flag, sample_shadows=reuse, acc=acc)
             s += 1
         if token.cancelled:
             return

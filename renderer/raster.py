@@ -15,6 +15,7 @@ edge a→b belongs to it when the edge is a left edge (dy < 0) or a top edge
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -46,13 +47,14 @@ def _bin(box, tiles_x, tiles_y, tile):
     return offsets, items
 
 
-class Bins:
-    """Screen triangles binned into TILE × TILE tiles."""
+class Bins(NamedTuple):
+    """Screen triangles binned into TILE × TILE tiles: tile k holds
+    ``items[offsets[k]:offsets[k + 1]]``, in triangle order."""
 
-    __slots__ = ("offsets", "items", "tiles_x", "tiles_y")
-
-    def __init__(self, offsets, items, tiles_x, tiles_y):
-        self.offsets, self.items, self.tiles_x, self.tiles_y = offsets, items, tiles_x, tiles_y
+    offsets: np.ndarray  # (tiles + 1,) int64
+    items: np.ndarray  # int32 screen-triangle ids
+    tiles_x: int
+    tiles_y: int
 
 
 def bin_triangles(tris) -> Bins:
@@ -83,28 +85,10 @@ def _span(a, ia, r, lo, hi):
 
 
 @njit(**C.KERNEL)
-def _raster(
-    counter,
-    xy,
-    inv_w,
-    dep,
-    box,
-    offsets,
-    items,
-    tiles_x,
-    tiles_y,
-    tile,
-    width,
-    height,
-    jitter,
-    use_jitter,
-    far,
-    zbuf,
-    sbuf,
-    l1buf,
-    l2buf,
-    cancel,
-):
+def _raster(counter, st, bins, jitter, use_jitter, far, zbuf, sbuf, l1buf, l2buf, cancel):
+    xy, inv_w, dep, box = st.xy, st.inv_w, st.depth, st.box
+    offsets, items, tiles_x, tiles_y = bins.offsets, bins.items, bins.tiles_x, bins.tiles_y
+    tile, width, height = C.TILE, st.width, st.height
     while True:
         k = claim(counter)
         if k >= tiles_x * tiles_y or cancel[0]:
@@ -233,26 +217,6 @@ def rasterize(tris, bins: Bins, vbuf: VisibilityBuffer, far: float, jitter=None,
         Stops the kernel between tiles when ``cancel[0]`` becomes non-zero.
     """
     flag = cancel_flag(cancel)
-    parallel_items(
-        _raster,
-        bins.tiles_x * bins.tiles_y,
-        tris.xy,
-        tris.inv_w,
-        tris.depth,
-        tris.box,
-        bins.offsets,
-        bins.items,
-        bins.tiles_x,
-        bins.tiles_y,
-        C.TILE,
-        tris.width,
-        tris.height,
-        NO_JITTER if jitter is None else jitter,
-        jitter is not None,
-        float(far),
-        vbuf.depth,
-        vbuf.sid,
-        vbuf.l1,
-        vbuf.l2,
-        flag,
-    )
+    parallel_items(_raster, bins.tiles_x * bins.tiles_y, tris, bins,
+                   NO_JITTER if jitter is None else jitter, jitter is not None, float(far),
+                   vbuf.depth, vbuf.sid, vbuf.l1, vbuf.l2, flag)  # fmt: skip

@@ -34,11 +34,13 @@ from __future__ import annotations
 import hashlib
 import math
 import threading
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from . import config as C
+from . import layout as L
 from .clip import setup_triangles
 from .raster import VisibilityBuffer, bin_triangles, rasterize
 from .shadow_raster import render_depth_ortho
@@ -62,23 +64,29 @@ POISSON = np.array(
 
 #: No shadow maps: a 1×1×1 map and one row (never read).
 NO_MAPS = np.full((1, 1, 1), np.inf, np.float32)
-NO_ROWS = np.zeros((1, C.SHADOW_ROW), np.float32)
+NO_ROWS = np.zeros((1, L.SMAP_STRIDE), np.float32)
 #: Edge of the blocks whose depth range lets PCF skip its taps (see :func:`block_ranges`).
 BLOCK = 8
 NO_BLOCKS = np.zeros((1, 1, 1, 2), np.float32)
 
 
-class ShadowMaps:
-    """The maps of one render: ``maps`` (n, S, S) float32, their ``blocks`` (depth range
-    per BLOCK², see :func:`block_ranges`), ``rows`` (n, SHADOW_ROW) and ``lights``: the
-    light rows with each shadowed light's map index filled in."""
+class ShadowMaps(NamedTuple):
+    """The lights of one render and their shadow maps (a kernel bundle).
 
-    __slots__ = ("maps", "blocks", "rows", "lights")
+    ``lights`` are the light rows with each shadowed light's first map index filled
+    in, ``maps`` (n, S, S) float32, their ``blocks`` (depth range per BLOCK², see
+    :func:`block_ranges`) and ``rows`` (n, SMAP_STRIDE), one
+    :data:`renderer.layout.SHADOW_MAP` row per map.
+    """
 
-    def __init__(self, maps, rows, lights, blocks=NO_BLOCKS):
-        self.maps, self.rows, self.lights, self.blocks = maps, rows, lights, blocks
+    maps: np.ndarray
+    rows: np.ndarray
+    lights: np.ndarray
+    blocks: np.ndarray = NO_BLOCKS
 
-    def __len__(self) -> int:
+    @property
+    def count(self) -> int:
+        """How many maps there are."""
         return 0 if self.maps is NO_MAPS else len(self.maps)
 
 
@@ -132,8 +140,9 @@ CUBE_FACES = (
 
 def cube_margin(settings) -> int:
     """Texels each cube face extends past 90°: the filter's reach plus one."""
-    reach = {C.PCF_OFF: 0.0, C.PCF_3X3: 1.0, C.PCF_5X5: 2.0}.get(int(settings[1]), settings[5])
-    return int(math.ceil(reach + settings[4])) + 2
+    reach = {L.PCF_OFF: 0.0, L.PCF_3X3: 1.0, L.PCF_5X5: 2.0}.get(
+        int(settings[L.SHADOW_PCF]), settings[L.SHADOW_POISSON_RADIUS])
+    return int(math.ceil(reach + settings[L.SHADOW_NORMAL_OFFSET])) + 2
 
 
 def cube_frame(light, face: int, centre, radius: float, size: int, margin: int):
@@ -211,17 +220,13 @@ def _block_ranges(start, step, maps, out):
 
 
 def _row(view, proj, size, texel, settings, light=None) -> np.ndarray:
-    row = np.zeros(C.SHADOW_ROW, np.float32)
-    row[0:16] = (proj @ view).reshape(16)
-    row[16:20] = -view[2]
-    row[20] = size
-    row[21] = settings[1]
-    row[22] = texel
-    row[23:27] = settings[2:6]
-    if light is not None:  # a point light's cube face
-        row[C.SHADOW_CUBE] = 1.0
-        row[28:31] = light
-    return row
+    st = L.SHADOW.unpack(settings)
+    return L.SHADOW_MAP.pack(
+        clip=(proj @ view).reshape(16), depth_row=-view[2], size=size, pcf=int(st["pcf"]),
+        texel=texel, bias=st["bias"], slope_bias=st["slope_bias"],
+        normal_offset=st["normal_offset"], poisson_radius=st["poisson_radius"],
+        cube=light is not None, light=(0.0, 0.0, 0.0) if light is None else light,
+    )
 
 
 _cache_lock = threading.Lock()
@@ -235,6 +240,12 @@ def _key(inputs, dirs, settings) -> bytes:
     return h.digest()
 
 
+def uses_shadows(inputs) -> bool:
+    """Are shadows on and cast by some light (that is, does a render make shadow maps)?"""
+    return (bool(inputs.flags[L.FLAG_SHADOWS]) and len(inputs.triangles) > 0
+            and bool((inputs.lights[:, L.LIGHT_SHADOWS] != 0.0).any()))
+
+
 def shadow_maps(inputs, cancel=None) -> ShadowMaps:
     """The shadow maps of every light that casts shadows, for one render.
 
@@ -246,17 +257,18 @@ def shadow_maps(inputs, cancel=None) -> ShadowMaps:
     tiles; the maps are then incomplete and are not kept.
     """
     lights = inputs.lights.copy()
-    lights[:, C.LIGHT_MAP] = -1.0
-    kinds = lights[:, 0]
-    want = ((kinds == C.LIGHT_DIRECTIONAL) | (kinds == C.LIGHT_POINT)) & (
-        lights[:, C.LIGHT_SHADOWS] != 0.0)
-    if not inputs.flags[C.FLAG_SHADOWS] or not want.any() or len(inputs.triangles) == 0:
+    lights[:, L.LIGHT_MAP] = -1.0
+    kinds = lights[:, L.LIGHT_KIND]
+    want = ((kinds == L.LIGHT_DIRECTIONAL) | (kinds == L.LIGHT_POINT)) & (
+        lights[:, L.LIGHT_SHADOWS] != 0.0)
+    if not inputs.flags[L.FLAG_SHADOWS] or not want.any() or len(inputs.triangles) == 0:
         return ShadowMaps(NO_MAPS, NO_ROWS, lights)
     settings = inputs.shadow_settings
-    size = int(settings[0])
+    size = int(settings[L.SHADOW_RESOLUTION])
     idx = np.flatnonzero(want)
-    vectors = lights[idx][:, [0, 4, 5, 6]].copy()  # kind and direction or position
-    count = np.where(kinds[idx] == C.LIGHT_POINT, len(CUBE_FACES), 1)
+    vectors = lights[idx][:, [L.LIGHT_KIND, L.LIGHT_VECTOR, L.LIGHT_VECTOR + 1,
+                               L.LIGHT_VECTOR + 2]].copy()  # kind and direction or position
+    count = np.where(kinds[idx] == L.LIGHT_POINT, len(CUBE_FACES), 1)
     first = np.concatenate([[0], np.cumsum(count)[:-1]])
     key = _key(inputs, vectors, settings)
     with _cache_lock:
@@ -264,11 +276,11 @@ def shadow_maps(inputs, cancel=None) -> ShadowMaps:
     if hit is None:
         centre, radius = bounding_sphere(inputs.positions)
         maps = np.empty((int(count.sum()), size, size), np.float32)
-        rows = np.empty((len(maps), C.SHADOW_ROW), np.float32)
+        rows = np.empty((len(maps), L.SMAP_STRIDE), np.float32)
         margin = cube_margin(settings)
         for k, (kind, *v) in enumerate(vectors):
             m = first[k]
-            if kind == C.LIGHT_DIRECTIONAL:
+            if kind == L.LIGHT_DIRECTIONAL:
                 view, proj, far, texel = light_frame(v, centre, radius, size)
                 # The frame encloses every vertex: the depth-only path, no clipping.
                 maps[m] = render_depth_ortho(inputs.positions, inputs.triangles, view, proj,
@@ -287,11 +299,11 @@ def shadow_maps(inputs, cancel=None) -> ShadowMaps:
         with _cache_lock:
             _cache.clear()  # one scene's maps at a time: they can be large
             _cache[key] = hit
-    lights[idx, C.LIGHT_MAP] = first.astype(np.float32)
+    lights[idx, L.LIGHT_MAP] = first.astype(np.float32)
     return ShadowMaps(hit[0], hit[1], lights, hit[2])
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def _cube_face(dx, dy, dz):
     # The face of the major axis of d, in CUBE_FACES order (+X -X +Y -Y +Z -Z).
     ax, ay, az = abs(dx), abs(dy), abs(dz)
@@ -302,7 +314,7 @@ def _cube_face(dx, dy, dz):
     return 4 if dz > 0.0 else 5
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def _lit(maps, m, size, x, y, z):
     # One tap: lit when outside the map or not behind the stored depth.
     if x < 0.0 or y < 0.0 or x >= size or y >= size:
@@ -349,43 +361,46 @@ def visibility(maps, blocks, rows, m, px, py, pz, gx, gy, gz, lx, ly, lz):
         gx, gy, gz, c = -gx, -gy, -gz, -c
     c = max(c, np.float32(0.05))
     tan_t = min(math.sqrt(max(_1 - c * c, _0)) / c, np.float32(20.0))
-    cube = rows[m, C.SHADOW_CUBE] != 0.0
-    t = rows[m, 22]
+    cube = rows[m, L.SMAP_CUBE] != 0.0
+    t = rows[m, L.SMAP_TEXEL]
+    d = L.SMAP_DEPTH_ROW
     if cube:  # the face of p - L's major axis; texels grow with eye depth
-        m += _cube_face(px - rows[m, 28], py - rows[m, 29], pz - rows[m, 30])
-        zp = rows[m, 16] * px + rows[m, 17] * py + rows[m, 18] * pz + rows[m, 19]
+        q = L.SMAP_LIGHT
+        m += _cube_face(px - rows[m, q], py - rows[m, q + 1], pz - rows[m, q + 2])
+        zp = rows[m, d] * px + rows[m, d + 1] * py + rows[m, d + 2] * pz + rows[m, d + 3]
         if zp <= 0.0:
             return _1
         t *= zp
-    off = rows[m, 25] * t
+    off = rows[m, L.SMAP_NORMAL_OFFSET] * t
     qx, qy, qz = px + off * gx, py + off * gy, pz + off * gz
-    cx = rows[m, 0] * qx + rows[m, 1] * qy + rows[m, 2] * qz + rows[m, 3]
-    cy = rows[m, 4] * qx + rows[m, 5] * qy + rows[m, 6] * qz + rows[m, 7]
-    z = rows[m, 16] * qx + rows[m, 17] * qy + rows[m, 18] * qz + rows[m, 19]
+    k = L.SMAP_CLIP
+    cx = rows[m, k] * qx + rows[m, k + 1] * qy + rows[m, k + 2] * qz + rows[m, k + 3]
+    cy = rows[m, k + 4] * qx + rows[m, k + 5] * qy + rows[m, k + 6] * qz + rows[m, k + 7]
+    z = rows[m, d] * qx + rows[m, d + 1] * qy + rows[m, d + 2] * qz + rows[m, d + 3]
     if cube:  # perspective divide: w = eye depth
         if z <= 0.0:
             return _1
         cx /= z
         cy /= z
-    z -= t * (rows[m, 23] + rows[m, 24] * tan_t)
-    size = rows[m, 20]
+    z -= t * (rows[m, L.SMAP_BIAS] + rows[m, L.SMAP_SLOPE_BIAS] * tan_t)
+    size = rows[m, L.SMAP_SIZE]
     x = (cx + _1) * np.float32(0.5) * size
     y = (_1 - cy) * np.float32(0.5) * size
-    kind = int(rows[m, 21])
-    if kind == C.PCF_OFF:
+    kind = int(rows[m, L.SMAP_PCF])
+    if kind == L.PCF_OFF:
         return _lit(maps, m, size, x, y, z)
+    radius = rows[m, L.SMAP_POISSON_RADIUS]
     if blocks.shape[1] > 1:  # all taps one way: decided without them (exact)
-        reach = rows[m, 26] if kind == C.PCF_POISSON else np.float32(1 if kind == C.PCF_3X3 else 2)
-        d = _decided(maps, blocks, m, size, x, y, z, reach)
-        if d >= 0.0:
-            return d
-    if kind == C.PCF_POISSON:
-        r = rows[m, 26]
+        reach = radius if kind == L.PCF_POISSON else np.float32(1 if kind == L.PCF_3X3 else 2)
+        dd = _decided(maps, blocks, m, size, x, y, z, reach)
+        if dd >= 0.0:
+            return dd
+    if kind == L.PCF_POISSON:
         s = _0
         for k in range(POISSON.shape[0]):
-            s += _lit(maps, m, size, x + r * POISSON[k, 0], y + r * POISSON[k, 1], z)
+            s += _lit(maps, m, size, x + radius * POISSON[k, 0], y + radius * POISSON[k, 1], z)
         return s / np.float32(POISSON.shape[0])
-    h = 1 if kind == C.PCF_3X3 else 2
+    h = 1 if kind == L.PCF_3X3 else 2
     s = _0
     for j in range(-h, h + 1):
         for i in range(-h, h + 1):

@@ -20,11 +20,14 @@ spacing that falls between all nine centres.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
 from . import buffers
 from . import config as C
+from . import layout as L
 from .threads import claim, parallel_items
 
 #: Shading passes' modes: no reuse, record V (centre pass), read U (AA samples).
@@ -35,21 +38,21 @@ _NO_VIS = np.zeros((1, 1, 1), np.float32)
 _NO_CHANNEL = np.zeros(1, np.int32)
 
 
-class SampleShadows:
-    """What one shading pass does with shadow visibility: ``mode`` (OFF, RECORD, REUSE),
-    ``sid`` (the centre pass's screen-triangle ids), ``vis`` (k, H, W) float32 (V when
-    recording, U when reusing) and ``channel`` (int32 per light: its slot in ``vis``,
-    -1 for a light without a map)."""
+class SampleShadows(NamedTuple):
+    """What one shading pass does with shadow visibility (a kernel bundle): ``mode`` (OFF,
+    RECORD, REUSE), ``sid`` (the centre pass's screen-triangle ids), ``vis`` (k, H, W)
+    float32 (V when recording, U when reusing) and ``channel`` (int32 per light: its slot
+    in ``vis``, -1 for a light without a map)."""
 
-    __slots__ = ("mode", "sid", "vis", "channel")
-
-    def __init__(self, mode=OFF, sid=_NO_SID, vis=_NO_VIS, channel=_NO_CHANNEL):
-        self.mode, self.sid, self.vis, self.channel = mode, sid, vis, channel
+    mode: int = OFF
+    sid: np.ndarray = _NO_SID
+    vis: np.ndarray = _NO_VIS
+    channel: np.ndarray = _NO_CHANNEL
 
     @classmethod
     def record(cls, lights: np.ndarray, height: int, width: int) -> SampleShadows:
         """A centre pass's recorder, or OFF when no light has a shadow map."""
-        mapped = lights[:, C.LIGHT_MAP] >= 0.0
+        mapped = lights[:, L.LIGHT_MAP] >= 0.0
         if not mapped.any():
             return cls()
         channel = np.where(mapped, np.cumsum(mapped) - 1, -1).astype(np.int32)

@@ -13,12 +13,13 @@ import numpy as np
 from numba import njit
 
 from . import config as C
+from . import layout as L
 
 _0 = np.float32(0.0)
 _1 = np.float32(1.0)
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def norm3(x, y, z):
     """(x, y, z) / |(x, y, z)|, or 0 for the zero vector."""
     n2 = x * x + y * y + z * z
@@ -28,7 +29,7 @@ def norm3(x, y, z):
     return x * k, y * k, z * k
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def original_barycentrics(s, m1, m2, st_tri, st_bary):
     """Original triangle and its barycentrics (b0, b1, b2) of screen triangle s at (λ1, λ2)."""
     # b = Σ_k λ_k B_k: the screen triangle's barycentrics mapped to the original's.
@@ -73,18 +74,19 @@ def surface(b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho):
     return px, py, pz, nx, ny, nz, vx, vy, vz, fl, gx, gy, gz
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def light_toward(lights, li, px, py, pz):
     """Unit direction l from p toward light ``li`` and its attenuation (0 = no light).
 
     Directional: l = -d, attenuation 1. Point: l = (q - p)/|q - p|, attenuation
     1/|q - p|² (or 1 without falloff), 0 at the light's own position.
     """
-    if lights[li, 0] == C.LIGHT_DIRECTIONAL:
-        return -lights[li, 4], -lights[li, 5], -lights[li, 6], _1
-    dx, dy, dz = lights[li, 4] - px, lights[li, 5] - py, lights[li, 6] - pz
+    k = L.LIGHT_VECTOR
+    if lights[li, L.LIGHT_KIND] == L.LIGHT_DIRECTIONAL:
+        return -lights[li, k], -lights[li, k + 1], -lights[li, k + 2], _1
+    dx, dy, dz = lights[li, k] - px, lights[li, k + 1] - py, lights[li, k + 2] - pz
     d2 = dx * dx + dy * dy + dz * dz
     if d2 == 0.0:
         return _0, _0, _1, _0
     lx, ly, lz = norm3(dx, dy, dz)
-    return lx, ly, lz, (_1 / d2 if lights[li, 7] != 0.0 else _1)
+    return lx, ly, lz, (_1 / d2 if lights[li, L.LIGHT_FALLOFF] != 0.0 else _1)

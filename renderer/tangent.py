@@ -32,6 +32,7 @@ import numpy as np
 from numba import njit
 
 from . import config as C
+from . import layout as L
 from .texture import fetch
 
 _0 = np.float32(0.0)
@@ -40,7 +41,7 @@ _1 = np.float32(1.0)
 _UV_EPS = np.float32(1e-12)
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def _unit(x, y, z):
     n2 = x * x + y * y + z * z
     if n2 == _0:
@@ -49,7 +50,7 @@ def _unit(x, y, z):
     return x * k, y * k, z * k, True
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def basis_from_normal(nx, ny, nz):
     """A unit tangent ⟂ n for a unit n, continuous except across n_z = 0 (Duff et al.)."""
     sgn = _1 if nz >= _0 else -_1
@@ -58,7 +59,7 @@ def basis_from_normal(nx, ny, nz):
     return _1 + sgn * nx * nx * a, sgn * b, -sgn * nx
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def vertex_tangent(b0, b1, b2, i0, i1, i2, tan):
     """Interpolated tangent Σ b_k T_k and the sign (±1) of Σ b_k sign_k."""
     tx = b0 * tan[i0, 0] + b1 * tan[i1, 0] + b2 * tan[i2, 0]
@@ -132,58 +133,26 @@ def perturb(nx, ny, nz, tx, ty, tz, sign, mx, my, mz, strength, green, a, b, d, 
 
 
 @njit(**C.INLINE)
-def normal_mapped(
-    nx,
-    ny,
-    nz,
-    fl,
-    b0,
-    b1,
-    b2,
-    i0,
-    i1,
-    i2,
-    o,
-    pos,
-    uv,
-    tan,
-    mats,
-    slots,
-    tex_f32,
-    tex_u8,
-    tex_luts,
-    tex_meta,
-    fp,
-):
+def normal_mapped(nx, ny, nz, fl, bary, corners, o, pos, uv, tan, mats, slots, tex, fp):
     """Apply material o's normal map, filtered over footprint ``fp``, to the shading normal.
 
     (nx, ny, nz) is the viewer-facing unit normal and ``fl`` = ±1 how it was
     turned from the interpolated one: the map perturbs the interpolated normal
     and the result is turned the same way (seen from behind, a bump is a dent).
+    ``bary`` and ``corners`` are the sample's barycentrics and its triangle's vertices.
     """
-    k = C.SLOT_NORMAL
-    mx, my, mz, _ = fetch(tex_f32, tex_u8, tex_luts, tex_meta, int(slots[o, k, 0]), fp)
+    b0, b1, b2 = bary
+    i0, i1, i2 = corners
+    k = L.SLOT_NORMAL
+    mx, my, mz, _ = fetch(tex, int(slots[o, k, L.SLOT_TEXTURE]), fp)
     ox, oy, oz = fl * nx, fl * ny, fl * nz
-    if mats[o, C.MAT_TANGENT_MODE] == C.TANGENT_FRAGMENT:
+    if mats[o, L.MAT_TANGENT_MODE] == L.TANGENT_FRAGMENT:
         tx, ty, tz, sg = fragment_tangent(i0, i1, i2, pos, uv, ox, oy, oz)
     else:
         tx, ty, tz, sg = vertex_tangent(b0, b1, b2, i0, i1, i2, tan)
-    rx, ry, rz = perturb(
-        ox,
-        oy,
-        oz,
-        tx,
-        ty,
-        tz,
-        sg,
-        mx,
-        my,
-        mz,
-        mats[o, C.MAT_NORMAL_STRENGTH],
-        mats[o, C.MAT_NORMAL_GREEN],
-        slots[o, k, 1],
-        slots[o, k, 2],
-        slots[o, k, 4],
-        slots[o, k, 5],
-    )
+    a = L.SLOT_UV  # the 2×2 part (a, b, d, e) of the map's UV transform
+    rx, ry, rz = perturb(ox, oy, oz, tx, ty, tz, sg, mx, my, mz,
+                         mats[o, L.MAT_NORMAL_STRENGTH], mats[o, L.MAT_NORMAL_GREEN],
+                         slots[o, k, a], slots[o, k, a + 1], slots[o, k, a + 3],
+                         slots[o, k, a + 4])  # fmt: skip
     return fl * rx, fl * ry, fl * rz

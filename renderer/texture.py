@@ -11,12 +11,13 @@ import numpy as np
 from numba import njit
 
 from . import config as C
+from . import layout as L
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def _wrap(i, n, mode):
     # i is within one texel of [0, n): a compare replaces the (slow) integer modulo.
-    if mode == C.WRAP_CLAMP:
+    if mode == L.WRAP_CLAMP:
         return min(max(i, 0), n - 1)
     if i < 0:
         return i + n
@@ -25,13 +26,13 @@ def _wrap(i, n, mode):
     return i
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def _tap(data, i00, i10, i01, i11, w00, w10, w01, w11, k):
     # One channel: Σ weight · texel over the 2×2 footprint.
     return w00 * data[i00 + k] + w10 * data[i10 + k] + w01 * data[i01 + k] + w11 * data[i11 + k]
 
 
-@njit(**C.INLINE)
+@njit(**C.FAST_HELPER)
 def _tap8(data8, luts, li, i00, i10, i01, i11, w00, w10, w01, w11, k):
     # One channel of 8-bit texels: Σ weight · luts[li, byte]; same order of sums as _tap.
     # (luts is indexed in 2D: a row view per sample would cost reference counting.)
@@ -50,7 +51,7 @@ def footprint(w, h, u, v, mode):
     Returns (x0, x1, y0, y1, w00, w10, w01, w11) with w_ij the bilinear weight of
     texel (x_i, y_j). It depends on the size only, so maps of one size share it.
     """
-    if mode == C.WRAP_REPEAT:
+    if mode == L.WRAP_REPEAT:
         u = u - np.floor(u)
         v = v - np.floor(v)
     else:
@@ -77,20 +78,23 @@ def footprint(w, h, u, v, mode):
 
 
 @njit(**C.INLINE)
-def fetch(tf, t8, tl, meta, ti, fp):
-    """Filter texture ``ti`` over footprint ``fp``; returns (r, g, b, a) as float32.
+def fetch(tex, ti, fp):
+    """Filter texture ``ti`` of ``tex`` (:class:`renderer.inputs.Textures`) over footprint
+    ``fp``; returns (r, g, b, a) as float32.
 
-    (tf, t8, tl) is :attr:`renderer.inputs.Textures.texels`. A one-channel texture
-    returns its value in r, g and b with a = 1; a three-channel one returns a = 1.
+    A one-channel texture returns its value in r, g and b with a = 1; a three-channel
+    one returns a = 1.
     """
-    off, w, c = meta[ti, 0], meta[ti, 1], meta[ti, 3]
+    meta = tex.meta
+    off, w, c = meta[ti, L.TEX_OFFSET], meta[ti, L.TEX_WIDTH], meta[ti, L.TEX_CHANNELS]
     x0, x1, y0, y1, w00, w10, w01, w11 = fp
     i00 = off + (y0 * w + x0) * c
     i10 = off + (y0 * w + x1) * c
     i01 = off + (y1 * w + x0) * c
     i11 = off + (y1 * w + x1) * c
-    if meta[ti, 4] == C.TEX_U8:
-        li = meta[ti, 5]
+    if meta[ti, L.TEX_STORAGE] == L.TEX_U8:
+        t8, tl = tex.data8, tex.luts
+        li = meta[ti, L.TEX_LUT]
         r = _tap8(t8, tl, li, i00, i10, i01, i11, w00, w10, w01, w11, 0)
         if c < 3:
             return r, r, r, np.float32(1.0)
@@ -100,6 +104,7 @@ def fetch(tf, t8, tl, meta, ti, fp):
         if c == 4:
             a = _tap8(t8, tl, 0, i00, i10, i01, i11, w00, w10, w01, w11, 3)  # linear alpha
         return r, g, b, a
+    tf = tex.data
     r = _tap(tf, i00, i10, i01, i11, w00, w10, w01, w11, 0)
     if c < 3:
         return r, r, r, np.float32(1.0)
@@ -110,22 +115,25 @@ def fetch(tf, t8, tl, meta, ti, fp):
 
 
 @njit(**C.INLINE)
-def sample_bilinear(tf, t8, tl, meta, ti, u, v, mode):
+def sample_bilinear(tex, ti, u, v, mode):
     """Bilinear sample of texture ``ti`` at (u, v); returns (r, g, b, a) (see :func:`fetch`)."""
-    return fetch(tf, t8, tl, meta, ti, footprint(meta[ti, 1], meta[ti, 2], u, v, mode))
+    meta = tex.meta
+    return fetch(tex, ti, footprint(meta[ti, L.TEX_WIDTH], meta[ti, L.TEX_HEIGHT], u, v, mode))
 
 
 @njit(**C.INLINE)
 def slot_footprint(meta, slots, o, k, u, v):
-    """Footprint of slot k of material o, [tex, a, b, c, d, e, f, wrap], at (u, v).
+    """Footprint of slot k of material o (a :data:`renderer.layout.SLOT` row) at (u, v).
 
     The slot is read by index (no array view: a view per sample costs
     reference counting in the hot loop).
     """
-    uu = slots[o, k, 1] * u + slots[o, k, 2] * v + slots[o, k, 3]
-    vv = slots[o, k, 4] * u + slots[o, k, 5] * v + slots[o, k, 6]
-    ti = int(slots[o, k, 0])
-    return footprint(meta[ti, 1], meta[ti, 2], uu, vv, int(slots[o, k, 7]))
+    a = L.SLOT_UV
+    uu = slots[o, k, a] * u + slots[o, k, a + 1] * v + slots[o, k, a + 2]
+    vv = slots[o, k, a + 3] * u + slots[o, k, a + 4] * v + slots[o, k, a + 5]
+    ti = int(slots[o, k, L.SLOT_TEXTURE])
+    return footprint(meta[ti, L.TEX_WIDTH], meta[ti, L.TEX_HEIGHT], uu, vv,
+                     int(slots[o, k, L.SLOT_WRAP]))
 
 
 def same_footprint(slots: np.ndarray, meta: np.ndarray, a: int, b: int) -> np.ndarray:
@@ -133,24 +141,29 @@ def same_footprint(slots: np.ndarray, meta: np.ndarray, a: int, b: int) -> np.nd
 
     Where they do, the shading pass filters both maps over one footprint.
     """
-    ta, tb = slots[:, a, 0].astype(int), slots[:, b, 0].astype(int)
-    used = (ta >= 0) & (tb >= 0)
-    size = np.zeros(len(slots), bool)
-    size[used] = np.all(meta[ta[used], 1:3] == meta[tb[used], 1:3], axis=1)
-    return (used & size & np.all(slots[:, a, 1:] == slots[:, b, 1:], axis=1)).astype(np.int32)
+    out = np.zeros(len(slots), np.int32)
+    for o in range(len(slots)):  # a handful of materials: plain Python is quickest
+        ta, tb = int(slots[o, a, L.SLOT_TEXTURE]), int(slots[o, b, L.SLOT_TEXTURE])
+        if ta < 0 or tb < 0:
+            continue
+        size = (meta[ta, L.TEX_WIDTH] == meta[tb, L.TEX_WIDTH]
+                and meta[ta, L.TEX_HEIGHT] == meta[tb, L.TEX_HEIGHT])
+        rest = L.SLOT_TEXTURE + 1
+        out[o] = size and bool(np.array_equal(slots[o, a, rest:], slots[o, b, rest:]))
+    return out
 
 
-def sample_many(textures, ti: int, u, v, wrap: int = C.WRAP_REPEAT) -> np.ndarray:
+def sample_many(textures, ti: int, u, v, wrap: int = L.WRAP_REPEAT) -> np.ndarray:
     """Sample texture ``ti`` at many (u, v): returns float32 (N, 4). For tests and tools."""
     u = np.ascontiguousarray(u, np.float64).ravel()
     v = np.ascontiguousarray(v, np.float64).ravel()
-    return _sample_many(*textures.texels, textures.meta, int(ti), u, v, int(wrap))
+    return _sample_many(textures, int(ti), u, v, int(wrap))
 
 
 @njit(**C.JIT)
-def _sample_many(tf, t8, tl, meta, ti, u, v, mode):
+def _sample_many(tex, ti, u, v, mode):
     out = np.empty((u.size, 4), np.float32)
     for i in range(u.size):
-        r, g, b, a = sample_bilinear(tf, t8, tl, meta, ti, u[i], v[i], mode)
+        r, g, b, a = sample_bilinear(tex, ti, u[i], v[i], mode)
         out[i, 0], out[i, 1], out[i, 2], out[i, 3] = r, g, b, a
     return out

@@ -28,9 +28,7 @@ import numpy as np
 from numba import njit
 
 from . import config as C
-from .aa import NO_JITTER
-from .crystal import view_of
-from .frame import cancel_flag
+from . import layout as L
 from .shadow import visibility
 from .surface import light_toward, norm3, original_barycentrics, surface
 from .texture import sample_bilinear
@@ -43,10 +41,10 @@ _1 = np.float32(1.0)
 @njit(**C.INLINE)
 def band_of(t, style):
     """Index of the band of tone t: how many of the thresholds lie below it."""
-    n = int(style[C.TOON_BANDS])
+    n = int(style[L.TOON_BANDS])
     k = 0
     for i in range(n - 1):
-        if t > style[C.TOON_THRESHOLDS + i]:
+        if t > style[L.TOON_THRESHOLDS + i]:
             k += 1
     return k
 
@@ -54,11 +52,11 @@ def band_of(t, style):
 @njit(**C.INLINE)
 def xtoon_detail(kind, z, zmin, log_r, ndv, vdr, r, s):
     """The X-Toon detail D in [0, 1] (see the module docstring)."""
-    if kind == C.XTOON_DEPTH:
+    if kind == L.XTOON_DEPTH:
         if z <= 0.0 or zmin <= 0.0 or log_r <= 0.0:
             return _1
         d = _1 - np.float32(math.log(z / zmin)) / log_r
-    elif kind == C.XTOON_ORIENTATION:
+    elif kind == L.XTOON_ORIENTATION:
         d = abs(ndv) ** r
     else:
         d = abs(vdr) ** s
@@ -66,40 +64,16 @@ def xtoon_detail(kind, z, zmin, log_r, ndv, vdr, r, s):
 
 
 @njit(**C.FAST_KERNEL)
-def _stylize(
-    counter,
-    sid,
-    l1buf,
-    l2buf,
-    depth,
-    st_tri,
-    st_bary,
-    tris,
-    pos,
-    nrm,
-    tri_obj,
-    mats,
-    tf,
-    t8,
-    tl,
-    meta,
-    lights,
-    smaps,
-    sblocks,
-    srows,
-    style,
-    eye,
-    fwd,
-    ortho,
-    nbuf,
-    abuf,
-    out,
-    cancel,
-):
+def _stylize(counter, smp, geo, tex, mat, lit, look, view, gbuf, out, cancel):
+    sid, depth = smp.sid, smp.depth
+    tris, tri_obj, pos, nrm = geo.triangles, geo.tri_object, geo.positions, geo.normals
+    mats, lights, style = mat.rows, lit.lights, look.toon
+    nbuf, abuf = gbuf.surface, gbuf.albedo
     height, width = sid.shape
-    xtoon = style[C.TOON_MODE] == C.TOON_MODE_XTOON
-    tex = int(style[C.XTOON_TEXTURE])
-    kind = int(style[C.XTOON_DETAIL])
+    xtoon = style[L.TOON_MODE] == L.TOON_MODE_XTOON
+    ti = int(style[L.TOON_XTOON_TEXTURE])
+    kind = int(style[L.TOON_DETAIL])
+    n = L.SURF_NORMAL
     while True:
         y = claim(counter)
         if y >= height or cancel[0]:
@@ -108,21 +82,22 @@ def _stylize(
             s = sid[y, x]
             if s < 0:
                 continue
-            t, b0, b1, b2 = original_barycentrics(s, l1buf[y, x], l2buf[y, x], st_tri, st_bary)
+            t, b0, b1, b2 = original_barycentrics(s, smp.l1[y, x], smp.l2[y, x], smp.tri,
+                                                  smp.bary)
             i0, i1, i2 = tris[t, 0], tris[t, 1], tris[t, 2]
             px, py, pz, _, _, _, vx, vy, vz, _, gx, gy, gz = surface(
-                b0, b1, b2, i0, i1, i2, pos, nrm, eye, fwd, ortho
+                b0, b1, b2, i0, i1, i2, pos, nrm, view.eye, view.fwd, view.ortho
             )
             o = tri_obj[t]
-            nx, ny, nz = nbuf[y, x, 0], nbuf[y, x, 1], nbuf[y, x, 2]
+            nx, ny, nz = nbuf[y, x, n], nbuf[y, x, n + 1], nbuf[y, x, n + 2]
             ar, ag, ab = abuf[y, x, 0], abuf[y, x, 1], abuf[y, x, 2]
-            ka, kd, ks = mats[o, C.MAT_AMBIENT], mats[o, C.MAT_DIFFUSE], mats[o, C.MAT_SPECULAR]
-            shin = mats[o, C.MAT_SHININESS]
+            ka, kd, ks = mats[o, L.MAT_AMBIENT], mats[o, L.MAT_DIFFUSE], mats[o, L.MAT_SPECULAR]
+            shin = mats[o, L.MAT_SHININESS]
             cr = cg = cb = _0
             for li in range(lights.shape[0]):
-                k = int(lights[li, 0])
-                lr, lg, lb = lights[li, 1], lights[li, 2], lights[li, 3]
-                if k == C.LIGHT_AMBIENT:
+                k = L.LIGHT_RGB
+                lr, lg, lb = lights[li, k], lights[li, k + 1], lights[li, k + 2]
+                if int(lights[li, L.LIGHT_KIND]) == L.LIGHT_AMBIENT:
                     cr += ka * lr * ar
                     cg += ka * lg * ag
                     cb += ka * lb * ab
@@ -131,41 +106,33 @@ def _stylize(
                 if att == 0.0:
                     continue
                 ndl = nx * lx + ny * ly + nz * lz
-                m = int(lights[li, C.LIGHT_MAP])
+                m = int(lights[li, L.LIGHT_MAP])
                 vis = _1
                 if m >= 0 and ndl > 0.0:
-                    vis = visibility(smaps, sblocks, srows, m, px, py, pz, gx, gy, gz, lx, ly, lz)
+                    vis = visibility(lit.maps, lit.blocks, lit.rows, m, px, py, pz, gx, gy, gz,
+                                     lx, ly, lz)  # fmt: skip
                 tone = max(ndl, _0) * vis
                 if xtoon:
                     ndv = nx * vx + ny * vy + nz * vz
                     rx, ry, rz = 2 * ndl * nx - lx, 2 * ndl * ny - ly, 2 * ndl * nz - lz
-                    d = xtoon_detail(
-                        kind,
-                        depth[y, x],
-                        style[C.XTOON_ZMIN],
-                        style[C.XTOON_LOG_R],
-                        ndv,
-                        vx * rx + vy * ry + vz * rz,
-                        style[C.XTOON_ORIENT_R],
-                        style[C.XTOON_HIGHLIGHT_S],
-                    )
-                    tr, tg, tb, _ = sample_bilinear(
-                        tf, t8, tl, meta, tex, min(tone, _1), d, C.WRAP_CLAMP
-                    )
+                    d = xtoon_detail(kind, depth[y, x], style[L.TOON_ZMIN], style[L.TOON_LOG_R],
+                                     ndv, vx * rx + vy * ry + vz * rz, style[L.TOON_ORIENTATION_R],
+                                     style[L.TOON_HIGHLIGHT_S])  # fmt: skip
+                    tr, tg, tb, _ = sample_bilinear(tex, ti, min(tone, _1), d, L.WRAP_CLAMP)
                     cr += att * lr * ar * tr
                     cg += att * lg * ag * tg
                     cb += att * lb * ab * tb
                     continue
-                q = style[C.TOON_TONES + band_of(tone, style)]
+                q = style[L.TOON_TONES + band_of(tone, style)]
                 dif = att * kd * q
                 cr += dif * lr * ar
                 cg += dif * lg * ag
                 cb += dif * lb * ab
-                if style[C.TOON_SPEC] != 0.0 and ks > 0.0 and tone > 0.0:
+                if style[L.TOON_SPECULAR] != 0.0 and ks > 0.0 and tone > 0.0:
                     hx, hy, hz = norm3(lx + vx, ly + vy, lz + vz)
                     ndh = max(nx * hx + ny * hy + nz * hz, _0)
-                    if ndh**shin > style[C.TOON_SPEC_THRESHOLD]:
-                        sp = att * ks * style[C.TOON_SPEC_TONE]
+                    if ndh**shin > style[L.TOON_SPECULAR_THRESHOLD]:
+                        sp = att * ks * style[L.TOON_SPECULAR_TONE]
                         cr += sp * lr
                         cg += sp * lg
                         cb += sp * lb
@@ -173,12 +140,13 @@ def _stylize(
 
 
 @njit(**C.KERNEL)
-def _outlines(counter, sid, depth, nbuf, jitter, use_jitter, radius, depth_tol, cos_tol, color,
-              src, out, cancel):
+def _outlines(counter, smp, nbuf, radius, depth_tol, cos_tol, color, src, out, cancel):
     # Edge test against every neighbour whose sample lies within the radius (pixels).
+    sid, depth, jitter = smp.sid, smp.depth, smp.jitter
     height, width = sid.shape
     r = int(math.ceil(radius))
     r2 = radius * radius
+    n = L.SURF_NORMAL
     while True:
         y = claim(counter)
         if y >= height or cancel[0]:
@@ -191,7 +159,7 @@ def _outlines(counter, sid, depth, nbuf, jitter, use_jitter, radius, depth_tol, 
                 for i in range(max(0, x - r), min(width, x + r + 1)):
                     dx = np.float32(i - x)
                     dy = np.float32(j - y)
-                    if use_jitter:
+                    if smp.jittered:
                         dx += jitter[j, i, 0] - jitter[y, x, 0]
                         dy += jitter[j, i, 1] - jitter[y, x, 1]
                     if dx * dx + dy * dy > r2:
@@ -204,9 +172,9 @@ def _outlines(counter, sid, depth, nbuf, jitter, use_jitter, radius, depth_tol, 
                         if abs(z1 - z0) > depth_tol * min(z0, z1):
                             edge = True
                         elif (
-                            nbuf[y, x, 0] * nbuf[j, i, 0]
-                            + nbuf[y, x, 1] * nbuf[j, i, 1]
-                            + nbuf[y, x, 2] * nbuf[j, i, 2]
+                            nbuf[y, x, n] * nbuf[j, i, n]
+                            + nbuf[y, x, n + 1] * nbuf[j, i, n + 1]
+                            + nbuf[y, x, n + 2] * nbuf[j, i, n + 2]
                             < cos_tol
                         ):
                             edge = True
@@ -220,65 +188,32 @@ def _outlines(counter, sid, depth, nbuf, jitter, use_jitter, radius, depth_tol, 
 
 def uses_toon(inputs) -> bool:
     """Is toon or X-Toon shading on (scene-wide)?"""
-    return int(inputs.toon_style[C.TOON_MODE]) != C.TOON_MODE_OFF
+    return int(inputs.toon_style[L.TOON_MODE]) != L.TOON_MODE_OFF
 
 
-def stylize(vbuf, tris, inputs, shadows, nbuf, abuf, out, *, cancel=None) -> None:
-    """Relight the samples of ``out`` (float32 H×W×3, in place) as toon or X-Toon."""
-    eye, fwd = view_of(inputs.camera)
-    parallel_items(
-        _stylize,
-        vbuf.sid.shape[0],
-        vbuf.sid,
-        vbuf.l1,
-        vbuf.l2,
-        vbuf.depth,
-        tris.tri,
-        tris.bary,
-        inputs.triangles,
-        inputs.positions,
-        inputs.normals,
-        inputs.tri_object,
-        inputs.materials,
-        *inputs.textures.texels,
-        inputs.textures.meta,
-        shadows.lights,
-        shadows.maps,
-        shadows.blocks,
-        shadows.rows,
-        inputs.toon_style,
-        eye,
-        fwd,
-        bool(inputs.camera.orthographic),
-        nbuf,
-        abuf,
-        out,
-        cancel_flag(cancel),
-    )
-
-
-def outline(vbuf, inputs, nbuf, out, *, jitter=None, scale=1.0, cancel=None) -> None:
-    """Draw outlines into ``out`` in place (a no-op when they are off).
-
-    ``scale`` is this pass's pixel size relative to full resolution (preview passes).
-    """
+def uses_outline(inputs) -> bool:
+    """Are toon outlines drawn (toon or X-Toon on, outlines on with a width)?"""
     st = inputs.toon_style
-    if st[C.OUTLINE_ON] == 0.0 or st[C.OUTLINE_WIDTH] <= 0.0:
-        return
+    return uses_toon(inputs) and st[L.TOON_OUTLINE] != 0.0 and st[L.TOON_OUTLINE_WIDTH] > 0.0
+
+
+def stylize(smp, prep, gbuf, out, cancel) -> None:
+    """Relight the samples of ``out`` (float32 H×W×3, in place) as toon or X-Toon from the
+    G-buffer's normals and albedos."""
+    parallel_items(_stylize, smp.sid.shape[0], smp, prep.geometry, prep.textures,
+                   prep.materials, prep.shadows, prep.look, prep.view, gbuf, out,
+                   cancel)  # fmt: skip
+
+
+def outline(smp, prep, gbuf, out, cancel) -> None:
+    """Draw outlines into ``out`` in place (when :func:`uses_outline`)."""
+    st = prep.look.toon
     src = out.copy()
+    w = L.TOON_OUTLINE_WIDTH
     parallel_items(
-        _outlines,
-        vbuf.sid.shape[0],
-        vbuf.sid,
-        vbuf.depth,
-        nbuf,
-        NO_JITTER if jitter is None else jitter,
-        jitter is not None,
-        np.float32(max(0.5, 0.5 * st[C.OUTLINE_WIDTH] / scale)),
-        np.float32(st[C.OUTLINE_DEPTH]),
-        np.float32(math.cos(math.radians(float(st[C.OUTLINE_ANGLE])))),
-        np.ascontiguousarray(st[C.OUTLINE_COLOR : C.OUTLINE_COLOR + 3]),
-        src,
-        out,
-        cancel_flag(cancel),
-    )
+        _outlines, smp.sid.shape[0], smp, gbuf.surface,
+        np.float32(max(0.5, 0.5 * st[w] / smp.scale_x)), np.float32(st[L.TOON_OUTLINE_DEPTH]),
+        np.float32(math.cos(math.radians(float(st[L.TOON_OUTLINE_ANGLE])))),
+        np.ascontiguousarray(st[L.TOON_OUTLINE_COLOR : L.TOON_OUTLINE_COLOR + 3]), src, out,
+        cancel,
+    )  # fmt: skip

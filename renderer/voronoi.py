@@ -50,6 +50,7 @@ from numba import njit
 from . import config as C
 from .noise import fractal3
 from .threads import claim, parallel_items
+from .warm import ensure
 
 __all__ = [
     "DISTRIBUTIONS",
@@ -217,7 +218,7 @@ def _bisector(ext, gi, gj, ax, ay, px, py, edge, e2, ex, ey):
     return edge, e2, ex, ey
 
 
-@njit(**C.INLINE)
+@njit(**C.HELPER)
 def cellular(ext, px, py):
     """F1, F2, edge distance and the nearest point's cell at p = (px, py), in cell units.
 
@@ -296,7 +297,7 @@ def _into_tile(x, n):
     return x
 
 
-@njit(**C.JIT)
+@njit(**C.KERNEL)
 def _bake_rows(
     counter, ext, normals, res_x, res_y, x0, y0,
     warp, warp_freq, warp_z, edge_w, softness, edge_tilt,
@@ -368,6 +369,7 @@ def _bake(
     cells_x, cells_y, width, height, jitter, seed, tilt_deg, distribution, edge_width,
     edge_softness, edge_tilt_deg, warp, warp_frequency, size, origin, want_feat,
 ):  # fmt: skip
+    ensure("voronoi")  # on a cold cache maybe compiling in a second process (renderer.warm)
     _check("cells_x", cells_x, 1, 1 << 20, True)
     _check("cells_y", cells_y, 1, 1 << 20, True)
     _check("width", width, 1, 1 << 16, True)

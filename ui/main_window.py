@@ -314,10 +314,10 @@ class MainWindow(QMainWindow):
             msg, self._startup_error = self._startup_error, None
             QTimer.singleShot(0, lambda: self.show_error("Cannot open", msg))
 
-    def _warming(self) -> None:
-        self.panel.view.message = "compiling renderer kernels… (first start of a fresh machine)"
+    def _warming(self, message: str) -> None:
+        self.panel.view.message = message
         self.panel.view.update()
-        self.panel.set_status("compiling…")
+        self.panel.set_status(message.split("…")[0] + "…")
 
     def _warmed(self, seconds: float) -> None:
         self.log.log("info", f"renderer kernels ready in {seconds:.1f} s")

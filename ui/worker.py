@@ -68,7 +68,8 @@ class RenderWorker(QThread):
 
     Signals
     -------
-    warming()         the kernels are being loaded or compiled
+    warming(str)      the kernels a render needs are being loaded or compiled (what and
+                      how far, for the render panel)
     warmedUp(float)   done, with the seconds it took
     started_(int)     a render of that generation began
     frameReady(object) a :class:`RenderedFrame`
@@ -76,7 +77,7 @@ class RenderWorker(QThread):
     failed(int, str)  that generation could not be rendered (message names file / path)
     """
 
-    warming = Signal()
+    warming = Signal(str)
     warmedUp = Signal(float)
     renderStarted = Signal(int)
     frameReady = Signal(object)
@@ -136,11 +137,9 @@ class RenderWorker(QThread):
 
     def run(self) -> None:
         if self._warm_up:
-            self.warming.emit()
-            import renderer
-
-            seconds = renderer.warm_up()
-            self.warmedUp.emit(seconds)
+            with self._cond:
+                job = self._pending
+            self._warm(job.scene if job is not None else None, first=True)
         while True:
             with self._cond:
                 while self._pending is None and not self._stop:
@@ -153,9 +152,39 @@ class RenderWorker(QThread):
             with self._cond:
                 self._token = None
 
+    def _warm(self, scene: Scene | None, *, first: bool = False) -> None:
+        """Load or compile the kernel groups ``scene`` needs, saying how far it got.
+
+        The first time, the other groups then go on compiling in the background
+        (renderer.warm), so that another preset later finds its kernels ready.
+        """
+        import renderer.warm as warm
+        from crystal_studio.compile import kernel_groups
+
+        try:
+            groups = kernel_groups(scene) if scene is not None else ["frame", "shade"]
+        except Exception:  # a scene that cannot be read: the render will say why
+            groups = ["frame", "shade"]
+        cold = [g for g in groups if not warm.cached(g)]
+        if not cold and not first:
+            return
+        verb = "compiling" if cold else "loading"
+
+        def progress(done: int, total: int, group: str) -> None:
+            if done < total:
+                self.warming.emit(f"{verb} renderer kernels… {done}/{total} "
+                                  f"({group} ready)")
+
+        self.warming.emit(f"{verb} renderer kernels… 0/{len(groups)}"
+                          + (" (first start of a fresh machine)" if cold and first else ""))
+        seconds = warm.warm_up(groups, list(warm.GROUPS) if first else (), progress=progress)
+        self.warmedUp.emit(seconds)
+
     def _render(self, job: RenderJob, token: CancelToken) -> None:
         from crystal_studio.api import render_progressive
 
+        if self._warm_up:
+            self._warm(job.scene)  # a scene whose kernels are not compiled yet says so
         self.renderStarted.emit(job.generation)
         final_seen = False
         try:

@@ -11,7 +11,7 @@ import pytest
 import crystal_studio as cs
 from crystal_studio.errors import SceneError
 from crystal_studio.textures import fbm3, pnoise3, turbulence3
-from renderer import config as C
+from renderer import layout as L
 from renderer.inputs import noise_row
 from renderer.procedural import bump, patterns_at
 
@@ -32,7 +32,7 @@ def _lerp(t, a, b):
 def _oracle(kind, q, s=2.0, f=1.5, w=2.0, k=3.0, octs=3):
     """The pattern formulas of renderer.procedural's docstring, in float64 NumPy."""
     x, y, z = q.T
-    if kind == C.NOISE_MARBLE:
+    if kind == L.NOISE_MARBLE:
         n, gn = turbulence3(x, y, z, octaves=octs, gradient=True)
         phi = np.pi * (f * (x + 0.6 * y) / s + w * n)
         m = 1 - np.abs(np.sin(phi))
@@ -40,7 +40,7 @@ def _oracle(kind, q, s=2.0, f=1.5, w=2.0, k=3.0, octs=3):
         dv = -k * m ** (k - 1) * np.sign(np.sin(phi)) * np.cos(phi) * np.pi
         g = dv[:, None] * (np.array([f / s, 0.6 * f / s, 0]) + w * gn)
         col = _lerp(h, _lerp(np.clip(n, 0, 1), A, B), CC)
-    elif kind == C.NOISE_WOOD:
+    elif kind == L.NOISE_WOOD:
         n, gn = fbm3(x, y, z, octaves=octs, gradient=True)
         rad = np.hypot(x, z)
         rho = f * rad / s + w * n
@@ -50,7 +50,7 @@ def _oracle(kind, q, s=2.0, f=1.5, w=2.0, k=3.0, octs=3):
         g = dr[:, None] * (f * np.stack([x / rad, 0 * x, z / rad], 1) / s + w * gn)
         grain = pnoise3(8 * x, 0.5 * y, 8 * z)
         col = _lerp(0.35 * np.clip(0.5 + grain, 0, 1), _lerp(h, A, B), CC)
-    elif kind == C.NOISE_GRASS:
+    elif kind == L.NOISE_GRASS:
         n, _ = fbm3(x, y, z, octaves=octs, gradient=True)
         b1, g1 = fbm3(f * x, f * y, f * z, octaves=1, gradient=True)
         f2, o2 = 2.7 * f, 17.31
@@ -72,8 +72,8 @@ def _oracle(kind, q, s=2.0, f=1.5, w=2.0, k=3.0, octs=3):
 
 @pytest.mark.parametrize(
     "kind, f, w",
-    [(C.NOISE_MARBLE, 1.5, 2.0), (C.NOISE_WOOD, 6.0, 0.8), (C.NOISE_GRASS, 9.0, 1.5),
-     (C.NOISE_GRANITE, 0.5, 0.4)],
+    [(L.NOISE_MARBLE, 1.5, 2.0), (L.NOISE_WOOD, 6.0, 0.8), (L.NOISE_GRASS, 9.0, 1.5),
+     (L.NOISE_GRANITE, 0.5, 0.4)],
     ids=["marble", "wood", "grass", "granite"],
 )
 def test_each_pattern_matches_its_numpy_oracle(kind, f, w):
@@ -89,12 +89,12 @@ def test_each_pattern_matches_its_numpy_oracle(kind, f, w):
     assert np.abs((got[:, 4:] - g) / scale).max() < 2e-3
 
 
-@pytest.mark.parametrize("kind", [C.NOISE_MARBLE, C.NOISE_WOOD, C.NOISE_GRASS,
-                                  C.NOISE_GRANITE], ids=["marble", "wood", "grass", "granite"])
+@pytest.mark.parametrize("kind", [L.NOISE_MARBLE, L.NOISE_WOOD, L.NOISE_GRASS,
+                                  L.NOISE_GRANITE], ids=["marble", "wood", "grass", "granite"])
 def test_uv_space_patterns_tile_across_the_texture_borders(kind):
     # u = 0 meets u = 1 and v = 0 meets v = 1, with a scale and frequencies that are
     # not whole (UV space rounds them); colour, height and slope all continue.
-    row = noise_row(kind, space=C.SPACE_UV, scale=3.3, octaves=4, frequency=2.4, warp=0.7,
+    row = noise_row(kind, space=L.SPACE_UV, scale=3.3, octaves=4, frequency=2.4, warp=0.7,
                     sharpness=2.0, color_a=A, color_b=B, color_c=CC)
     t = np.linspace(0, 1, 97)
     zero, one = np.zeros_like(t), np.ones_like(t)
@@ -109,7 +109,7 @@ def test_uv_space_patterns_tile_across_the_texture_borders(kind):
 def test_the_pattern_gradient_is_the_height_slope():
     # ∇h from the kernel against central differences of its own h.
     q = RNG.uniform(-2, 2, (2000, 3))
-    row = noise_row(C.NOISE_GRANITE, octaves=4, frequency=0.6, warp=0.5, sharpness=1.5)
+    row = noise_row(L.NOISE_GRANITE, octaves=4, frequency=0.6, warp=0.5, sharpness=1.5)
     g = patterns_at(row, q)[:, 4:]
     e = 1e-3
     for axis in range(3):

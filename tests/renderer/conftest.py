@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from renderer import config as C
+from renderer import layout as L
 from renderer.inputs import (
     Camera,
     RenderInputs,
@@ -55,7 +56,7 @@ def make_inputs(
         materials = m[None]
         slots = s[None] if slots is None else slots
     if lights is None:
-        lights = [light_row(C.LIGHT_DIRECTIONAL, vector=(0, 0, -1))]
+        lights = [light_row(L.LIGHT_DIRECTIONAL, vector=(0, 0, -1))]
     return RenderInputs(
         positions=positions,
         normals=normals,
@@ -64,7 +65,7 @@ def make_inputs(
         tri_object=np.zeros(len(tris), np.int32) if tri_object is None else tri_object,
         materials=materials,
         slots=slots,
-        lights=np.array(lights, np.float32).reshape(-1, C.LIGHT_STRIDE),
+        lights=np.array(lights, np.float32).reshape(-1, L.LIGHT_STRIDE),
         background=background_row() if background is None else background,
         flags=default_flags() if flags is None else flags,
         camera=Camera() if camera is None else camera,

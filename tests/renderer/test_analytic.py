@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import renderer
-from renderer import config as C
+from renderer import layout as L
 from renderer.inputs import Camera, default_material, light_row
 
 from .conftest import make_inputs, uv_sphere
@@ -78,8 +78,8 @@ def test_lambert_at_sphere_centre_equals_closed_form():
     direction = (-math.sin(theta), 0.0, -math.cos(theta))
     mat = default_material(base_color=albedo, ambient=ka, diffuse=kd, specular=0.0)
     lights = [
-        light_row(C.LIGHT_DIRECTIONAL, intensity=inten, vector=direction),
-        light_row(C.LIGHT_AMBIENT, intensity=amb),
+        light_row(L.LIGHT_DIRECTIONAL, intensity=inten, vector=direction),
+        light_row(L.LIGHT_AMBIENT, intensity=amb),
     ]
     p, n, uv, t = uv_sphere(256, 128)
     frame = renderer.render(
@@ -92,7 +92,7 @@ def test_lambert_at_sphere_centre_equals_closed_form():
 
 def test_point_light_inverse_square():
     mat = default_material(base_color=(1, 1, 1), diffuse=1.0, specular=0.0)
-    lights = [light_row(C.LIGHT_POINT, intensity=9.0, vector=(0, 0, 3.0), falloff=1.0)]
+    lights = [light_row(L.LIGHT_POINT, intensity=9.0, vector=(0, 0, 3.0), falloff=1.0)]
     p, n, uv, t = uv_sphere(256, 128)
     frame = renderer.render(
         make_inputs(p, n, uv, t, camera=_cam(), lights=lights, material=mat), W + 1, H + 1, 1
@@ -129,7 +129,7 @@ def test_row_zero_is_the_top():
 
 
 def test_sphere_lit_from_the_right_is_bright_on_the_right():
-    lights = [light_row(C.LIGHT_DIRECTIONAL, vector=(-1, 0, 0))]  # travels toward -X
+    lights = [light_row(L.LIGHT_DIRECTIONAL, vector=(-1, 0, 0))]  # travels toward -X
     p, n, uv, t = uv_sphere(64, 32)
     frame = renderer.render(make_inputs(p, n, uv, t, camera=_cam(), lights=lights), 64, 64, 1)
     lum = frame.rgb.sum(-1)
@@ -153,8 +153,8 @@ def test_tilted_plane_depth_and_uv_are_perspective_correct():
 
     tex = np.tile(((np.arange(1024) + 0.5) / 1024).astype(np.float32), (4, 1))
     m, s = default_material(base_color=(1, 1, 1), ambient=1.0, diffuse=0.0, specular=0.0)
-    s[C.SLOT_DIFFUSE, 0] = 0
-    s[C.SLOT_DIFFUSE, 7] = C.WRAP_CLAMP
+    s[L.SLOT_DIFFUSE, 0] = 0
+    s[L.SLOT_DIFFUSE, 7] = L.WRAP_CLAMP
     cam = _cam(position=(-2.0, 1.0, 2.0), target=(1.0, 0.0, -1.0), fov_y_deg=60.0)
     p, n, uv, t = _plane_quad()
     inputs = make_inputs(
@@ -164,7 +164,7 @@ def test_tilted_plane_depth_and_uv_are_perspective_correct():
         t,
         camera=cam,
         material=(m, s),
-        lights=[light_row(C.LIGHT_AMBIENT, intensity=1.0)],
+        lights=[light_row(L.LIGHT_AMBIENT, intensity=1.0)],
         textures=Textures.pack([tex]),
     )
     frame = renderer.render(inputs, 200, 150, 1)

@@ -8,7 +8,7 @@ import numpy as np
 
 import renderer
 from renderer import buffers
-from renderer import config as C
+from renderer import layout as L
 from renderer.inputs import background_row
 
 from .conftest import make_inputs, uv_sphere
@@ -32,8 +32,8 @@ def test_pool_reuses_a_released_buffer_only():
 
 def test_kept_frames_survive_later_renders():
     p, n, uv, t = uv_sphere(32, 16)
-    red = make_inputs(p, n, uv, t, background=background_row(C.BG_COLOR, color=(1, 0, 0)))
-    blue = dataclasses.replace(red, background=background_row(C.BG_COLOR, color=(0, 0, 1)))
+    red = make_inputs(p, n, uv, t, background=background_row(L.BG_MODE_COLOR, color=(1, 0, 0)))
+    blue = dataclasses.replace(red, background=background_row(L.BG_MODE_COLOR, color=(0, 0, 1)))
     kept = renderer.render(red, 64, 48, 1)
     rgb, depth = kept.rgb.copy(), kept.aovs["depth"].copy()
     normal = kept.aovs["normal"].copy()

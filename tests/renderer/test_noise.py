@@ -112,7 +112,7 @@ def test_shapes_broadcast():
     assert N.pnoise3(0.5, 0.25, 0.125).shape == ()
 
 
-@njit
+@njit(cache=True)  # test kernels are cached like the renderer's
 def _user_kernel(xs, out):
     # Another kernel calling the inline scalar functions directly.
     for k in range(xs.size):
@@ -156,7 +156,7 @@ def test_bad_parameters_raise(kw, word):
         N.pnoise2([0.5], [0.5], **kw)
 
 
-@njit
+@njit(cache=True)
 def _point_by_point(dims, x, y, z, n, turbulent, rep, out):
     # The per-point fractal sum other kernels call (renderer.noise.octaves).
     for k in range(x.size):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import renderer
-from renderer import config as C
+from renderer import layout as L
 from renderer.inputs import Camera, Textures, default_flags, default_material, light_row
 from renderer.transforms import uv_affine
 
@@ -27,7 +27,7 @@ def _inputs(
     *,
     strength=1.0,
     green=1.0,
-    mode=C.TANGENT_VERTEX,
+    mode=L.TANGENT_VERTEX,
     tangent=(1, 0, 0, 1),
     uvs=QUAD_UV,
     affine=None,
@@ -37,13 +37,13 @@ def _inputs(
 ):
     """The quad with a constant (already decoded) normal map m, lit by one light."""
     row, slots = default_material(base_color=(1, 1, 1), ambient=0, diffuse=1, specular=0)
-    row[C.MAT_NORMAL_STRENGTH] = strength
-    row[C.MAT_NORMAL_GREEN] = green
-    row[C.MAT_TANGENT_MODE] = mode
-    slots[C.SLOT_NORMAL, 0] = 0
-    slots[C.SLOT_NORMAL, 1:7] = uv_affine() if affine is None else affine
+    row[L.MAT_NORMAL_STRENGTH] = strength
+    row[L.MAT_NORMAL_GREEN] = green
+    row[L.MAT_TANGENT_MODE] = mode
+    slots[L.SLOT_NORMAL, 0] = 0
+    slots[L.SLOT_NORMAL, 1:7] = uv_affine() if affine is None else affine
     flags = default_flags()
-    flags[C.FLAG_NORMAL_MAP] = int(nm)
+    flags[L.FLAG_NORMAL_MAP] = int(nm)
     inputs = make_inputs(
         positions,
         np.tile([0, 0, 1], (4, 1)),
@@ -51,7 +51,7 @@ def _inputs(
         QUAD_T,
         camera=CAM,
         material=(row, slots),
-        lights=[light_row(C.LIGHT_DIRECTIONAL, vector=light)],
+        lights=[light_row(L.LIGHT_DIRECTIONAL, vector=light)],
         textures=Textures.pack([np.broadcast_to(np.float32(m), (4, 4, 3))]),
         flags=flags,
     )
@@ -109,15 +109,15 @@ def test_the_tangent_is_made_orthogonal_to_the_normal():
 def test_per_fragment_frame_follows_the_uvs():
     m = _tilt(0.5)
     np.testing.assert_allclose(
-        _centre(_inputs(m, mode=C.TANGENT_FRAGMENT, tangent=None))[1], _tilt(0.5), atol=1e-5
+        _centre(_inputs(m, mode=L.TANGENT_FRAGMENT, tangent=None))[1], _tilt(0.5), atol=1e-5
     )
     # u running along -X: T = -X; the bitangent stays +Y (a mirrored frame, sign -1).
     mirrored = QUAD_UV.copy()
     mirrored[:, 0] = 1 - mirrored[:, 0]
-    _, n = _centre(_inputs(m, mode=C.TANGENT_FRAGMENT, tangent=None, uvs=mirrored))
+    _, n = _centre(_inputs(m, mode=L.TANGENT_FRAGMENT, tangent=None, uvs=mirrored))
     np.testing.assert_allclose(n, [-math.sin(0.5), 0, math.cos(0.5)], atol=1e-5)
     g = (0.0, math.sin(0.5), math.cos(0.5))
-    _, n = _centre(_inputs(g, mode=C.TANGENT_FRAGMENT, tangent=None, uvs=mirrored))
+    _, n = _centre(_inputs(g, mode=L.TANGENT_FRAGMENT, tangent=None, uvs=mirrored))
     np.testing.assert_allclose(n, g, atol=1e-5)
 
 
@@ -131,7 +131,7 @@ def test_missing_tangents_fall_back_to_a_frame_from_the_normal():
     # Zero tangents and zero-area UVs: a deterministic frame built from N; still unit, tilted.
     for inputs in (
         _inputs(_tilt(0.5), tangent=(0, 0, 0, 1)),
-        _inputs(_tilt(0.5), mode=C.TANGENT_FRAGMENT, tangent=None, uvs=np.zeros((4, 2))),
+        _inputs(_tilt(0.5), mode=L.TANGENT_FRAGMENT, tangent=None, uvs=np.zeros((4, 2))),
     ):
         _, n = _centre(inputs)
         assert np.linalg.norm(n) == pytest.approx(1, abs=1e-5)
@@ -141,22 +141,22 @@ def test_missing_tangents_fall_back_to_a_frame_from_the_normal():
 def test_a_flat_map_is_the_unmapped_image_bit_for_bit():
     p, n, uv, t = uv_sphere(48, 24)
     row, slots = default_material(base_color=(0.9, 0.7, 0.5), specular=0.6, shininess=20)
-    slots[C.SLOT_NORMAL, 0] = 0
-    slots[C.SLOT_NORMAL, 1:7] = uv_affine(scale=(3, 2), rotation_deg=30)
+    slots[L.SLOT_NORMAL, 0] = 0
+    slots[L.SLOT_NORMAL, 1:7] = uv_affine(scale=(3, 2), rotation_deg=30)
     flags = default_flags()
-    flags[C.FLAG_NORMAL_MAP] = 1
+    flags[L.FLAG_NORMAL_MAP] = 1
     tangents = np.zeros((len(p), 4), np.float32)
     tangents[:, 0], tangents[:, 3] = 1, 1
-    lights = [light_row(C.LIGHT_DIRECTIONAL, vector=(-1, -1, -1)), light_row(C.LIGHT_AMBIENT)]
+    lights = [light_row(L.LIGHT_DIRECTIONAL, vector=(-1, -1, -1)), light_row(L.LIGHT_AMBIENT)]
     flat = Textures.pack([np.broadcast_to(np.float32([0, 0, 1]), (8, 8, 3))])
     mapped = dataclasses.replace(
         make_inputs(p, n, uv, t, material=(row, slots), flags=flags, textures=flat, lights=lights),
         tangents=tangents,
     )
     plain = dataclasses.replace(mapped, flags=default_flags())
-    for mode in (C.TANGENT_VERTEX, C.TANGENT_FRAGMENT):
+    for mode in (L.TANGENT_VERTEX, L.TANGENT_FRAGMENT):
         mats = mapped.materials.copy()
-        mats[0, C.MAT_TANGENT_MODE] = mode
+        mats[0, L.MAT_TANGENT_MODE] = mode
         a = renderer.render(dataclasses.replace(mapped, materials=mats), 64, 64, 3)
         b = renderer.render(plain, 64, 64, 3)
         np.testing.assert_array_equal(a.rgb, b.rgb)

@@ -10,6 +10,7 @@ import pytest
 
 import renderer
 from renderer import config as C
+from renderer import layout as L
 from renderer.aa import filter_weight, sample_offsets
 from renderer.background import background_image
 from renderer.inputs import Camera, Textures, background_row, light_row
@@ -25,10 +26,10 @@ def scene():
         n,
         uv,
         t,
-        background=background_row(C.BG_GRADIENT, top=(0.0, 0.2, 0.8), bottom=(0.8, 0.2, 0.0)),
+        background=background_row(L.BG_MODE_GRADIENT, top=(0.0, 0.2, 0.8), bottom=(0.8, 0.2, 0.0)),
         lights=[
-            light_row(C.LIGHT_DIRECTIONAL, vector=(-1, -1, -1)),
-            light_row(C.LIGHT_AMBIENT, intensity=0.1),
+            light_row(L.LIGHT_DIRECTIONAL, vector=(-1, -1, -1)),
+            light_row(L.LIGHT_AMBIENT, intensity=0.1),
         ],
     )
 
@@ -139,16 +140,16 @@ def test_background_image_fit_modes():
     img[:, :2] = (1, 0, 0)
     img[:, 2:] = (0, 0, 1)
     tex = Textures.pack([img])
-    for fit, left in [(C.FIT_STRETCH, (1, 0, 0)), (C.FIT_FILL, (1, 0, 0)), (C.FIT_FIT, (1, 0, 0))]:
-        bg = background_row(C.BG_IMAGE, color=(0, 1, 0), tex_index=0, fit=fit)
+    for fit, left in [(L.FIT_STRETCH, (1, 0, 0)), (L.FIT_FILL, (1, 0, 0)), (L.FIT_FIT, (1, 0, 0))]:
+        bg = background_row(L.BG_MODE_IMAGE, color=(0, 1, 0), tex_index=0, fit=fit)
         out = background_image(bg, tex, 40, 40)
-        np.testing.assert_allclose(out[20, 2], left if fit != C.FIT_FIT else left, atol=1e-6)
-        if fit == C.FIT_FIT:  # letterboxed: the 2:1 image fills rows 10 … 29
+        np.testing.assert_allclose(out[20, 2], left if fit != L.FIT_FIT else left, atol=1e-6)
+        if fit == L.FIT_FIT:  # letterboxed: the 2:1 image fills rows 10 … 29
             np.testing.assert_allclose(out[2, 20], (0, 1, 0))
             np.testing.assert_allclose(out[20, 38], (0, 0, 1), atol=1e-6)
-        if fit == C.FIT_FILL:  # cropped: the middle column is the red/blue border
+        if fit == L.FIT_FILL:  # cropped: the middle column is the red/blue border
             np.testing.assert_allclose(out[2, 2], (1, 0, 0), atol=1e-6)
-    bg = background_row(C.BG_IMAGE, tex_index=0, fit=C.FIT_TILE)
+    bg = background_row(L.BG_MODE_IMAGE, tex_index=0, fit=L.FIT_TILE)
     out = background_image(bg, tex, 16, 4)
     np.testing.assert_allclose(out[1, 0], (1, 0, 0))
     np.testing.assert_allclose(out[1, 4], (1, 0, 0))

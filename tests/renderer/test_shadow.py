@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import crystal_studio as cs
-from renderer import config as C
+from renderer import layout as L
 from renderer.shadow import bounding_sphere, light_frame, shadow_maps, visibility
 from tests.renderer.oracles import camera_rays, ray_sphere
 
@@ -183,7 +183,7 @@ def test_lookup_outside_the_map_is_lit():
 
     inputs = compile_scene(_scene((0, -1, 0)))
     sm = shadow_maps(inputs)
-    assert len(sm) == 1
+    assert sm.count == 1
     up = (0.0, 1.0, 0.0)
     far_away = visibility(sm.maps, sm.blocks, sm.rows, 0, 50.0, 0.0, 50.0, *up, *up)
     under_ball = visibility(sm.maps, sm.blocks, sm.rows, 0, 0.0, 0.0, 0.0, *up, *up)
@@ -286,23 +286,23 @@ def test_point_light_maps_are_six_faces_and_every_direction_has_its_face():
 
     inputs = compile_scene(_scene(None, light=_point((0.5, 3.0, 0.2))))
     sm = shadow_maps(inputs)
-    assert len(sm) == 6 and sm.lights[0, C.LIGHT_MAP] == 0
-    assert np.all(sm.rows[:, C.SHADOW_CUBE] == 1.0)
-    assert np.allclose(sm.rows[:, 28:31], (0.5, 3.0, 0.2))
+    assert sm.count == 6 and sm.lights[0, L.LIGHT_MAP] == 0
+    assert np.all(sm.rows[:, L.SMAP_CUBE] == 1.0)
+    assert np.allclose(sm.rows[:, L.SMAP_LIGHT : L.SMAP_LIGHT + 3], (0.5, 3.0, 0.2))
     # Points all round the light: a point just outside the ball, seen from the light
     # through the ball, is dark; the same direction with the point in front is lit.
     rng = np.random.default_rng(4)
-    L = np.array([0.5, 3.0, 0.2])
+    lamp = np.array([0.5, 3.0, 0.2])
     lit_all = []
     for _ in range(300):
         u = rng.normal(size=3)
         u /= np.linalg.norm(u)
-        q = (L + 0.05 * u).astype(np.float32)  # nearer the light than any caster
+        q = (lamp + 0.05 * u).astype(np.float32)  # nearer the light than any caster
         g = (-u).astype(np.float32)
         lit_all.append(visibility(sm.maps, sm.blocks, sm.rows, 0, *q, *g, *g))
     assert np.all(np.array(lit_all) == 1.0)
-    behind = (BALL_C + (BALL_C - L) / np.linalg.norm(BALL_C - L) * (BALL_R + 0.3))
-    g = ((L - behind) / np.linalg.norm(L - behind)).astype(np.float32)
+    behind = (BALL_C + (BALL_C - lamp) / np.linalg.norm(BALL_C - lamp) * (BALL_R + 0.3))
+    g = ((lamp - behind) / np.linalg.norm(lamp - behind)).astype(np.float32)
     assert visibility(sm.maps, sm.blocks, sm.rows, 0, *behind.astype(np.float32), *g, *g) == 0.0
 
 
@@ -377,7 +377,7 @@ def test_a_cancelled_build_is_not_kept_and_an_uncancelled_one_is():
     stopped = shadow.shadow_maps(inputs, flag)
     assert not shadow._cache  # nothing incomplete is kept for the next render
     # … and no light points at the incomplete map.
-    assert (stopped.lights[:, C.LIGHT_MAP] == -1).all()
+    assert (stopped.lights[:, L.LIGHT_MAP] == -1).all()
     full = shadow.shadow_maps(inputs, np.zeros(1, np.uint8))
     assert len(shadow._cache) == 1 and np.isfinite(full.maps).any()
     assert shadow.shadow_maps(inputs).maps is full.maps  # kept for the next render

@@ -6,10 +6,9 @@ import numpy as np
 import pytest
 
 from crystal_studio.compile import compile_scene
-from renderer import progressive as P
 from renderer import render_progressive
+from renderer.pipeline import Pass, prepare
 from renderer.raster import VisibilityBuffer
-from renderer.shadow import shadow_maps
 from renderer.shadow_reuse import REUSE, SampleShadows, flat_visibility
 from renderer.vertex import to_clip
 from tests.renderer.test_shadow import H, W, _scene
@@ -79,10 +78,10 @@ def test_a_wide_poisson_filter_differs_only_in_sub_pixel_speckles():
 def _centre_and_sample_one(inputs):
     cam = inputs.camera
     clip, depth = to_clip(inputs.positions, cam.view(), cam.projection(W / H))
-    sm = shadow_maps(inputs)
+    prep = prepare(inputs)
     flag = np.zeros(1, np.uint8)
-    p = P._Pass(inputs, W, H, clip, depth, sm)
-    rec = SampleShadows.record(sm.lights, H, W)
+    p = Pass(prep, W, H, clip, depth)
+    rec = SampleShadows.record(prep.shadows.lights, H, W)
     p.sample(0, 0, flag, sample_shadows=rec)
     centre_sid = p.vbuf.sid.copy()
     p.vbuf = VisibilityBuffer(H, W)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from renderer import config as C
+from renderer import layout as L
 from renderer.color import linear_to_srgb, srgb8_to_linear, srgb_to_linear, to_srgb8
 from renderer.inputs import Texture8, Textures
 from renderer.texture import sample_many
@@ -23,7 +23,7 @@ def test_bilinear_matches_numpy_oracle(channels, wrap):
     tex = Textures.pack([other, img])  # index 1: exercises the offsets
     u = rng.uniform(-2.5, 3.5, 5000)
     v = rng.uniform(-2.5, 3.5, 5000)
-    mode = C.WRAP_REPEAT if wrap == "repeat" else C.WRAP_CLAMP
+    mode = L.WRAP_REPEAT if wrap == "repeat" else L.WRAP_CLAMP
     ours = sample_many(tex, 1, u, v, mode)
     ref = bilinear(img, u, v, wrap)
     if channels == 1:
@@ -39,9 +39,9 @@ def test_texel_centres_reproduce_texels_and_v_is_up():
     img = np.arange(12, dtype=np.float32).reshape(3, 4, 1)
     tex = Textures.pack([img])
     # Texel (x=1, y=0) is the top row: v = 1 - 0.5/3.
-    out = sample_many(tex, 0, [1.5 / 4], [1 - 0.5 / 3], C.WRAP_CLAMP)
+    out = sample_many(tex, 0, [1.5 / 4], [1 - 0.5 / 3], L.WRAP_CLAMP)
     assert out[0, 0] == pytest.approx(img[0, 1, 0])
-    out = sample_many(tex, 0, [3.5 / 4], [0.5 / 3], C.WRAP_CLAMP)
+    out = sample_many(tex, 0, [3.5 / 4], [0.5 / 3], L.WRAP_CLAMP)
     assert out[0, 0] == pytest.approx(img[2, 3, 0])
 
 
@@ -73,17 +73,17 @@ def test_same_footprint_flags_slots_with_one_transform_and_size():
     rows = []
     for spec_tex, spec_scale in [(1, 1.0), (2, 1.0), (1, 2.0), (-1, 1.0)]:
         _, s = default_material()
-        s[C.SLOT_DIFFUSE, 0] = 0
-        s[C.SLOT_SPECULAR, 0] = spec_tex
-        s[C.SLOT_SPECULAR, 1] = spec_scale
+        s[L.SLOT_DIFFUSE, 0] = 0
+        s[L.SLOT_SPECULAR, 0] = spec_tex
+        s[L.SLOT_SPECULAR, 1] = spec_scale
         rows.append(s)
-    flags = same_footprint(np.array(rows), tex.meta, C.SLOT_DIFFUSE, C.SLOT_SPECULAR)
+    flags = same_footprint(np.array(rows), tex.meta, L.SLOT_DIFFUSE, L.SLOT_SPECULAR)
     assert flags.tolist() == [1, 0, 0, 0]  # same size and UVs; other size; other scale; none
 
 
 def test_shared_footprint_renders_like_separate_sampling(monkeypatch):
     import renderer
-    import renderer.shade as shade_mod
+    import renderer.pipeline as pipeline
     from renderer.inputs import default_material, light_row
 
     from .conftest import make_inputs, uv_sphere
@@ -91,7 +91,7 @@ def test_shared_footprint_renders_like_separate_sampling(monkeypatch):
     rng = np.random.default_rng(5)
     tex = Textures.pack([rng.random((16, 32, 3), np.float32), rng.random((16, 32, 1), np.float32)])
     m, s = default_material(specular=1.0, shininess=20)
-    s[C.SLOT_DIFFUSE, 0], s[C.SLOT_SPECULAR, 0] = 0, 1
+    s[L.SLOT_DIFFUSE, 0], s[L.SLOT_SPECULAR, 0] = 0, 1
     p, n, uv, t = uv_sphere(32, 16)
     inputs = make_inputs(
         p,
@@ -100,16 +100,16 @@ def test_shared_footprint_renders_like_separate_sampling(monkeypatch):
         t,
         material=(m, s),
         textures=tex,
-        lights=[light_row(C.LIGHT_DIRECTIONAL, vector=(-1, -1, -1))],
+        lights=[light_row(L.LIGHT_DIRECTIONAL, vector=(-1, -1, -1))],
     )
     shared = renderer.render(inputs, 48, 48, 1).rgb
-    monkeypatch.setattr(shade_mod, "same_footprint", lambda *a: np.zeros(1, np.int32))
+    monkeypatch.setattr(pipeline, "same_footprint", lambda *a: np.zeros(1, np.int32))
     separate = renderer.render(inputs, 48, 48, 1).rgb
     np.testing.assert_array_equal(shared, separate)
 
 
 @pytest.mark.parametrize("channels", [1, 3, 4])
-@pytest.mark.parametrize("wrap", [C.WRAP_REPEAT, C.WRAP_CLAMP])
+@pytest.mark.parametrize("wrap", [L.WRAP_REPEAT, L.WRAP_CLAMP])
 def test_8bit_texels_sample_exactly_like_their_decoded_floats(channels, wrap):
     rng = np.random.default_rng(channels)
     texels = rng.integers(0, 256, (9, 13, channels), dtype=np.uint8)

@@ -9,7 +9,7 @@ import pytest
 from PIL import Image
 
 import crystal_studio as cs
-from renderer import config as C
+from renderer import layout as L
 from renderer.toon import band_of, xtoon_detail
 from tests.renderer.oracles import camera_rays
 
@@ -37,12 +37,12 @@ def test_xtoon_detail_closed_forms():
         ndv, vdr = rng.uniform(-1, 1), rng.uniform(-1, 1)
         ro, s = rng.uniform(0.1, 8), rng.uniform(1, 100)
         lr = np.float32(math.log(r))
-        d = xtoon_detail(C.XTOON_DEPTH, np.float32(z), np.float32(zmin), lr, 0.0, 0.0, 1.0, 1.0)
+        d = xtoon_detail(L.XTOON_DEPTH, np.float32(z), np.float32(zmin), lr, 0.0, 0.0, 1.0, 1.0)
         assert d == pytest.approx(np.clip(1 - math.log(z / zmin) / math.log(r), 0, 1), abs=1e-5)
-        d = xtoon_detail(C.XTOON_ORIENTATION, 1.0, 1.0, lr, np.float32(ndv), 0.0,
+        d = xtoon_detail(L.XTOON_ORIENTATION, 1.0, 1.0, lr, np.float32(ndv), 0.0,
                          np.float32(ro), 1.0)
         assert d == pytest.approx(abs(ndv) ** ro, abs=1e-5)
-        d = xtoon_detail(C.XTOON_HIGHLIGHT, 1.0, 1.0, lr, 0.0, np.float32(vdr), 1.0,
+        d = xtoon_detail(L.XTOON_HIGHLIGHT, 1.0, 1.0, lr, 0.0, np.float32(vdr), 1.0,
                          np.float32(s))
         assert d == pytest.approx(abs(vdr) ** s, abs=1e-5)
 
@@ -50,7 +50,7 @@ def test_xtoon_detail_closed_forms():
 def test_band_of_counts_thresholds_below():
     from renderer.inputs import toon_row
 
-    row = toon_row(C.TOON_MODE_TOON, (0.2, 0.5, 0.8), (0.1, 0.4, 0.7, 1.0))
+    row = toon_row(mode=L.TOON_MODE_TOON, thresholds=(0.2, 0.5, 0.8), tones=(0.1, 0.4, 0.7, 1.0))
     for t, k in [(0.0, 0), (0.2, 0), (0.21, 1), (0.5, 1), (0.79, 2), (0.81, 3), (1.0, 3)]:
         assert band_of(np.float32(t), row) == k
 
