@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Set up (see setup.sh), then run every check CI runs:
 #   ruff, the import-linter layer contracts, the core tests with Qt made unimportable,
-#   and the whole test suite (GUI tests under Xvfb via pytest-xvfb).
+#   and the GUI tests (under Xvfb via pytest-xvfb); each test runs once, and each run
+#   ends with its 25 slowest tests.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
@@ -10,8 +11,16 @@ echo "== ruff" >&2
 .venv/bin/ruff check renderer crystal_studio ui tests bench
 echo "== import contracts" >&2
 .venv/bin/lint-imports
+# Every test runs once: the core folders with Qt made unimportable, then the GUI tests.
+CORE=(tests/renderer tests/domain tests/cli tests/batch tests/robustness)
+for d in tests/*/; do  # a new test folder must join one of the two runs
+  d=${d%/}
+  case $d in tests/ui | tests/data | tests/__pycache__) continue ;; esac
+  [[ " ${CORE[*]} " == *" $d "* ]] || {
+    echo "test.sh: $d is in neither run; add it to CORE" >&2; exit 1; }
+done
 echo "== core tests without Qt" >&2
 CRYSTAL_STUDIO_BLOCK_QT=1 .venv/bin/python -m pytest -q -p no:xvfb -p no:pytest-qt \
-  tests/renderer tests/domain tests/cli tests/batch tests/robustness "$@"
-echo "== all tests" >&2
-.venv/bin/python -m pytest -q "$@"
+  --durations=25 "${CORE[@]}" "$@"
+echo "== GUI tests (Xvfb)" >&2
+.venv/bin/python -m pytest -q --durations=25 tests/ui "$@"

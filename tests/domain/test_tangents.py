@@ -350,9 +350,10 @@ def test_mikktspace_matches_the_oracle_on_random_sheets(n, jitter, seed, collaps
     assert_orthonormal(tangent_frames(mesh, "mikktspace"))
 
 
-@pytest.mark.xfail(strict=True, reason="known bug: at vertices merged onto one position "
+@pytest.mark.xfail(strict=False, reason="known bug: at vertices merged onto one position "
                    "(zero-area triangles) the kernel and the reference disagree on which "
-                   "corners' tangents cancel to zero")
+                   "corners' tangents cancel to zero (case 2 agrees on some CPUs: the "
+                   "cancellation is a rounding tie)")
 @pytest.mark.parametrize("case", [(2, 0.0, 27835, [2], [(25, 0)]),
                                   (6, 0.1875, 0, [], [(38, 9)])])
 def test_mikktspace_merged_vertices_known_difference(case):
