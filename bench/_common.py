@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
 import time
 from pathlib import Path
 
@@ -50,3 +52,14 @@ def vtk_light_and_camera(pl, scene) -> None:
     pl.camera.position, pl.camera.focal_point, pl.camera.up = c.position, c.target, c.up
     pl.camera.view_angle = c.fov_y_deg
     pl.camera.clipping_range = (c.near, c.far)
+
+
+def start_xvfb(screen: str = "1920x1080x24") -> tuple[subprocess.Popen, str]:
+    """A private Xvfb and its display name (``:N``); kill the process when done."""
+    # -displayfd: the server picks a free display number and writes it to the pipe.
+    r, w = os.pipe()
+    xvfb = subprocess.Popen(["Xvfb", "-displayfd", str(w), "-screen", "0", screen],
+                            pass_fds=(w,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    os.close(w)
+    with os.fdopen(r) as f:
+        return xvfb, ":" + f.readline().strip()

@@ -18,6 +18,8 @@ import sys
 import time
 from pathlib import Path
 
+from _common import start_xvfb
+
 ROOT = Path(__file__).resolve().parents[1]
 PEER = (
     "from PySide6.QtWidgets import QApplication, QMainWindow\n"
@@ -64,14 +66,7 @@ def main() -> None:
     if args.display:
         env["DISPLAY"] = args.display
     else:
-        # -displayfd: the server picks a free display number and writes it to the pipe.
-        r, w = os.pipe()
-        xvfb = subprocess.Popen(["Xvfb", "-displayfd", str(w), "-screen", "0", "1600x1000x24"],
-                                pass_fds=(w,), stdout=subprocess.DEVNULL,
-                                stderr=subprocess.DEVNULL)
-        os.close(w)
-        with os.fdopen(r) as f:
-            env["DISPLAY"] = ":" + f.readline().strip()
+        xvfb, env["DISPLAY"] = start_xvfb("1600x1000x24")
     studio = [sys.executable, "-m", "crystal_studio.cli"]
     peer = [sys.executable, "-c", PEER]
     try:
