@@ -42,24 +42,7 @@ def _plane(p, x, y, w, d, near, gx, gy):
 
 
 @njit(**C.JIT)
-def _emit(
-    poly,
-    scratch,
-    iscratch,
-    n,
-    t,
-    width,
-    height,
-    cull,
-    base,
-    write,
-    st_xy,
-    st_w,
-    st_d,
-    st_bary,
-    st_tri,
-    st_box,
-):
+def _emit(poly, scratch, iscratch, n, t, vp, base, write, out):
     """Fan-triangulate a clipped polygon; return how many screen triangles it gives."""
     count = 0
     xs = scratch[0]
@@ -73,8 +56,8 @@ def _emit(
             v = vid[j]
             inv_w = 1.0 / poly[v, 3]
             # NDC → pixels, row 0 on top; snap to the sub-pixel grid.
-            xs[j] = math.floor((poly[v, 0] * inv_w + 1.0) * 0.5 * width * _SUB + 0.5) / _SUB
-            ys[j] = math.floor((1.0 - poly[v, 1] * inv_w) * 0.5 * height * _SUB + 0.5) / _SUB
+            xs[j] = math.floor((poly[v, 0] * inv_w + 1.0) * 0.5 * vp.width * _SUB + 0.5) / _SUB
+            ys[j] = math.floor((1.0 - poly[v, 1] * inv_w) * 0.5 * vp.height * _SUB + 0.5) / _SUB
         area = (xs[1] - xs[0]) * (ys[2] - ys[0]) - (ys[1] - ys[0]) * (xs[2] - xs[0])
         if area == 0.0:
             continue
@@ -83,58 +66,36 @@ def _emit(
             vid[1], vid[2] = vid[2], vid[1]
             xs[1], xs[2] = xs[2], xs[1]
             ys[1], ys[2] = ys[2], ys[1]
-        elif cull:
+        elif vp.cull:
             continue
         # Samples of pixel i lie in [i, i + 1).
         bx0 = max(math.floor(min(xs[0], min(xs[1], xs[2]))), 0)
-        bx1 = min(math.floor(max(xs[0], max(xs[1], xs[2]))), width - 1)
+        bx1 = min(math.floor(max(xs[0], max(xs[1], xs[2]))), vp.width - 1)
         by0 = max(math.floor(min(ys[0], min(ys[1], ys[2]))), 0)
-        by1 = min(math.floor(max(ys[0], max(ys[1], ys[2]))), height - 1)
+        by1 = min(math.floor(max(ys[0], max(ys[1], ys[2]))), vp.height - 1)
         if bx0 > bx1 or by0 > by1:
             continue
         if write:
             s = base + count
             for j in range(3):
                 v = vid[j]
-                st_xy[s, 2 * j] = xs[j]
-                st_xy[s, 2 * j + 1] = ys[j]
-                st_w[s, j] = 1.0 / poly[v, 3]
-                st_d[s, j] = poly[v, 4]
+                out.xy[s, 2 * j] = xs[j]
+                out.xy[s, 2 * j + 1] = ys[j]
+                out.inv_w[s, j] = 1.0 / poly[v, 3]
+                out.depth[s, j] = poly[v, 4]
                 for c in range(3):
-                    st_bary[s, 3 * j + c] = poly[v, 5 + c]
-            st_tri[s] = t
-            st_box[s, 0] = bx0
-            st_box[s, 1] = by0
-            st_box[s, 2] = bx1
-            st_box[s, 3] = by1
+                    out.bary[s, 3 * j + c] = poly[v, 5 + c]
+            out.tri[s] = t
+            out.box[s, 0] = bx0
+            out.box[s, 1] = by0
+            out.box[s, 2] = bx1
+            out.box[s, 3] = by1
         count += 1
     return count
 
 
 @njit(**C.JIT)
-def _setup_one(
-    t,
-    clip,
-    depth,
-    tris,
-    width,
-    height,
-    near,
-    far,
-    gx,
-    gy,
-    cull,
-    base,
-    write,
-    scratch,
-    iscratch,
-    st_xy,
-    st_w,
-    st_d,
-    st_bary,
-    st_tri,
-    st_box,
-):
+def _setup_one(t, clip, depth, tris, vp, base, write, scratch, iscratch, out):
     # Trivial reject: all three vertices outside one frustum plane (homogeneous, so
     # valid whatever the sign of w), or all beyond the far distance.
     n_far = 0
@@ -145,7 +106,7 @@ def _setup_one(
     for j in range(3):
         v = tris[t, j]
         w = clip[v, 3]
-        n_far += depth[v] > far
+        n_far += depth[v] > vp.far
         n_px += clip[v, 0] > w
         n_nx += clip[v, 0] < -w
         n_py += clip[v, 1] > w
@@ -163,7 +124,8 @@ def _setup_one(
         for c in range(3):
             poly[j, 5 + c] = 1.0 if c == j else 0.0
         for p in range(5):
-            if _plane(p, poly[j, 0], poly[j, 1], poly[j, 3], poly[j, 4], near, gx, gy) < 0.0:
+            if _plane(p, poly[j, 0], poly[j, 1], poly[j, 3], poly[j, 4], vp.near, vp.gx,
+                      vp.gy) < 0.0:
                 needs_clip = True
     if needs_clip:
         # Sutherland–Hodgman against each plane; attributes are linear in clip space.
@@ -172,8 +134,10 @@ def _setup_one(
             m = 0
             for a in range(n):
                 b = a + 1 if a + 1 < n else 0
-                da = _plane(p, poly[a, 0], poly[a, 1], poly[a, 3], poly[a, 4], near, gx, gy)
-                db = _plane(p, poly[b, 0], poly[b, 1], poly[b, 3], poly[b, 4], near, gx, gy)
+                da = _plane(p, poly[a, 0], poly[a, 1], poly[a, 3], poly[a, 4], vp.near, vp.gx,
+                            vp.gy)
+                db = _plane(p, poly[b, 0], poly[b, 1], poly[b, 3], poly[b, 4], vp.near, vp.gx,
+                            vp.gy)
                 if m >= _MAXV - 1:  # cannot happen for a convex polygon; never overrun
                     break
                 if da >= 0.0:
@@ -191,82 +155,34 @@ def _setup_one(
             for a in range(n):
                 for c in range(8):
                     poly[a, c] = buf[a, c]
-    return _emit(
-        poly,
-        scratch[2],
-        iscratch,
-        n,
-        t,
-        width,
-        height,
-        cull,
-        base,
-        write,
-        st_xy,
-        st_w,
-        st_d,
-        st_bary,
-        st_tri,
-        st_box,
-    )
+    return _emit(poly, scratch[2], iscratch, n, t, vp, base, write, out)
 
 
 @njit(**C.KERNEL)
-def _setup_range(
-    start,
-    step,
-    clip,
-    depth,
-    tris,
-    width,
-    height,
-    near,
-    far,
-    gx,
-    gy,
-    cull,
-    scratch,
-    iscratch,
-    write,
-    counts,
-    offsets,
-    st_xy,
-    st_w,
-    st_d,
-    st_bary,
-    st_tri,
-    st_box,
-):
+def _setup_range(start, step, clip, depth, tris, vp, scratch, iscratch, write, counts, offsets,
+                 out):
     # Pass 1 (write=False) counts the screen triangles of each input triangle,
     # pass 2 writes them at the offsets of the counts' prefix sum.
     for t in range(start, tris.shape[0], step):
         if write and counts[t] == 0:
             continue
-        n = _setup_one(
-            t,
-            clip,
-            depth,
-            tris,
-            width,
-            height,
-            near,
-            far,
-            gx,
-            gy,
-            cull,
-            offsets[t],
-            write,
-            scratch[start],
-            iscratch[start],
-            st_xy,
-            st_w,
-            st_d,
-            st_bary,
-            st_tri,
-            st_box,
-        )
+        n = _setup_one(t, clip, depth, tris, vp, offsets[t], write, scratch[start],
+                       iscratch[start], out)
         if not write:
             counts[t] = n
+
+
+class Viewport(NamedTuple):
+    """What clipping and projection need of a camera and an image: its size in pixels,
+    the near and far distances, the guard band in units of w and back-face culling."""
+
+    width: int
+    height: int
+    near: float
+    far: float
+    gx: float
+    gy: float
+    cull: bool
 
 
 class ScreenTriangles(NamedTuple):
@@ -316,35 +232,25 @@ def setup_triangles(
     cull_back : bool
         Drop back-facing triangles.
     """
-    gx = C.GUARD_BAND_PX / (0.5 * width) + 1.0
-    gy = C.GUARD_BAND_PX / (0.5 * height) + 1.0
+    vp = Viewport(int(width), int(height), float(near), float(far),
+                  C.GUARD_BAND_PX / (0.5 * width) + 1.0, C.GUARD_BAND_PX / (0.5 * height) + 1.0,
+                  bool(cull_back))  # fmt: skip
     clip = np.ascontiguousarray(clip, np.float64)
     depth = np.ascontiguousarray(depth, np.float64)
     triangles = np.ascontiguousarray(triangles, np.int32).reshape(-1, 3)
     scratch = np.zeros((N_THREADS, 3, _MAXV, 8))  # polygon, clip buffer, screen xy
     iscratch = np.zeros((N_THREADS, 3), np.int64)
-    args = (
-        clip,
-        depth,
-        triangles,
-        int(width),
-        int(height),
-        float(near),
-        float(far),
-        gx,
-        gy,
-        bool(cull_back),
-        scratch,
-        iscratch,
-    )
     n = len(triangles)
     counts = np.zeros(n, np.int64)
     offsets = np.zeros(n, np.int64)
-    parallel_for(_setup_range, n, *args, False, counts, offsets, *empty_triangles(0))
+    # Pass 1 counts each triangle's screen triangles, pass 2 writes them.
+    parallel_for(_setup_range, n, clip, depth, triangles, vp, scratch, iscratch, False, counts,
+                 offsets, ScreenTriangles(*empty_triangles(0), vp.width, vp.height))
     np.cumsum(counts[:-1], out=offsets[1:])
-    out = empty_triangles(int(counts.sum()))
-    parallel_for(_setup_range, n, *args, True, counts, offsets, *out)
-    return ScreenTriangles(*out, width, height)
+    out = ScreenTriangles(*empty_triangles(int(counts.sum())), vp.width, vp.height)
+    parallel_for(_setup_range, n, clip, depth, triangles, vp, scratch, iscratch, True, counts,
+                 offsets, out)
+    return out
 
 
 def empty_triangles(n: int) -> tuple:
