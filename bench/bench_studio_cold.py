@@ -38,7 +38,9 @@ from ui.main_window import MainWindow
 w = MainWindow(None, settings=QSettings(sys.argv[1], QSettings.Format.IniFormat),
                confirm_close=False)
 shown = []
-w.worker.warming.connect(lambda m: shown.append((round(time.time() - t_launch, 2), m)))
+# (*m: an older studio's signal carries no message)
+w.worker.warming.connect(lambda *m: shown.append((round(time.time() - t_launch, 2),
+                                                  m[0] if m else "compiling")))
 def on_frame(f):
     if f.final:
         out = {"final_s": time.time() - t_launch, "pass": f.pass_name,
@@ -57,7 +59,7 @@ app.exec()
 def launch(env: dict) -> dict:
     cmd = [sys.executable, "-c", SCRIPT, env["_SETTINGS"], repr(time.time())]
     t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
+    proc = subprocess.Popen(cmd, cwd=env["PYTHONPATH"], env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.DEVNULL, text=True)
     report = None
     for line in proc.stdout:
@@ -76,9 +78,11 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--display", help="use this X display instead of starting Xvfb")
     ap.add_argument("--warm-runs", type=int, default=1)
+    ap.add_argument("--tree", type=Path, default=ROOT,
+                    help="the checkout to launch (another one gives a before/after)")
     args = ap.parse_args(argv)
     xvfb = None
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env = dict(os.environ, PYTHONPATH=str(args.tree.resolve()))
     if args.display:
         env["DISPLAY"] = args.display
     else:
