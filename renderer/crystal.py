@@ -153,19 +153,6 @@ def _composite(counter, smp, tri_obj, tex, mat, look, view, gbuf, out, cancel):
             out[y, x, 2] = (_1 - tt) * out[y, x, 2] + kb * (through * bb + refl * eb)
 
 
-def view_of(camera):
-    """The eye position and unit forward direction of a camera, float32."""
-    eye = np.asarray(camera.position, np.float64)
-    fwd = np.asarray(camera.target, np.float64) - eye
-    return eye.astype(np.float32), (fwd / np.linalg.norm(fwd)).astype(np.float32)
-
-
-def screen_axes(camera):
-    """World directions of the image's +x (right) and +y (up) axes: the view matrix's rows."""
-    view = camera.view()
-    return view[0, :3].astype(np.float32), view[1, :3].astype(np.float32)
-
-
 def uses_crystal(inputs) -> bool:
     """Is crystal shading on and used by some material?"""
     return bool(inputs.flags[L.FLAG_CRYSTAL]) and bool(

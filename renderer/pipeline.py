@@ -35,11 +35,11 @@ from .bundles import (
     Samples,
     View,
 )
-from .clip import setup_triangles
-from .crystal import composite, screen_axes, uses_crystal, view_of
+from .clip import ScreenTriangles, empty_triangles, setup_triangles
+from .crystal import composite, uses_crystal
 from .inputs import RenderInputs, Textures
 from .procedural import noise_samples, uses_noise
-from .raster import VisibilityBuffer, bin_triangles, rasterize
+from .raster import Bins, VisibilityBuffer, bin_triangles, rasterize
 from .shade import shade, surface_aovs
 from .shadow import ShadowMaps, shadow_maps, uses_shadows
 from .shadow_reuse import SampleShadows
@@ -78,10 +78,8 @@ def prepare(inputs: RenderInputs, cancel=None) -> Prepared:
     the render must stop).
     """
     m, tex = inputs.materials, inputs.textures
-    eye, fwd = view_of(inputs.camera)
     if uses_shadows(inputs):
         ensure("shadows")
-    right, up = screen_axes(inputs.camera)
     return Prepared(
         inputs=inputs,
         geometry=Geometry(inputs.positions, inputs.normals, inputs.uvs, inputs.tangents,
@@ -95,12 +93,21 @@ def prepare(inputs: RenderInputs, cancel=None) -> Prepared:
         ),  # fmt: skip
         shadows=shadow_maps(inputs, cancel),  # camera-independent: every pass shares them
         look=Look(inputs.flags, inputs.background, inputs.environment, inputs.toon_style),
-        view=View(eye, fwd, right, up, bool(inputs.camera.orthographic)),
+        view=view_of(inputs.camera),
         noise=uses_noise(inputs),
         toon=uses_toon(inputs),
         crystal=uses_crystal(inputs),
         outline=uses_outline(inputs),
     )
+
+
+def view_of(camera) -> View:
+    """The :class:`renderer.bundles.View` of a camera, from its view matrix: the rows are
+    the image's right and up directions and the backward axis (float32)."""
+    v = camera.view()
+    f32 = np.float32
+    return View(np.asarray(camera.position, f32), (-v[2, :3]).astype(f32), v[0, :3].astype(f32),
+                v[1, :3].astype(f32), bool(camera.orthographic))
 
 
 class Pass:
@@ -134,6 +141,21 @@ class Pass:
         self.scale = (float(scale[0]), float(scale[1]))
         fw, fh = full_size if full_size is not None else (width, height)
         self.full_size = (float(fw), float(fh))
+
+    @classmethod
+    def empty(cls, prep: Prepared) -> Pass:
+        """A 1×1 pass with no triangles, its one sample on background: stages called on
+        it compile for a real render's argument types and do next to nothing (warm-ups;
+        no clipping or binning runs)."""
+        p = cls.__new__(cls)
+        p.prep, p.width, p.height = prep, 1, 1
+        p.scale = p.full_size = (1.0, 1.0)
+        p.tris = ScreenTriangles(*empty_triangles(0), 1, 1)
+        p.bins = Bins(np.zeros(2, np.int64), np.zeros(0, np.int32), 1, 1)
+        p.vbuf = VisibilityBuffer(1, 1)
+        p.vbuf.sid[:] = -1
+        p.color = np.zeros((1, 1, 3), np.float32)
+        return p
 
     def samples(self, jitter=None) -> Samples:
         """The :class:`renderer.bundles.Samples` of this pass's visibility buffer."""

@@ -240,10 +240,17 @@ def _key(inputs, dirs, settings) -> bytes:
     return h.digest()
 
 
+def _casters(lights: np.ndarray) -> np.ndarray:
+    # The directional and point lights that cast shadows.
+    kinds = lights[:, L.LIGHT_KIND]
+    return ((kinds == L.LIGHT_DIRECTIONAL) | (kinds == L.LIGHT_POINT)) & (
+        lights[:, L.LIGHT_SHADOWS] != 0.0)
+
+
 def uses_shadows(inputs) -> bool:
     """Are shadows on and cast by some light (that is, does a render make shadow maps)?"""
     return (bool(inputs.flags[L.FLAG_SHADOWS]) and len(inputs.triangles) > 0
-            and bool((inputs.lights[:, L.LIGHT_SHADOWS] != 0.0).any()))
+            and bool(_casters(inputs.lights).any()))
 
 
 def shadow_maps(inputs, cancel=None) -> ShadowMaps:
@@ -258,11 +265,10 @@ def shadow_maps(inputs, cancel=None) -> ShadowMaps:
     """
     lights = inputs.lights.copy()
     lights[:, L.LIGHT_MAP] = -1.0
-    kinds = lights[:, L.LIGHT_KIND]
-    want = ((kinds == L.LIGHT_DIRECTIONAL) | (kinds == L.LIGHT_POINT)) & (
-        lights[:, L.LIGHT_SHADOWS] != 0.0)
-    if not inputs.flags[L.FLAG_SHADOWS] or not want.any() or len(inputs.triangles) == 0:
+    if not uses_shadows(inputs):
         return ShadowMaps(NO_MAPS, NO_ROWS, lights)
+    kinds = lights[:, L.LIGHT_KIND]
+    want = _casters(lights)
     settings = inputs.shadow_settings
     size = int(settings[L.SHADOW_RESOLUTION])
     idx = np.flatnonzero(want)

@@ -27,6 +27,7 @@ import math
 import numpy as np
 from numba import njit
 
+from . import buffers
 from . import config as C
 from . import layout as L
 from .shadow import visibility
@@ -208,7 +209,8 @@ def stylize(smp, prep, gbuf, out, cancel) -> None:
 def outline(smp, prep, gbuf, out, cancel) -> None:
     """Draw outlines into ``out`` in place (when :func:`uses_outline`)."""
     st = prep.look.toon
-    src = out.copy()
+    src = buffers.empty(out.shape, np.float32)  # the pool: no fresh pages each pass
+    src[...] = out
     w = L.TOON_OUTLINE_WIDTH
     parallel_items(
         _outlines, smp.sid.shape[0], smp, gbuf.surface,

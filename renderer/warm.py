@@ -78,25 +78,12 @@ def tiny_inputs(**flags):
 
 
 def _pass(**flags):
-    # A 1×1 pass of the tiny scene with no triangles, its one sample on background:
-    # kernels called on it compile for the argument types of a real render and do next
-    # to nothing. (No clipping or rasterizing: those are the frame group's.)
+    # A 1×1 pass of the tiny scene (renderer.pipeline.Pass.empty) and an unset cancel flag.
     import numpy as np
 
-    from .clip import ScreenTriangles, empty_triangles
     from .pipeline import Pass, prepare
-    from .raster import Bins, VisibilityBuffer
 
-    p = Pass.__new__(Pass)
-    p.prep = prepare(tiny_inputs(**flags))
-    p.width = p.height = 1
-    p.scale, p.full_size = (1.0, 1.0), (1.0, 1.0)
-    p.tris = ScreenTriangles(*empty_triangles(0), 1, 1)
-    p.bins = Bins(np.zeros(2, np.int64), np.zeros(0, np.int32), 1, 1)
-    p.vbuf = VisibilityBuffer(1, 1)
-    p.vbuf.sid[:] = -1
-    p.color = np.zeros((1, 1, 3), np.float32)
-    return p, np.zeros(1, np.uint8)
+    return Pass.empty(prepare(tiny_inputs(**flags))), np.zeros(1, np.uint8)
 
 
 def _warm_frame() -> None:
@@ -106,15 +93,15 @@ def _warm_frame() -> None:
 
     from . import config as C
     from .aa import Accumulator, sample_offsets, upsample_nearest
-    from .pipeline import Pass
+    from .pipeline import Pass, prepare
     from .raster import rasterize
     from .vertex import to_clip
 
     inputs = tiny_inputs()
     cam = inputs.camera
     clip, depth = to_clip(inputs.positions, cam.view(), cam.projection(1.0))
-    p, flag = _pass()
-    p = Pass(p.prep, 2, 2, clip, depth)  # clipping, projection, binning
+    p = Pass(prepare(inputs), 2, 2, clip, depth)  # clipping, projection, binning
+    flag = np.zeros(1, np.uint8)
     rasterize(p.tris, p.bins, p.vbuf, 100.0, None, flag)
     rasterize(p.tris, p.bins, p.vbuf, 100.0, sample_offsets(2, 2, 1), flag)
     color = np.zeros((4, 4, 3), np.float32)
@@ -245,11 +232,6 @@ def cached(group: str) -> bool:
     return _in_cache(getattr(importlib.import_module(f"{__package__}.{module}"), name))
 
 
-def shading_cached() -> bool:
-    """Are the shading kernels in the Numba cache?"""
-    return cached("shade") and cached("aovs")
-
-
 def _claim(folder: str, group: str) -> bool:
     try:
         os.close(os.open(os.path.join(folder, group), os.O_CREAT | os.O_EXCL | os.O_WRONLY))
@@ -322,12 +304,9 @@ def ensure(group: str) -> None:
 
     A no-op without children, for a group this process claimed, or one that is done.
     """
+    if _mine_or_done(group):
+        return
     folder = _claims
-    if folder is None or group in _mine or _done(folder, group):
-        return
-    if _claim(folder, group):
-        _mine.add(group)
-        return
     deadline = time.monotonic() + CHILD_TIMEOUT_S
     while not _done(folder, group):
         if not any(c.poll() is None for c in list(_children)):
@@ -338,11 +317,6 @@ def ensure(group: str) -> None:
                           f"{group!r}; compiling here", RuntimeWarning, stacklevel=2)
             return
         time.sleep(0.02)
-
-
-def wait(group: str = "aovs") -> None:
-    """Block until ``group`` is done if a child claimed it (no-op otherwise)."""
-    ensure(group)
 
 
 def wait_all() -> None:
@@ -402,12 +376,10 @@ def warm_up(groups=("frame", "shade"), extra=(), progress=None) -> float:
     while left:
         # The first group that is done or that this process holds or can claim; when
         # children hold every group left, wait for the first of them.
-        g = next((g for g in left if _mine_or_done(g)), None)
-        if g is None:
-            g = left[0]
-            ensure(g)  # waits for its child (which may have died: then compile here)
+        g = next((g for g in left if _mine_or_done(g)), left[0])
+        ensure(g)  # a child's: wait for it (if it died, compile here)
         folder = _claims
-        if folder is None or g in _mine or not _done(folder, g):
+        if folder is None or not _done(folder, g):
             GROUPS[g]()
             if folder is not None:
                 _mark_done(folder, g)
