@@ -12,9 +12,11 @@ does not reload meshes, re-transform geometry or re-decode textures:
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import threading
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,22 +30,29 @@ from renderer.transforms import model_matrix, uv_affine
 from renderer.vertex import transform_normals, transform_points, transform_tangents
 
 from .cache import LRUCache
-from .errors import CrystalStudioError, SceneError
-from .images import NORMAL8, load_texture
-from .mesh import Mesh, load_mesh
+from .errors import CrystalStudioError, SceneError, SceneWarning
+from .images import NORMAL8, height_to_normal, is_height_map, load_texture, load_texture_data
+from .materials import ObjectMaterial, object_materials, scene_materials
+from .mesh import FileMap, FileMaterial, Mesh, load_mesh
+from .mesh.maps import find_map
 from .mesh.tangents import tangent_frames
 from .resources import RESOURCES_DIR, resolve
 from .scene import Scene
 from .textures.environment import STUDIO_PATH, load_environment
 from .textures.voronoi import bake_voronoi_map, encode_normal_map
 
-#: Material field, renderer slot, colour space, channels kept, MTL field.
+#: Material field, renderer slot, colour space, channels kept.
 _SLOT_FIELDS = (
-    ("texture", L.SLOT_DIFFUSE, "srgb", None, "diffuse_map"),
-    ("specular_map", L.SLOT_SPECULAR, "linear", 1, "specular_map"),  # red channel
-    ("normal_map", L.SLOT_NORMAL, "normal", 3, "normal_map"),
+    ("texture", L.SLOT_DIFFUSE, "srgb", None),
+    ("specular_map", L.SLOT_SPECULAR, "linear", 1),  # red channel
+    ("normal_map", L.SLOT_NORMAL, "normal", 3),
 )
 
+
+#: The world → object map of no transform.
+_IDENTITY_XF = np.float32([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0])
+#: The NOISE row of a material without noise.
+_NO_NOISE = np.zeros(L.NOISE_STRIDE, np.float32)
 
 _geometry = LRUCache(32)
 _merged = LRUCache(8)
@@ -73,13 +82,29 @@ class _WorldGeometry:
     uvs: np.ndarray
     triangles: np.ndarray
     tangents: np.ndarray  # (V, 4): world tangent and sign; zeros when not needed
+    tri_material: np.ndarray  # (T,) int32: index into the mesh's materials
 
 
-def _tangent_mode(obj, mesh: Mesh) -> str | None:
+def tangent_mode(obj, mesh: Mesh) -> str:
+    """The tangent frames an object uses: ``auto`` is the file's (glTF TANGENT, mesh JSON)
+    when the mesh stores them, else MikkTSpace; ``file`` without stored frames warns and
+    uses MikkTSpace."""
+    mode = obj.tangents
+    if mode == "auto":
+        return "file" if mesh.has_tangents else "mikktspace"
+    if mode == "file" and not mesh.has_tangents:
+        warnings.warn(f"{mesh.source or mesh.name}: tangents 'file' asked for, but the file "
+                      "stores no tangents; using MikkTSpace", SceneWarning, stacklevel=3)
+        return "mikktspace"
+    return mode
+
+
+def _tangent_mode(obj, mesh: Mesh, mats: list[ObjectMaterial]) -> str | None:
     """The per-vertex tangent mode an object needs: only with a normal map, not per fragment."""
-    mtl = mesh.materials[0] if mesh.materials else None
-    has_map = obj.material.normal_map is not None or (mtl is not None and mtl.normal_map)
-    return obj.tangents if has_map and obj.tangents != "per_fragment" else None
+    has_map = any(om.material.normal_map is not None or om.file_map("normal_map") is not None
+                  for om in mats)
+    mode = tangent_mode(obj, mesh)
+    return mode if has_map and mode != "per_fragment" else None
 
 
 def _world(mesh: Mesh, transform, tangent_mode: str | None) -> tuple[tuple, _WorldGeometry]:
@@ -92,7 +117,8 @@ def _world(mesh: Mesh, transform, tangent_mode: str | None) -> tuple[tuple, _Wor
         src = mesh
         if tangent_mode is not None:
             # MikkTSpace may split vertices: the frames' mesh replaces the input.
-            frames = tangent_frames(mesh, tangent_mode)
+            frames = tangent_frames(mesh, "mikktspace" if tangent_mode == "file" else
+                                    tangent_mode, use_stored=tangent_mode == "file")
             src = frames.mesh
             tangents = transform_tangents(frames.tangents, frames.signs, m)
         else:
@@ -105,13 +131,15 @@ def _world(mesh: Mesh, transform, tangent_mode: str | None) -> tuple[tuple, _Wor
             np.ascontiguousarray(uvs, np.float32),
             src.triangles,
             tangents,
+            src.triangle_material,
         )
 
     return key, _geometry.get(key, build)
 
 
 def _merge(parts: list[tuple[int, tuple, _WorldGeometry]]):
-    """Concatenate (object index, key, geometry) parts; triangles keep their object index."""
+    """Concatenate (first material row, key, geometry) parts; each triangle's material
+    row is its part's first row plus its index into the mesh's materials."""
     key = tuple((i, k) for i, k, _ in parts)
 
     def build():
@@ -128,11 +156,38 @@ def _merge(parts: list[tuple[int, tuple, _WorldGeometry]]):
             np.concatenate([g.normals for g in geo]),
             np.concatenate([g.uvs for g in geo]),
             np.concatenate(tris).astype(np.int32),
-            np.concatenate([np.full(len(g.triangles), i, np.int32) for i, _, g in parts]),
+            np.concatenate([g.tri_material + first for first, _, g in parts]).astype(np.int32),
             np.concatenate([g.tangents for g in geo]),
         )
 
     return _merged.get(key, build)
+
+
+def _channels(tex, channels: int | None):
+    """A texture with only its first ``channels`` channels (all with None)."""
+    arr = tex.texels if isinstance(tex, Texture8) else tex
+    if channels is None or arr.shape[2] <= channels:
+        return tex
+    arr = np.ascontiguousarray(arr[:, :, :channels])
+    return Texture8(arr, tex.lut) if isinstance(tex, Texture8) else arr
+
+
+def _bump_texture(fmap: FileMap, path) -> Texture8:
+    """A bump map as a normal map: a grey image holds heights (turned into normals), a
+    coloured one is a normal map already (as Blender and most exporters write them)."""
+    if path is not None:
+        raw = load_texture(path, "linear")
+    else:
+        raw = load_texture_data(fmap.data, fmap.where, "linear")
+    texels = raw.texels if isinstance(raw, Texture8) else raw
+    if not is_height_map(texels if isinstance(raw, Texture8) else np.round(texels * 255)):
+        tex = load_texture(path, "normal") if path is not None else load_texture_data(
+            fmap.data, fmap.where, "normal")
+        return _channels(tex, 3)
+    grey = texels[:, :, 0].astype(np.float32)
+    if isinstance(raw, Texture8):
+        grey = grey / 255.0
+    return Texture8(encode_normal_map(height_to_normal(grey)), NORMAL8)
 
 
 class _TextureTable:
@@ -144,11 +199,8 @@ class _TextureTable:
 
     def add(self, path, colorspace: str, channels: int | None = None) -> int:
         """Index of ``path`` in the atlas; ``channels=1`` keeps only the first channel."""
-        tex = load_texture(path, colorspace)
+        tex = _channels(load_texture(path, colorspace), channels)
         arr = tex.texels if isinstance(tex, Texture8) else tex
-        if channels is not None and arr.shape[2] > channels:
-            arr = np.ascontiguousarray(arr[:, :, :channels])
-            tex = Texture8(arr, tex.lut) if isinstance(tex, Texture8) else arr
         st = os.stat(path)
         key = (str(path), st.st_mtime_ns, st.st_size, colorspace, arr.shape)
         if key in self.keys:
@@ -164,6 +216,37 @@ class _TextureTable:
         self.keys.append(key)
         self.arrays.append(make())
         return len(self.keys) - 1
+
+    def add_file_map(self, fmap: FileMap, fm: FileMaterial, colorspace: str,
+                     channels: int | None, bump: bool) -> int:
+        """Index of a texture a mesh file names (a path it resolves, or embedded bytes); -1
+        with one warning when it cannot be found or read (the surface renders without it).
+        ``bump``: a bump map, converted to a normal map when it holds heights."""
+        path = None
+        if fmap.data is None:
+            path, tried = find_map(fmap, fm)
+            if path is None:
+                shown = ", ".join(map(str, tried)) or "no folder"
+                warnings.warn(f"{fmap.where}: texture '{fmap.path}' not found (tried {shown}); "
+                              f"material '{fm.name}' renders without it", SceneWarning,
+                              stacklevel=4)
+                return -1
+        try:
+            if bump:
+                st = None if path is None else os.stat(path)
+                key = ("bump", fmap.key if path is None else str(path),
+                       None if st is None else (st.st_mtime_ns, st.st_size))
+                return self.add_generated(key, lambda: _bump_texture(fmap, path))
+            if path is not None:
+                return self.add(path, colorspace, channels)
+            key = ("embedded", fmap.key, colorspace, channels)
+            return self.add_generated(key, lambda: _channels(
+                load_texture_data(fmap.data, fmap.where, colorspace), channels))
+        except CrystalStudioError as e:
+            warnings.warn(f"{fmap.where}: texture '{fmap.path or 'embedded image'}' cannot be "
+                          f"used ({e}); material '{fm.name}' renders without it",
+                          SceneWarning, stacklevel=4)
+            return -1
 
     def pack(self) -> Textures:
         def build():
@@ -205,12 +288,25 @@ def slot_row(texture: int = -1, ref=None) -> np.ndarray:
                        wrap=ref.wrap)
 
 
-def _material_rows(obj, mesh: Mesh, scene: Scene, table: _TextureTable, where: str):
-    mat = obj.material
-    row = material_row(mat, obj.tangents)
+def file_slot_row(texture: int, fmap: FileMap) -> np.ndarray:
+    """A SLOT row for a texture a mesh file names: its own UV transform and wrap."""
+    return L.SLOT.pack(texture=texture, uv=fmap.uv, wrap=fmap.wrap)
+
+
+def _field_path(obj, om: ObjectMaterial, where: str, field: str) -> str:
+    """The JSON path a scene map comes from: the per-name patch if it sets it."""
+    if om.name and field in obj.material_patch(om.name):
+        return f"{where}.materials[{json.dumps(om.name, ensure_ascii=False)}].{field}"
+    return f"{where}.material.{field}"
+
+
+def _material_rows(obj, om: ObjectMaterial, scene: Scene, table: _TextureTable, where: str,
+                   tangents: str):
+    """The MATERIAL row and SLOT rows of one of an object's materials."""
+    mat = om.material
+    row = material_row(mat, tangents)
     slots = np.stack([slot_row() for _ in range(L.N_SLOTS)])
-    mtl = mesh.materials[0] if mesh.materials else None
-    for field, slot, space, channels, mtl_field in _SLOT_FIELDS:
+    for field, slot, space, channels in _SLOT_FIELDS:
         ref = getattr(mat, field)
         if ref is not None and ref.voronoi is not None:
             # A generated facet map: kept as its 8-bit encoding, decoded like a PNG of it.
@@ -220,20 +316,19 @@ def _material_rows(obj, mesh: Mesh, scene: Scene, table: _TextureTable, where: s
                 lambda p=params: Texture8(encode_normal_map(bake_voronoi_map(p)), NORMAL8),
             )
             slots[slot] = slot_row(index, ref)
-            continue
-        if ref is not None:
-            path, extra = ref, ()  # a path and/or a backup URL
-        elif mtl is not None and getattr(mtl, mtl_field):
-            # The OBJ's MTL names the map and the scene does not: use the MTL's.
-            path, extra = getattr(mtl, mtl_field), (mtl.base_dir,) if mtl.base_dir else ()
-        else:
-            continue
-        try:
-            resolved = resolve(path, scene.base_dir, what="texture", extra_dirs=extra)
-            index = table.add(resolved, space, channels)
-        except CrystalStudioError as e:
-            raise _at(e, scene, f"{where}.material.{field}") from None
-        slots[slot] = slot_row(index, ref)
+        elif ref is not None:  # a path and/or a backup URL: an error when it fails
+            try:
+                resolved = resolve(ref, scene.base_dir, what="texture")
+                index = table.add(resolved, space, channels)
+            except CrystalStudioError as e:
+                raise _at(e, scene, _field_path(obj, om, where, field)) from None
+            slots[slot] = slot_row(index, ref)
+        elif (fmap := om.file_map(field)) is not None:
+            # The mesh file names the map and the scene does not: a warning if it fails.
+            bump = field == "normal_map" and om.file.bump
+            index = table.add_file_map(fmap, om.file, space, channels, bump)
+            if index >= 0:
+                slots[slot] = file_slot_row(index, fmap)
     return row, slots
 
 
@@ -248,19 +343,15 @@ def noise_row(nz, xf) -> np.ndarray:
     )  # fmt: skip
 
 
-def _noise_rows(scene: Scene) -> np.ndarray:
-    """One noise-material row per object (zeros where its noise is off or it is hidden)."""
-    rows = np.zeros((max(len(scene.objects), 1), L.NOISE_STRIDE), np.float32)
-    for i, obj in enumerate(scene.objects):
-        nz = obj.material.noise
-        if obj.visible and nz.enabled:
-            rows[i] = noise_row(nz, _pattern_xf(obj))
-    return rows
+def _noise(obj, mat) -> np.ndarray:
+    """The NOISE row of one of an object's materials (zeros where its noise is off)."""
+    nz = mat.noise
+    return noise_row(nz, _pattern_xf(obj, nz)) if nz.enabled else _NO_NOISE
 
 
-def _pattern_xf(obj) -> np.ndarray:
+def _pattern_xf(obj, nz) -> np.ndarray:
     """World → pattern map of an object's noise: q = S (R (A p + t) + o), 12 numbers."""
-    nz, tr = obj.material.noise, obj.transform
+    tr = obj.transform
     world_to_obj = np.linalg.inv(
         model_matrix(tuple(tr.translate), tuple(tr.rotate_deg), tuple(tr.scale_xyz))
     )
@@ -322,12 +413,10 @@ def environment_row(env, texture: int = -1) -> np.ndarray:
                               sin=math.sin(t))
 
 
-def _environment(scene: Scene, table: _TextureTable) -> np.ndarray:
+def _environment(scene: Scene, table: _TextureTable, crystal: bool) -> np.ndarray:
     """The environment row; the texture is loaded only when some material is a crystal."""
     env = scene.environment
-    wanted = scene.shading.crystal and any(
-        o.visible and o.material.crystal.enabled for o in scene.objects
-    )
+    wanted = scene.shading.crystal and crystal
     if not wanted:
         return environment_row(env)
     try:
@@ -399,14 +488,11 @@ def _toon_style(scene: Scene, table, positions: np.ndarray) -> np.ndarray:
     return toon_row(s, tex, zmin, r)
 
 
-def _object_xf(scene: Scene) -> np.ndarray:
-    """Per object, the world → object affine map (rows of [A | t]) for solid facets."""
-    rows = []
-    for obj in scene.objects:
-        tr = obj.transform
-        m = model_matrix(tuple(tr.translate), tuple(tr.rotate_deg), tuple(tr.scale_xyz))
-        rows.append(np.linalg.inv(m)[:3].reshape(12))
-    return np.array(rows, np.float32).reshape(-1, 12)
+def _object_xf(obj) -> np.ndarray:
+    """An object's world → object affine map (rows of [A | t]) for solid facets."""
+    tr = obj.transform
+    m = model_matrix(tuple(tr.translate), tuple(tr.rotate_deg), tuple(tr.scale_xyz))
+    return np.linalg.inv(m)[:3].reshape(12).astype(np.float32)
 
 
 def _camera(scene: Scene) -> RCamera:
@@ -439,7 +525,7 @@ def kernel_groups(scene: Scene, aovs: bool = False) -> list[str]:
     id AOVs are read)."""
     s = scene.shading
     shown = [o for o in scene.objects if o.visible]
-    mats = [o.material for o in shown]
+    mats = [m for o in shown for m in scene_materials(o)]
     refs = [getattr(m, f) for m in mats for f, *_ in _SLOT_FIELDS]
     out = ["voronoi"] if any(r is not None and r.voronoi is not None for r in refs) else []
     out.append("frame")
@@ -467,12 +553,10 @@ def compile_scene(scene: Scene) -> RenderInputs:
     if not isinstance(scene, Scene):
         raise SceneError(f"expected a Scene, found {type(scene).__name__}")
     table = _TextureTable()
-    parts, mats, slots = [], [], []
+    parts, mats, slots, noise, xf, owner = [], [], [], [], [], []
+    crystal = False
     for i, obj in enumerate(scene.objects):
-        if not obj.visible:  # keeps its material row, so object ids stay indices into objects
-            row, slot = default_material()
-            mats.append(row)
-            slots.append(slot)
+        if not obj.visible:
             continue
         where = f"objects[{i}]"
         spec = obj.mesh.model_dump(mode="json")
@@ -480,21 +564,28 @@ def compile_scene(scene: Scene) -> RenderInputs:
             mesh = load_mesh(spec, scene.base_dir)
         except CrystalStudioError as e:
             raise _at(e, scene, f"{where}.mesh") from None
-        key, geometry = _world(mesh, obj.transform, _tangent_mode(obj, mesh))
+        oms = object_materials(obj, mesh)
+        key, geometry = _world(mesh, obj.transform, _tangent_mode(obj, mesh, oms))
         if not np.isfinite(geometry.positions).all():
             raise SceneError("the transform puts vertices beyond float32 range; expected "
                              "coordinates below about 1e38", source=scene.source,
                              location=f"{where}.transform")
-        parts.append((i, key, geometry))
-        row, slot = _material_rows(obj, mesh, scene, table, where)
-        mats.append(row)
-        slots.append(slot)
-    positions, normals, uvs, triangles, tri_object, tangents = _merge(parts)
+        parts.append((len(mats), key, geometry))
+        object_xf = _object_xf(obj)
+        for om in oms:
+            row, slot = _material_rows(obj, om, scene, table, where, obj.tangents)
+            mats.append(row)
+            slots.append(slot)
+            noise.append(_noise(obj, om.material))
+            xf.append(object_xf)
+            owner.append(i)
+            crystal = crystal or om.material.crystal.enabled
+    positions, normals, uvs, triangles, tri_material, tangents = _merge(parts)
     if not mats:  # no objects: one unused material keeps the arrays well-formed
         row, slot = default_material()
-        mats, slots = [row], [slot]
+        mats, slots, noise, xf, owner = [row], [slot], [_NO_NOISE], [_IDENTITY_XF], [0]
     background = _background(scene, table)
-    environment = _environment(scene, table)
+    environment = _environment(scene, table, crystal)
     toon = _toon_style(scene, table, positions)  # before the table is packed
     aa = scene.shading.antialiasing
     return RenderInputs(
@@ -502,9 +593,10 @@ def compile_scene(scene: Scene) -> RenderInputs:
         normals=normals,
         uvs=uvs,
         triangles=triangles,
-        tri_object=tri_object,
+        tri_material=tri_material,
         materials=np.array(mats),
         slots=np.array(slots),
+        material_object=np.array(owner, np.int32),
         lights=_lights(scene),
         background=background,
         flags=flags_row(scene.shading),
@@ -513,9 +605,9 @@ def compile_scene(scene: Scene) -> RenderInputs:
         aa_filter=RC.FILTERS[aa.filter],
         seed=int(aa.seed),
         tangents=tangents,
-        object_xf=_object_xf(scene) if scene.objects else None,
+        object_xf=np.array(xf, np.float32),
         environment=environment,
         shadow_settings=shadow_settings_row(scene.shading.shadow_map),
         toon_style=toon,
-        noise=_noise_rows(scene),
+        noise=np.array(noise, np.float32),
     )

@@ -6,6 +6,7 @@ data images (specular, normal maps) are kept as stored values in [0, 1].
 
 from __future__ import annotations
 
+import hashlib
 import io
 import os
 import warnings
@@ -123,7 +124,25 @@ def load_texture(path: str | os.PathLike, colorspace: str = "srgb"):
     return _cache.get(key, lambda: _read(p, colorspace, keep_bytes=True))
 
 
-def _read(p: Path, colorspace: str, keep_bytes: bool = False):
+def load_texture_data(data: bytes, label: str, colorspace: str = "srgb"):
+    """:func:`load_texture` of an image held in memory (a texture a ``.glb`` embeds).
+
+    Parameters
+    ----------
+    data : bytes
+        The encoded image (PNG, JPEG, ...).
+    label : str
+        Names it in errors (``"car.glb" materials[0].normalTexture``).
+    colorspace : str
+        As for :func:`load_texture`.
+    """
+    key = ("data", hashlib.sha1(data).hexdigest(), colorspace, "texture")
+    return _cache.get(key, lambda: _read(io.BytesIO(data), colorspace, keep_bytes=True,
+                                         src=label))
+
+
+def _read(p, colorspace: str, keep_bytes: bool = False, src=None):
+    src = p if src is None else src
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error", Image.DecompressionBombWarning)
@@ -131,7 +150,7 @@ def _read(p: Path, colorspace: str, keep_bytes: bool = False):
                 w, h = im.size
                 if w * h > MAX_PIXELS:
                     raise ImageError(
-                        f"image is {w}×{h}; expected at most {MAX_PIXELS} pixels", source=p
+                        f"image is {w}×{h}; expected at most {MAX_PIXELS} pixels", source=src
                     )
                 im.load()
                 arr = _decode(im, colorspace, keep_bytes)
@@ -139,13 +158,13 @@ def _read(p: Path, colorspace: str, keep_bytes: bool = False):
         raise
     except (Image.DecompressionBombError, Image.DecompressionBombWarning) as e:
         raise ImageError(f"image too large (decompression-bomb guard): {e}; expected at most "
-                         f"{MAX_PIXELS} pixels", source=p) from None
+                         f"{MAX_PIXELS} pixels", source=src) from None
     except UnidentifiedImageError as e:
-        raise ImageError(f"not a readable image ({e.__class__.__name__})", source=p) from None
+        raise ImageError(f"not a readable image ({e.__class__.__name__})", source=src) from None
     except MemoryError:
-        raise ImageError("not enough memory to decode the image", source=p) from None
+        raise ImageError("not enough memory to decode the image", source=src) from None
     except (OSError, ValueError, SyntaxError, EOFError) as e:
-        raise ImageError(f"cannot decode image: {e}", source=p) from None
+        raise ImageError(f"cannot decode image: {e}", source=src) from None
     texture = arr if isinstance(arr, Texture8) else None
     arr = texture.texels if texture is not None else arr
     if arr.ndim == 2:
@@ -153,7 +172,7 @@ def _read(p: Path, colorspace: str, keep_bytes: bool = False):
     if colorspace == "normal":
         if arr.shape[2] < 3:
             raise ImageError(
-                f"normal map has {arr.shape[2]} channel(s); expected an RGB image", source=p
+                f"normal map has {arr.shape[2]} channel(s); expected an RGB image", source=src
             )
         arr = arr[:, :, :3]
     if texture is not None:
@@ -161,10 +180,49 @@ def _read(p: Path, colorspace: str, keep_bytes: bool = False):
         arr.setflags(write=False)
         return Texture8(arr, texture.lut)
     if not np.isfinite(arr).all():
-        raise ImageError("image contains NaN or infinite values; expected finite pixels", source=p)
+        raise ImageError("image contains NaN or infinite values; expected finite pixels",
+                         source=src)
     arr = np.ascontiguousarray(arr, dtype=np.float32)
     arr.setflags(write=False)
     return arr
+
+
+def height_to_normal(height: np.ndarray, strength: float = 1.0) -> np.ndarray:
+    """A tangent-space normal map (OpenGL: green = +v) from a height map.
+
+    The slope by central differences, wrapping at the edges (tileable maps stay
+    tileable), in height units per texel scaled by ``strength`` · the map's width / 64
+    (so a ramp of full height over 1/64 of the map leans 45°):
+    n = normalize(-s ∂h/∂x, s ∂h/∂y, 1), with y the image row going down (v goes up).
+
+    Parameters
+    ----------
+    height : ndarray, (H, W) float
+        Heights in [0, 1].
+    strength : float
+        Scales the slopes.
+
+    Returns
+    -------
+    ndarray, (H, W, 3) float32
+        Unit normals.
+    """
+    h = np.asarray(height, np.float64)
+    s = strength * h.shape[1] / 64.0
+    dx = 0.5 * (np.roll(h, -1, axis=1) - np.roll(h, 1, axis=1))
+    dy = 0.5 * (np.roll(h, -1, axis=0) - np.roll(h, 1, axis=0))  # down the rows
+    n = np.stack([-s * dx, s * dy, np.ones_like(h)], axis=-1)
+    return (n / np.linalg.norm(n, axis=-1, keepdims=True)).astype(np.float32)
+
+
+def is_height_map(texels: np.ndarray) -> bool:
+    """Whether an image meant as a bump map holds heights (grey) rather than normals."""
+    a = np.asarray(texels)
+    if a.ndim == 2 or a.shape[2] < 3:
+        return True
+    rgb = a[:, :, :3].astype(np.int16)
+    return bool(np.abs(rgb[:, :, 0] - rgb[:, :, 1]).max() <= 2
+                and np.abs(rgb[:, :, 1] - rgb[:, :, 2]).max() <= 2)
 
 
 def save_image(path: str | os.PathLike, rgb: np.ndarray) -> Path:

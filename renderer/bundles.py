@@ -33,20 +33,22 @@ class Geometry(NamedTuple):
     uvs: np.ndarray  # (V, 2) float32
     tangents: np.ndarray  # (V, 4) float32: unit tangent and handedness sign
     triangles: np.ndarray  # (T, 3) int32
-    tri_object: np.ndarray  # (T,) int32: the triangle's object (and material)
-    object_xf: np.ndarray  # (n_obj, 12) float32: world → object affine map, rows of [A | t]
+    tri_material: np.ndarray  # (T,) int32: the triangle's material row
+    object_xf: np.ndarray  # (n_mat, 12) float32: its object's world → object map, [A | t]
+    material_object: np.ndarray  # (n_mat,) int32: the object of each material row
 
 
 class Materials(NamedTuple):
-    """Per object: its material, texture slots and noise rows, and values derived once."""
+    """Per material row (an object has one per material its faces use): the material,
+    its texture slots and noise row, and values derived once."""
 
-    rows: np.ndarray  # (n_obj, MAT_STRIDE) float32, renderer.layout.MATERIAL
-    slots: np.ndarray  # (n_obj, N_SLOTS, SLOT_STRIDE) float32, renderer.layout.SLOT
-    noise: np.ndarray  # (n_obj, NOISE_STRIDE) float32, renderer.layout.NOISE
-    spec_cut: np.ndarray  # (n_obj,) float32: (n·h)^shininess < SPEC_CUTOFF below it
-    glint_cut: np.ndarray  # (n_obj,) float32: the same for the glint's exponent
-    spec_shares: np.ndarray  # (n_obj,) int32: the specular map uses the diffuse footprint
-    nm_shares: np.ndarray  # (n_obj,) int32: the normal map uses the diffuse footprint
+    rows: np.ndarray  # (n_mat, MAT_STRIDE) float32, renderer.layout.MATERIAL
+    slots: np.ndarray  # (n_mat, N_SLOTS, SLOT_STRIDE) float32, renderer.layout.SLOT
+    noise: np.ndarray  # (n_mat, NOISE_STRIDE) float32, renderer.layout.NOISE
+    spec_cut: np.ndarray  # (n_mat,) float32: (n·h)^shininess < SPEC_CUTOFF below it
+    glint_cut: np.ndarray  # (n_mat,) float32: the same for the glint's exponent
+    spec_shares: np.ndarray  # (n_mat,) int32: the specular map uses the diffuse footprint
+    nm_shares: np.ndarray  # (n_mat,) int32: the normal map uses the diffuse footprint
 
 
 class Look(NamedTuple):

@@ -113,7 +113,7 @@ def fast_atan2_many(y, x):
 
 
 @njit(**C.FAST_KERNEL)
-def _composite(counter, smp, tri_obj, tex, mat, look, view, gbuf, out, cancel):
+def _composite(counter, smp, tri_mat, tex, mat, look, view, gbuf, out, cancel):
     sid, jitter, nbuf, mats = smp.sid, smp.jitter, gbuf.surface, mat.rows
     height, width = sid.shape
     shift = C.REFRACTION_SHIFT * smp.full_h
@@ -127,7 +127,7 @@ def _composite(counter, smp, tri_obj, tex, mat, look, view, gbuf, out, cancel):
             s = sid[y, x]
             if s < 0:
                 continue
-            o = tri_obj[smp.tri[s]]
+            o = tri_mat[smp.tri[s]]
             if mats[o, L.MAT_CRYSTAL] == 0.0:
                 continue
             nx, ny, nz = nbuf[y, x, n], nbuf[y, x, n + 1], nbuf[y, x, n + 2]
@@ -166,5 +166,5 @@ def composite(smp, prep, gbuf, out, cancel) -> None:
     ``gbuf.surface`` holds the shading pass's final normal and view vector of each
     crystal sample (see :func:`renderer.shade.shade` for the other arguments).
     """
-    parallel_items(_composite, smp.sid.shape[0], smp, prep.geometry.tri_object, prep.textures,
+    parallel_items(_composite, smp.sid.shape[0], smp, prep.geometry.tri_material, prep.textures,
                    prep.materials, prep.look, prep.view, gbuf, out, cancel)  # fmt: skip

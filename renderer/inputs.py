@@ -146,18 +146,19 @@ class RenderInputs:
     """Everything one render needs, as arrays.
 
     Geometry is in world space and merged over objects: ``triangles`` index the
-    global vertex arrays and ``tri_object`` gives each triangle's object (and
-    material) index. Rows of ``materials``, ``slots``, ``lights``, ``background``,
-    ``flags`` and the others follow the layouts of :mod:`renderer.layout`.
+    global vertex arrays and ``tri_material`` gives each triangle's material row
+    (an object with several materials, one per face, has several rows), and
+    ``material_object`` each row's object. Rows of ``materials``, ``slots``, ``lights``,
+    ``background``, ``flags`` and the others follow the layouts of :mod:`renderer.layout`.
     """
 
     positions: np.ndarray  # (V, 3) float32 world
     normals: np.ndarray  # (V, 3) float32 world, unit
     uvs: np.ndarray  # (V, 2) float32 (zeros where a mesh has none)
     triangles: np.ndarray  # (T, 3) int32
-    tri_object: np.ndarray  # (T,) int32
-    materials: np.ndarray  # (n_obj, L.MAT_STRIDE) float32
-    slots: np.ndarray  # (n_obj, N_SLOTS, SLOT_STRIDE) float32
+    tri_material: np.ndarray  # (T,) int32: the triangle's material row
+    materials: np.ndarray  # (n_mat, L.MAT_STRIDE) float32
+    slots: np.ndarray  # (n_mat, N_SLOTS, SLOT_STRIDE) float32
     lights: np.ndarray  # (L, LIGHT_STRIDE) float32
     background: np.ndarray  # (BG_STRIDE,) float32
     flags: np.ndarray  # (N_FLAGS,) int32
@@ -168,8 +169,8 @@ class RenderInputs:
     #: (V, 4) float32 world-space unit tangent and handedness sign (±1) per vertex,
     #: for normal mapping; None = zeros (the frame then comes from the normal).
     tangents: np.ndarray | None = None
-    #: (n_obj, 12) float32: each object's world → object affine map, rows of [A | t]
-    #: (solid facets live in object space); None = identity.
+    #: (n_mat, 12) float32: per material row, its object's world → object affine map,
+    #: rows of [A | t] (solid facets live in object space); None = identity.
     object_xf: np.ndarray | None = None
     #: (ENV_STRIDE,) float32 environment row; None = no environment.
     environment: np.ndarray | None = None
@@ -177,9 +178,12 @@ class RenderInputs:
     shadow_settings: np.ndarray | None = None
     #: (TOON_STRIDE,) float32 toon / X-Toon / outline row (see renderer.toon); None = off.
     toon_style: np.ndarray | None = None
-    #: (n_obj, NOISE_STRIDE) float32 noise-material rows (see renderer.procedural); used
+    #: (n_mat, NOISE_STRIDE) float32 noise-material rows (see renderer.procedural); used
     #: where a material's MAT_NOISE is set; None = zeros.
     noise: np.ndarray | None = None
+    #: (n_mat,) int32: the object of each material row (the ``object_id`` AOV);
+    #: None = row i is object i.
+    material_object: np.ndarray | None = None
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -188,7 +192,8 @@ class RenderInputs:
         set_(self, "uvs", _f32(self.uvs, (2,), "uvs"))
         tris = np.ascontiguousarray(self.triangles, dtype=np.int32).reshape(-1, 3)
         set_(self, "triangles", tris)
-        set_(self, "tri_object", np.ascontiguousarray(self.tri_object, dtype=np.int32).reshape(-1))
+        set_(self, "tri_material",
+             np.ascontiguousarray(self.tri_material, dtype=np.int32).reshape(-1))
         set_(self, "materials", _f32(self.materials, (L.MAT_STRIDE,), "materials"))
         set_(
             self,
@@ -210,6 +215,10 @@ class RenderInputs:
         if len(self.tangents) != n_v:
             raise ValueError("tangents must have one row per vertex")
         n_obj = len(self.materials)
+        mo = np.arange(n_obj) if self.material_object is None else self.material_object
+        set_(self, "material_object", np.ascontiguousarray(mo, np.int32).reshape(-1))
+        if len(self.material_object) != n_obj:
+            raise ValueError("material_object must have one entry per material")
         xf = self.object_xf
         if xf is None:
             xf = np.tile(np.float32([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0]), (n_obj, 1))
@@ -233,12 +242,12 @@ class RenderInputs:
         )
         if len(self.normals) != n_v or len(self.uvs) != n_v:
             raise ValueError("positions, normals and uvs must have the same length")
-        if len(self.tri_object) != n_t:
-            raise ValueError("tri_object must have one entry per triangle")
+        if len(self.tri_material) != n_t:
+            raise ValueError("tri_material must have one entry per triangle")
         if n_t and (tris.min() < 0 or tris.max() >= n_v):
             raise ValueError("triangle indices out of range")
-        if n_t and (self.tri_object.min() < 0 or self.tri_object.max() >= len(self.materials)):
-            raise ValueError("tri_object indices out of range of materials")
+        if n_t and (self.tri_material.min() < 0 or self.tri_material.max() >= len(self.materials)):
+            raise ValueError("tri_material indices out of range of materials")
         if len(self.slots) != len(self.materials):
             raise ValueError("slots must have one row per material")
 

@@ -202,8 +202,8 @@ FLAGS = Layout("FLAG", [
 ], dtype=np.int32)
 
 # ---------------------------------------------------------------- materials
-#: One row per object. Derived values (F0, 1 / cell size, tan tilt) are stored, not the
-#: scene's own numbers: the kernels read them as they are.
+#: One row per material an object's faces use. Derived values (F0, 1 / cell size, tan
+#: tilt) are stored, not the scene's own numbers: the kernels read them as they are.
 MATERIAL = Layout("MAT", [
     _vec("base_color", (0.8, 0.8, 0.8)),
     Field("ambient", 1.0),
@@ -245,7 +245,7 @@ SLOT = Layout("SLOT", [
 SLOT_DIFFUSE, SLOT_SPECULAR, SLOT_NORMAL = 0, 1, 2
 N_SLOTS = 3
 
-#: Noise materials (renderer.procedural), one row per object.
+#: Noise materials (renderer.procedural), one per material row.
 NOISE = Layout("NOISE", [
     Field("kind", "marble", "enum", codes=NOISE_KINDS),
     Field("space", "object", "enum", codes=SPACES),

@@ -83,7 +83,8 @@ def prepare(inputs: RenderInputs, cancel=None) -> Prepared:
     return Prepared(
         inputs=inputs,
         geometry=Geometry(inputs.positions, inputs.normals, inputs.uvs, inputs.tangents,
-                          inputs.triangles, inputs.tri_object, inputs.object_xf),
+                          inputs.triangles, inputs.tri_material, inputs.object_xf,
+                          inputs.material_object),
         textures=tex,
         materials=Materials(
             m, inputs.slots, inputs.noise,

@@ -248,7 +248,7 @@ def _noise_pass(counter, smp, geo, mat, out, cancel):
     # out[y, x] = a NOISE_SAMPLE row (albedo, specular factor, bump gradient G in world
     # space) for the samples of noise materials.
     sid = smp.sid
-    tris, pos, uv, tri_obj = geo.triangles, geo.positions, geo.uvs, geo.tri_object
+    tris, pos, uv, tri_mat = geo.triangles, geo.positions, geo.uvs, geo.tri_material
     mats, rows = mat.rows, mat.noise
     height, width = sid.shape
     while True:
@@ -261,7 +261,7 @@ def _noise_pass(counter, smp, geo, mat, out, cancel):
                 continue
             t, b0, b1, b2 = original_barycentrics(s, smp.l1[y, x], smp.l2[y, x], smp.tri,
                                                   smp.bary)
-            o = tri_obj[t]
+            o = tri_mat[t]
             if mats[o, L.MAT_NOISE] == 0.0:
                 continue
             row = rows[o]

@@ -91,7 +91,7 @@ def _spec_pow(x, s):
 @njit(**C.FAST_KERNEL)
 def _shade(counter, smp, geo, tex, mat, lit, look, view, reuse, gbuf, out, cancel):
     sid, jitter = smp.sid, smp.jitter
-    tris, tri_obj = geo.triangles, geo.tri_object
+    tris, tri_mat = geo.triangles, geo.tri_material
     pos, nrm, uv = geo.positions, geo.normals, geo.uvs
     mats, slots = mat.rows, mat.slots
     lights = lit.lights
@@ -142,7 +142,7 @@ def _shade(counter, smp, geo, tex, mat, lit, look, view, reuse, gbuf, out, cance
             )
             u = b0 * uv[i0, 0] + b1 * uv[i1, 0] + b2 * uv[i2, 0]
             v = b0 * uv[i0, 1] + b1 * uv[i1, 1] + b2 * uv[i2, 1]
-            o = tri_obj[t]
+            o = tri_mat[t]
             m = L.MAT_BASE_COLOR
             ar, ag, ab = mats[o, m], mats[o, m + 1], mats[o, m + 2]
             # A noise material's albedo, specular factor and bump (renderer.procedural).
@@ -262,7 +262,7 @@ def shade(smp, prep, gbuf: GBuffer, out: np.ndarray, reuse, cancel) -> None:
 def _surface_aovs(counter, smp, geo, tex, mat, lit, look, view, s_map, s_light, nzbuf, normal,
                   obj, shadow):
     sid = smp.sid
-    tris, tri_obj, pos, nrm, uv = (geo.triangles, geo.tri_object, geo.positions, geo.normals,
+    tris, tri_mat, pos, nrm, uv = (geo.triangles, geo.tri_material, geo.positions, geo.normals,
                                    geo.uvs)  # fmt: skip
     mats, slots = mat.rows, mat.slots
     use_nm = look.flags[L.FLAG_NORMAL_MAP] != 0
@@ -288,7 +288,7 @@ def _surface_aovs(counter, smp, geo, tex, mat, lit, look, view, s_map, s_light, 
             px, py, pz, nx, ny, nz, _, _, _, fl, gx, gy, gz = surface(
                 b0, b1, b2, i0, i1, i2, pos, nrm, view.eye, view.fwd, view.ortho
             )
-            o = tri_obj[t]
+            o = tri_mat[t]
             if (use_nm and slots[o, L.SLOT_NORMAL, L.SLOT_TEXTURE] >= 0.0) or (
                 use_facets and mats[o, L.MAT_FACETS] != 0.0
             ):
@@ -303,7 +303,7 @@ def _surface_aovs(counter, smp, geo, tex, mat, lit, look, view, s_map, s_light, 
                 nx, ny, nz = bump(nx, ny, nz, nzbuf[y, x, m], nzbuf[y, x, m + 1],
                                   nzbuf[y, x, m + 2], fl)  # fmt: skip
             normal[y, x, 0], normal[y, x, 1], normal[y, x, 2] = nx, ny, nz
-            obj[y, x] = o
+            obj[y, x] = geo.material_object[o]
             # The first shadowed light's lit fraction (1 without one).
             vis = _1
             if s_map >= 0:

@@ -67,7 +67,7 @@ def xtoon_detail(kind, z, zmin, log_r, ndv, vdr, r, s):
 @njit(**C.FAST_KERNEL)
 def _stylize(counter, smp, geo, tex, mat, lit, look, view, gbuf, out, cancel):
     sid, depth = smp.sid, smp.depth
-    tris, tri_obj, pos, nrm = geo.triangles, geo.tri_object, geo.positions, geo.normals
+    tris, tri_mat, pos, nrm = geo.triangles, geo.tri_material, geo.positions, geo.normals
     mats, lights, style = mat.rows, lit.lights, look.toon
     nbuf, abuf = gbuf.surface, gbuf.albedo
     height, width = sid.shape
@@ -89,7 +89,7 @@ def _stylize(counter, smp, geo, tex, mat, lit, look, view, gbuf, out, cancel):
             px, py, pz, _, _, _, vx, vy, vz, _, gx, gy, gz = surface(
                 b0, b1, b2, i0, i1, i2, pos, nrm, view.eye, view.fwd, view.ortho
             )
-            o = tri_obj[t]
+            o = tri_mat[t]
             nx, ny, nz = nbuf[y, x, n], nbuf[y, x, n + 1], nbuf[y, x, n + 2]
             ar, ag, ab = abuf[y, x, 0], abuf[y, x, 1], abuf[y, x, 2]
             ka, kd, ks = mats[o, L.MAT_AMBIENT], mats[o, L.MAT_DIFFUSE], mats[o, L.MAT_SPECULAR]

@@ -64,7 +64,7 @@ def tiny_inputs(**flags):
         normals=[[0, 0, 1]] * 3,
         uvs=[[0, 0], [1, 0], [0.5, 1]],
         triangles=[[0, 1, 2]],
-        tri_object=[0],
+        tri_material=[0],
         materials=m[None],
         slots=s[None],
         lights=[light_row(L.LIGHT_DIRECTIONAL, vector=(0, 0, -1),

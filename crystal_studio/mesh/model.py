@@ -1,4 +1,4 @@
-"""The mesh data model: plain, immutable arrays plus the materials of an MTL file.
+"""The mesh data model: plain, immutable arrays plus the materials the file defines.
 
 A :class:`Mesh` is what every loader and primitive produces and what the scene
 compiler consumes. Its arrays are C-contiguous, of fixed dtypes and read-only, so
@@ -8,7 +8,6 @@ a mesh can be shared (the loader cache hands out the same object) and hashed onc
 from __future__ import annotations
 
 import hashlib
-import os
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -16,46 +15,93 @@ import numpy as np
 
 from ..errors import MeshError
 
+#: The identity UV transform ``(a, b, c, d, e, f)``: u' = a u + b v + c, v' = d u + e v + f.
+IDENTITY_UV = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0)
+
 
 @dataclass(frozen=True, eq=False)
-class MtlMaterial:
-    """One ``newmtl`` block of an MTL file.
+class FileMap:
+    """A texture a mesh file names: where its image is and how it lies on the UVs.
 
-    Map paths are kept exactly as written in the MTL file (usually relative);
-    ``base_dir`` is the MTL file's folder, against which they resolve.
+    Attributes
+    ----------
+    path : str or None
+        The file name as written (MTL options removed; a ``file:`` or relative glTF URI
+        decoded), None when the image is embedded.
+    data : bytes or None
+        The encoded image when the file embeds it (a ``.glb`` buffer view, a ``data:``
+        URI); then ``path`` is None.
+    uv : tuple of 6 float
+        UV transform on the mesh's UVs (OBJ convention, v up), as
+        :func:`renderer.transforms.uv_affine` gives it: from MTL ``-o`` / ``-s``, or glTF's
+        KHR_texture_transform.
+    wrap : {"repeat", "clamp"}
+        Outside UVs 0..1 (MTL ``-clamp on``, a glTF sampler's CLAMP_TO_EDGE).
+    where : str
+        Who named it, for messages: ``"box.mtl" line 12`` or ``"car.glb" materials[0].
+        normalTexture``.
+    """
+
+    path: str | None = None
+    data: bytes | None = None
+    uv: tuple[float, ...] = IDENTITY_UV
+    wrap: str = "repeat"
+    where: str = ""
+
+    @cached_property
+    def key(self) -> str:
+        """What identifies the image: its path, or a digest of the embedded bytes."""
+        if self.data is not None:
+            return "embedded:" + hashlib.sha1(self.data).hexdigest()
+        return f"path:{self.path}"
+
+
+@dataclass(frozen=True, eq=False)
+class FileMaterial:
+    """A material a mesh file defines (an MTL ``newmtl`` block or a glTF material).
+
+    Every value is None where the file does not give it. Map paths resolve against
+    ``base_dir`` (the MTL's folder), then ``extra_dirs`` (the mesh file's folder).
+
+    Attributes
+    ----------
+    name : str
+        The name faces use (``usemtl``, a glTF material's name or ``material_<i>``).
+    base_color : tuple of 3 float or None
+        Diffuse colour, linear (MTL ``Kd``, glTF ``baseColorFactor``).
+    specular_color : tuple of 3 float or None
+        MTL ``Ks``.
+    shininess : float or None
+        Blinn-Phong exponent (MTL ``Ns``).
+    opacity : float or None
+        MTL ``d`` (or ``1 - Tr``), glTF baseColorFactor's alpha. Read and shown; the
+        renderer draws every surface opaque.
+    diffuse_map, specular_map, normal_map : FileMap or None
+        ``map_Kd`` / baseColorTexture, ``map_Ks``, and the normal map (``norm``,
+        ``map_Kn``, ``map_Bump`` / ``bump``, glTF normalTexture).
+    normal_scale : float or None
+        The normal map's strength: MTL ``-bm``, glTF normalTexture ``scale``.
+    bump : bool
+        The normal map came from a bump statement (``map_Bump`` / ``bump``), which may
+        hold a height map rather than a normal map: a grey image is turned into a
+        normal map when it is loaded.
+    where : str
+        Where the material is defined, for messages.
     """
 
     name: str
-    diffuse_map: str | None = None
-    normal_map: str | None = None
-    specular_map: str | None = None
-    kd: tuple[float, float, float] | None = None
-    ks: tuple[float, float, float] | None = None
-    ns: float | None = None
+    base_color: tuple[float, float, float] | None = None
+    specular_color: tuple[float, float, float] | None = None
+    shininess: float | None = None
+    opacity: float | None = None
+    diffuse_map: FileMap | None = None
+    specular_map: FileMap | None = None
+    normal_map: FileMap | None = None
+    normal_scale: float | None = None
+    bump: bool = False
     base_dir: str | None = None
-    #: The ``-bm`` multiplier given on the bump / normal map statement, if any.
-    bump_multiplier: float | None = None
-
-    def map_path(self, which: str) -> str | None:
-        """The path of a map joined to ``base_dir``.
-
-        Parameters
-        ----------
-        which : {"diffuse_map", "normal_map", "specular_map"}
-            The map to return.
-
-        Returns
-        -------
-        str or None
-            ``base_dir / map`` (or the map as written when it is absolute or there
-            is no ``base_dir``); None when the material has no such map.
-        """
-        value = getattr(self, which)
-        if value is None:
-            return None
-        if self.base_dir is None or os.path.isabs(value):
-            return value
-        return os.path.join(self.base_dir, value)
+    extra_dirs: tuple[str, ...] = ()
+    where: str = ""
 
 
 def _array(value, dtype, tail: tuple[int, ...], what: str, source) -> np.ndarray:
@@ -118,7 +164,7 @@ class Mesh:
         Vertex indices; counter-clockwise seen from the front.
     triangle_material : ndarray, (M,) int32
         Index into ``materials`` per triangle (0 when there are none).
-    materials : tuple of MtlMaterial
+    materials : tuple of FileMaterial
         The materials, in the order ``triangle_material`` indexes them.
     name, source : str
         A display name and the file (or None) the mesh came from.
@@ -136,7 +182,7 @@ class Mesh:
     uvs: np.ndarray | None
     triangles: np.ndarray
     triangle_material: np.ndarray
-    materials: tuple[MtlMaterial, ...] = ()
+    materials: tuple[FileMaterial, ...] = ()
     name: str = "mesh"
     source: str | None = None
     normals_from_file: bool = False

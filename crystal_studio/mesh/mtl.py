@@ -1,21 +1,25 @@
-"""Wavefront MTL material libraries (the parts Crystal Studio uses).
+"""Wavefront MTL material libraries, as Blender, Maya, ZBrush and 3ds Max write them.
 
-Read: ``newmtl``, ``Kd``, ``Ks``, ``Ns``, ``map_Kd``, ``map_Ks`` and the normal /
-bump map under any of its names (``map_Bump``, ``bump``, ``norm``, ...), with the
-texture options (``-bm 1.0``, ``-o u v w``, ...) that may precede the file name.
-Everything else is ignored.
+Read: ``newmtl``, ``Kd``, ``Ks``, ``Ns``, ``d`` / ``Tr``, ``map_Kd``, ``map_Ks`` and the
+normal map under any of its names (``norm``, ``map_Kn``, ``map_Bump``, ``bump``), with
+the texture options of the MTL specification (``-bm 0.5``, ``-o u v``, ``-clamp on``, ...)
+parsed apart from the file name. Everything else is ignored. Map files are not looked
+up here: :mod:`crystal_studio.mesh.maps` resolves them when a scene is compiled, so a
+missing texture is a warning there, not an error here.
 """
 
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 
-from ..errors import MeshError, os_reason
-from .model import MtlMaterial
+from ..errors import MeshError, SceneWarning
+from .model import IDENTITY_UV, FileMap, FileMaterial
+from .text import decode_text
 
-# Texture-map options and how many numeric / word arguments follow them.
-# A (lo, hi) pair means "lo to hi numbers" (-o, -s, -t take 1 to 3).
+# Texture-map options and how many arguments follow them. A (lo, hi) pair means
+# "lo to hi numbers" (-o, -s, -t take 1 to 3).
 _MAP_OPTIONS: dict[str, int | tuple[int, int]] = {
     "-bm": 1,
     "-boost": 1,
@@ -30,11 +34,13 @@ _MAP_OPTIONS: dict[str, int | tuple[int, int]] = {
     "-imfchan": 1,
     "-cc": 1,
     "-type": 1,
+    "-colorspace": 1,  # not in the 1995 spec; written by some exporters (sRGB, linear, ...)
 }
 
 _DIFFUSE = {"map_kd"}
 _SPECULAR = {"map_ks"}
-_NORMAL = {"map_bump", "bump", "norm", "map_norm", "map_kn"}
+_NORMAL = {"norm", "map_norm", "map_kn"}  # tangent-space normal maps
+_BUMP = {"map_bump", "bump"}  # a bump map: a height map, or a normal map by habit
 
 
 def _is_number(token: str) -> bool:
@@ -54,6 +60,13 @@ def _number(token: str, what: str, src: str, lineno: int) -> float:
     return value
 
 
+def _unquote(name: str) -> str:
+    """A file name as written, without surrounding quotes."""
+    if len(name) >= 2 and name[0] == name[-1] and name[0] in "\"'":
+        return name[1:-1]
+    return name
+
+
 def parse_map(args: list[str], keyword: str, src: str, lineno: int) -> tuple[str, dict]:
     """Split a map statement's arguments into the file name and its options.
 
@@ -71,16 +84,23 @@ def parse_map(args: list[str], keyword: str, src: str, lineno: int) -> tuple[str
     Returns
     -------
     (str, dict)
-        The file name as written (tokens after the options, joined by one space)
-        and the options, ``{"-bm": ["0.5"]}``.
+        The file name as written (the tokens after the options, joined by one space,
+        quotes removed) and the options, ``{"-bm": ["0.5"]}``. An option the
+        specification does not know is skipped with its one argument and a warning.
     """
     options: dict[str, list[str]] = {}
     i = 0
-    while i < len(args) and args[i].startswith("-") and args[i].lower() in _MAP_OPTIONS:
+    # The last token is always part of the file name, never an option's argument.
+    while i < len(args) - 1 and args[i].startswith("-") and not _is_number(args[i]):
         name = args[i].lower()
-        spec = _MAP_OPTIONS[name]
+        spec = _MAP_OPTIONS.get(name)
+        if spec is None:
+            warnings.warn(f"{src}: line {lineno}: {keyword}: unknown option '{args[i]}' "
+                          "ignored with its argument", SceneWarning, stacklevel=4)
+            i += 2
+            continue
         lo, hi = spec if isinstance(spec, tuple) else (spec, spec)
-        values = args[i + 1 : i + 1 + hi]
+        values = args[i + 1 : min(i + 1 + hi, len(args) - 1)]
         if isinstance(spec, tuple):
             # Variable count: take the numbers that follow, at most hi.
             n = 0
@@ -88,14 +108,29 @@ def parse_map(args: list[str], keyword: str, src: str, lineno: int) -> tuple[str
                 n += 1
             values = values[:n]
         if len(values) < lo:
-            raise MeshError(f"{keyword} {name}: expected {lo} value(s)", source=src,
-                            location=lineno)
+            raise MeshError(f"{keyword} {name}: expected {lo} value(s) before the file name",
+                            source=src, location=lineno)
         options[name] = values
         i += 1 + len(values)
     rest = args[i:]
     if not rest:
         raise MeshError(f"{keyword}: expected a texture file name", source=src, location=lineno)
-    return " ".join(rest), options
+    return _unquote(" ".join(rest)), options
+
+
+def _map_uv(options: dict, src: str, lineno: int) -> tuple[float, ...]:
+    """``-s`` then ``-o``: (u', v') = (s_u u + o_u, s_v v + o_v) as 6 affine numbers."""
+    def pair(key, default):
+        vals = [_number(v, key, src, lineno) for v in options.get(key, [])]
+        if not vals:
+            return default
+        return (vals[0], vals[1] if len(vals) > 1 else default[1])
+
+    su, sv = pair("-s", (1.0, 1.0))
+    ou, ov = pair("-o", (0.0, 0.0))
+    if (su, sv, ou, ov) == (1.0, 1.0, 0.0, 0.0):
+        return IDENTITY_UV
+    return (su, 0.0, ou, 0.0, sv, ov)
 
 
 def _color(args: list[str], keyword: str, src: str, lineno: int):
@@ -112,18 +147,27 @@ def _color(args: list[str], keyword: str, src: str, lineno: int):
     return tuple(values)
 
 
-def read_mtl(path: str | os.PathLike) -> list[MtlMaterial]:
+def _scalar(args: list[str], keyword: str, src: str, lineno: int) -> float:
+    if not args:
+        raise MeshError(f"{keyword}: expected a number", source=src, location=lineno)
+    return _number(args[0], keyword, src, lineno)
+
+
+def read_mtl(path: str | os.PathLike, extra_dirs: tuple[str, ...] = ()) -> list[FileMaterial]:
     """Read the materials of an MTL file.
 
     Parameters
     ----------
     path : path-like
         The MTL file.
+    extra_dirs : tuple of str
+        Further folders its map files may lie in (the OBJ file's).
 
     Returns
     -------
-    list of MtlMaterial
-        In file order; ``base_dir`` is the file's folder.
+    list of FileMaterial
+        In file order; ``base_dir`` is the file's folder, each map's ``where`` its file
+        and line.
 
     Raises
     ------
@@ -131,26 +175,17 @@ def read_mtl(path: str | os.PathLike) -> list[MtlMaterial]:
         When the file cannot be read or a number is malformed (with its line).
     """
     src = os.fspath(path)
-    try:
-        data = Path(path).read_bytes()
-    except (OSError, ValueError) as exc:
-        raise MeshError(f"cannot open: {os_reason(exc)}", source=src) from None
-    if b"\x00" in data:
-        line = data.count(b"\n", 0, data.index(b"\x00")) + 1
-        raise MeshError("binary data (NUL byte); expected a text MTL file", source=src,
-                        location=line)
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError:
-        text = data.decode("latin-1")
+    text = decode_text(path, src, "MTL")
     base_dir = str(Path(src).resolve().parent)
-    materials: list[MtlMaterial] = []
+    label = Path(src).name
+    materials: list[FileMaterial] = []
     current: dict | None = None
 
     def flush():
         if current is not None:
             fields = {k: v for k, v in current.items() if not k.startswith("_")}
-            materials.append(MtlMaterial(base_dir=base_dir, **fields))
+            materials.append(FileMaterial(base_dir=base_dir, extra_dirs=tuple(extra_dirs),
+                                          **fields))
 
     for lineno, raw in enumerate(text.splitlines(), start=1):
         tokens = raw.split("#", 1)[0].split()
@@ -161,32 +196,40 @@ def read_mtl(path: str | os.PathLike) -> list[MtlMaterial]:
             flush()
             if not args:
                 raise MeshError("newmtl: expected a material name", source=src, location=lineno)
-            current = {"name": " ".join(args)}
+            current = {"name": " ".join(args), "where": f'"{label}" line {lineno}'}
             continue
         if current is None:
             continue  # statements before the first newmtl have no material to go to
         if key == "kd":
-            current["kd"] = _color(args, tokens[0], src, lineno)
+            current["base_color"] = _color(args, tokens[0], src, lineno)
         elif key == "ks":
-            current["ks"] = _color(args, tokens[0], src, lineno)
+            current["specular_color"] = _color(args, tokens[0], src, lineno)
         elif key == "ns":
-            if not args:
-                raise MeshError("Ns: expected a number", source=src, location=lineno)
-            current["ns"] = _number(args[0], "Ns", src, lineno)
-        elif key in _DIFFUSE or key in _SPECULAR or key in _NORMAL:
+            current["shininess"] = _scalar(args, "Ns", src, lineno)
+        elif key == "d":
+            # `d -halo f` is a view-dependent dissolve: its factor is still the opacity.
+            rest = args[1:] if args and args[0].lower() == "-halo" else args
+            current["opacity"] = _scalar(rest, "d", src, lineno)
+            current["_d"] = True
+        elif key == "tr" and not current.get("_d"):
+            current["opacity"] = 1.0 - _scalar(args, "Tr", src, lineno)  # Tr = 1 - d
+        elif key in _DIFFUSE or key in _SPECULAR or key in _NORMAL or key in _BUMP:
             filename, options = parse_map(args, tokens[0], src, lineno)
+            fmap = FileMap(path=filename, uv=_map_uv(options, src, lineno),
+                           wrap="clamp" if options.get("-clamp", ["off"])[0].lower() == "on"
+                           else "repeat",
+                           where=f'"{label}" line {lineno} ({tokens[0]})')
             if key in _DIFFUSE:
-                current["diffuse_map"] = filename
+                current["diffuse_map"] = fmap
             elif key in _SPECULAR:
-                current["specular_map"] = filename
-            elif key in _NORMAL:
-                # `norm` is an explicit normal map; it wins over a bump map.
-                if key in ("norm", "map_norm", "map_kn") or not current.get("_explicit"):
-                    current["normal_map"] = filename
-                    if "-bm" in options:
-                        current["bump_multiplier"] = _number(options["-bm"][0], "-bm", src,
-                                                             lineno)
-                if key in ("norm", "map_norm", "map_kn"):
-                    current["_explicit"] = True
+                current["specular_map"] = fmap
+            elif key in _NORMAL or not current.get("_explicit"):
+                # An explicit normal map (`norm`) wins over a bump map in either order.
+                current["normal_map"] = fmap
+                current["bump"] = key in _BUMP
+                current.pop("normal_scale", None)
+                if "-bm" in options:
+                    current["normal_scale"] = _number(options["-bm"][0], "-bm", src, lineno)
+                current["_explicit"] = key in _NORMAL
     flush()
     return materials

@@ -97,3 +97,70 @@ def vertex_normals(positions, triangles) -> np.ndarray:
         w = (angles * unit[:, k, None]).ravel()
         acc[:, k] = np.bincount(idx, weights=w, minlength=len(p))[: len(p)]
     return _normalize(acc).astype(np.float32)
+
+
+def creased_normals(positions, triangles, smooth_class, cos_limit=None, faces=None):
+    """Corner normals that stay smooth within smoothing groups and crease elsewhere.
+
+    A corner of triangle f at vertex v gets n = normalize(Σ_g α_g,v n_g) over the
+    triangles g at v that are f itself or share f's smoothing class and, with
+    ``cos_limit``, meet it at an angle below the crease (n_f · n_g ≥ cos_limit); α and
+    n as in :func:`vertex_normals`. Corners with the same set of such triangles get
+    bit-identical normals (the sums run in the same order), so they weld.
+
+    Parameters
+    ----------
+    positions : array_like, (N, 3)
+        Vertex positions.
+    triangles : array_like, (M, 3) int
+        Vertex indices (shared by position).
+    smooth_class : array_like, (M,) int
+        The triangle's smoothing class: triangles of one class >= 0 are smoothed
+        together; -1 is flat (each triangle alone).
+    cos_limit : float, optional
+        Cosine of the crease angle; None for no angle limit.
+    faces : array_like, (M,) int, optional
+        The polygon each triangle came from: a polygon's triangles always smooth
+        together (default: each triangle is its own polygon).
+
+    Returns
+    -------
+    ndarray, (M, 3, 3) float32
+        Unit normal of each corner; a corner whose sum is zero gets its triangle's
+        normal, or (0, 0, 1) on a degenerate triangle.
+    """
+    p = np.asarray(positions, dtype=np.float64)
+    t = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    cls = np.asarray(smooth_class, dtype=np.int64).reshape(-1)
+    poly = np.arange(len(t)) if faces is None else np.asarray(faces, np.int64).reshape(-1)
+    unit = _normalize(_cross(p, t), fallback=(0.0, 0.0, 0.0))
+    weighted = (_corner_angles(p, t)[:, :, None] * unit[:, None, :]).reshape(-1, 3)
+    vert = t.ravel()
+    # Corners sorted by vertex: each vertex's corners form a run of length k, and its
+    # k² (corner, corner) pairs are enumerated run by run.
+    order = np.argsort(vert, kind="stable")
+    sv = vert[order]
+    starts = np.flatnonzero(np.r_[True, sv[1:] != sv[:-1]])
+    lengths = np.diff(np.r_[starts, len(sv)])
+    run = np.repeat(np.arange(len(starts)), lengths)  # run of each sorted corner
+    k = lengths[run]
+    left = np.repeat(np.arange(len(sv)), k)
+    within = np.arange(len(left)) - np.repeat(np.cumsum(k) - k, k)
+    right = starts[run[left]] + within
+    a, b = order[left], order[right]  # corner ids
+    fa, fb = a // 3, b // 3
+    same = poly[fa] == poly[fb]
+    keep = (cls[fa] == cls[fb]) & (cls[fa] >= 0)
+    if cos_limit is not None:
+        keep &= np.einsum("ij,ij->i", unit[fa], unit[fb]) >= cos_limit
+    keep |= same
+    a, b = a[keep], b[keep]
+    acc = np.empty((len(vert), 3), dtype=np.float64)
+    for c in range(3):
+        acc[:, c] = np.bincount(a, weights=weighted[b, c], minlength=len(vert))
+    face = np.repeat(unit, 3, axis=0)
+    length = np.sqrt(np.einsum("ij,ij->i", acc, acc))
+    out = np.where(length[:, None] > 0, acc / np.maximum(length, 1e-300)[:, None], face)
+    flat0 = np.einsum("ij,ij->i", out, out) == 0
+    out[flat0] = FALLBACK_NORMAL
+    return out.reshape(-1, 3, 3).astype(np.float32)

@@ -10,7 +10,13 @@ Two parsers produce the same intermediate data (:class:`_ObjData`):
   about errors: it raises on the first bad line, naming it.
 
 The intermediate data is then triangulated (fan for convex polygons, ear clipping
-for concave ones), welded by (v, vt, vn) triple and given normals.
+for concave ones), welded by (v, vt, vn) triple and given normals: the file's, or
+computed (smoothing groups ``s N`` / ``s off`` honoured, creased at an angle when the
+file has no groups, see :func:`crystal_studio.mesh.normals.creased_normals`).
+
+Real files: a UTF-8 byte-order mark is skipped and text that is not UTF-8 is read as
+Latin-1; faces that name undefined normals or texture coordinates keep their geometry
+(with a warning); lines and points are skipped (with a warning).
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ import math
 import os
 import re
 import warnings
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -27,14 +34,15 @@ import numpy as np
 
 from ..errors import MeshError, SceneWarning
 from . import limits
-from .model import Mesh, MtlMaterial
+from .model import FileMaterial, Mesh
 from .mtl import read_mtl
-from .normals import vertex_normals
+from .normals import creased_normals, vertex_normals
+from .text import as_utf8
 from .triangulate import triangulate
 
 # Statements that carry nothing a triangle mesh needs (free-form geometry, groups, ...).
 _IGNORED = frozenset(
-    "o g s l p vp mg cstype deg bmat step curv curv2 surf parm trim hole scrv sp end con "
+    "o g vp mg cstype deg bmat step curv curv2 surf parm trim hole scrv sp end con "
     "bevel c_interp d_interp lod usemap maplib shadow_obj trace_obj ctech stech call csh".split()
 )
 
@@ -43,6 +51,10 @@ _FLOAT32_MAX = float(np.finfo(np.float32).max)
 _WS = np.zeros(256, dtype=bool)
 _WS[[9, 10, 32]] = True
 _FACE_TO_SPACES = bytes.maketrans(b"/f", b"  ")
+#: Crease angle of computed normals when a file has neither normals nor smoothing
+#: groups: edges sharper than this stay sharp (a CAD model's 90° edges), a low-poly
+#: sphere's 30° steps stay smooth.
+AUTO_SMOOTH_DEG = 60.0
 
 
 class _Fallback(Exception):
@@ -67,9 +79,13 @@ class _ObjData:
     groups: list[_FaceGroup]
     face_count: int
     face_material: np.ndarray  # (F,) int32 index into material_names, -1 = none
+    face_smooth: np.ndarray | None = None  # (F,) int64 smoothing group, 0 = off
     material_names: list[str] = field(default_factory=list)
     mtllibs: list[list[str]] = field(default_factory=list)
     unknown: dict[str, int] = field(default_factory=dict)  # keyword -> first line
+    skipped: dict[str, list[int]] = field(default_factory=dict)  # "l"/"p" -> [count, line]
+    dropped: dict[str, list[int]] = field(default_factory=dict)  # "normal"/... -> [n, line]
+    has_groups: bool = False
 
 
 class _Statements:
@@ -80,8 +96,23 @@ class _Statements:
         self.material_names: list[str] = []
         self._material_index: dict[str, int] = {}
         self.current_material = -1
+        self.current_smooth = 0
+        self.has_groups = False
         self.mtllibs: list[list[str]] = []
         self.unknown: dict[str, int] = {}
+        self.skipped: dict[str, list[int]] = {}
+        self.dropped: dict[str, list[int]] = {}
+
+    def drop(self, what: str, lineno: int) -> None:
+        """Note a face corner whose ``what`` index names nothing (it is dropped)."""
+        entry = self.dropped.setdefault(what, [0, lineno])
+        entry[0] += 1
+
+    def data(self, **arrays) -> _ObjData:
+        """The intermediate data: the geometry given plus these statements' state."""
+        return _ObjData(**arrays, material_names=self.material_names, mtllibs=self.mtllibs,
+                        unknown=self.unknown, skipped=self.skipped, dropped=self.dropped,
+                        has_groups=self.has_groups)
 
     def other(self, tokens: list[str], lineno: int) -> None:
         """Handle a statement that is not v / vt / vn / f."""
@@ -99,6 +130,20 @@ class _Statements:
             if len(tokens) < 2:
                 raise MeshError("mtllib: expected a file name", source=self.src, location=lineno)
             self.mtllibs.append(tokens[1:])
+        elif kw == "s":
+            # `s off`, `s 0`: flat; `s N`: smoothing group N (a name: one group per name).
+            arg = tokens[1].lower() if len(tokens) > 1 else "off"
+            self.has_groups = True
+            if arg in ("off", "0"):
+                self.current_smooth = 0
+            else:
+                try:
+                    self.current_smooth = int(arg)
+                except ValueError:
+                    self.current_smooth = 1 + (zlib.crc32(arg.encode()) & 0x3FFFFFFF)
+        elif kw in ("l", "p"):
+            entry = self.skipped.setdefault(kw, [0, lineno])
+            entry[0] += 1
         elif kw in _IGNORED:
             pass
         elif kw.isascii() and kw.replace("_", "").isalpha():
@@ -157,8 +202,31 @@ def _index(tok: str, count: int, what: str, corner: str, src: str, lineno: int) 
                     location=lineno)
 
 
-def _face(tokens: list[str], nv: int, nt: int, nn: int, src: str, lineno: int) -> list:
-    """Corners (v, vt, vn) of one ``f`` statement, zero-based, -1 where absent."""
+def _optional(tok: str, count: int, what: str, corner: str, src: str, lineno: int,
+              st: _Statements | None) -> int:
+    """A vt / vn index: -1 when absent, or (with ``st``) when it names nothing."""
+    if not tok:
+        return -1
+    if st is None:
+        return _index(tok, count, what, corner, src, lineno)
+    try:
+        i = int(tok)
+    except ValueError:
+        raise MeshError(f"bad face corner '{corner}': expected integer indices", source=src,
+                        location=lineno) from None
+    if 0 < i <= count or -count <= i < 0:
+        return i - 1 if i > 0 else count + i
+    st.drop(what, lineno)
+    return -1
+
+
+def _face(tokens: list[str], nv: int, nt: int, nn: int, src: str, lineno: int,
+          st: _Statements | None = None) -> list:
+    """Corners (v, vt, vn) of one ``f`` statement, zero-based, -1 where absent.
+
+    With ``st``, a texture coordinate or normal index that names nothing is dropped
+    (-1) and noted there; without, it is an error.
+    """
     if len(tokens) < 4:
         raise MeshError(f"a face needs at least 3 corners, found {len(tokens) - 1}",
                         source=src, location=lineno)
@@ -169,9 +237,9 @@ def _face(tokens: list[str], nv: int, nt: int, nn: int, src: str, lineno: int) -
             raise MeshError(f"bad face corner '{tok}': expected v, v/vt, v//vn or v/vt/vn",
                             source=src, location=lineno)
         v = _index(parts[0], nv, "vertex", tok, src, lineno)
-        t = _index(parts[1], nt, "texture coordinate", tok, src, lineno) if (
-            len(parts) > 1 and parts[1]) else -1
-        n = _index(parts[2], nn, "normal", tok, src, lineno) if len(parts) > 2 else -1
+        t = _optional(parts[1] if len(parts) > 1 else "", nt, "texture coordinate", tok, src,
+                      lineno, st)
+        n = _optional(parts[2] if len(parts) > 2 else "", nn, "normal", tok, src, lineno, st)
         corners.append((v, t, n))
     return corners
 
@@ -198,6 +266,7 @@ def _parse_slow(text: str, src: str) -> _ObjData:
     nrm: list[list[float]] = []
     faces: list[list] = []
     face_mat: list[int] = []
+    face_smooth: list[int] = []
     lines = text.split("\n")
     i = 0
     while i < len(lines):
@@ -219,20 +288,19 @@ def _parse_slow(text: str, src: str) -> _ObjData:
         elif kw == "vn":
             nrm.append(_coords(tokens, 3, 3, src, lineno))
         elif kw == "f":
-            faces.append(_face(tokens, len(pos), len(tex), len(nrm), src, lineno))
+            faces.append(_face(tokens, len(pos), len(tex), len(nrm), src, lineno, st))
             face_mat.append(st.current_material)
+            face_smooth.append(st.current_smooth)
         else:
             st.other(tokens, lineno)
-    return _ObjData(
+    return st.data(
         positions=np.asarray(pos, dtype=np.float64).reshape(-1, 3),
         texcoords=np.asarray(tex, dtype=np.float64).reshape(-1, 2),
         normals=np.asarray(nrm, dtype=np.float64).reshape(-1, 3),
         groups=_groups_from_lists(faces, list(range(len(faces)))),
         face_count=len(faces),
         face_material=np.asarray(face_mat, dtype=np.int32),
-        material_names=st.material_names,
-        mtllibs=st.mtllibs,
-        unknown=st.unknown,
+        face_smooth=np.asarray(face_smooth, dtype=np.int64),
     )
 
 
@@ -248,7 +316,7 @@ def _prefix_table() -> np.ndarray:
     for w in ws:
         table[ord("v") << 8 | w] = _K_V
         table[ord("f") << 8 | w] = _K_F
-        for c in "ogslp":
+        for c in "og":
             table[ord(c) << 8 | w] = _K_SKIP
     table[ord("v") << 8 | ord("t")] = 6 + _K_VT
     table[ord("v") << 8 | ord("n")] = 6 + _K_VN
@@ -511,6 +579,7 @@ def _parse_fast(data: bytes, src: str) -> _ObjData:
 
     st = _Statements(src)
     mat_rows, mat_ids = [], []
+    smooth_rows, smooth_ids = [], []
     for r in np.flatnonzero(kind == _K_SPECIAL).tolist():
         tokens = data[starts[r] : ends[r]].decode("utf-8").split("#", 1)[0].split()
         if not tokens:
@@ -524,6 +593,9 @@ def _parse_fast(data: bytes, src: str) -> _ObjData:
         if tokens[0] == "usemtl":
             mat_rows.append(r)
             mat_ids.append(st.current_material)
+        elif tokens[0] == "s":
+            smooth_rows.append(r)
+            smooth_ids.append(st.current_smooth)
 
     masks = [kind == k for k in (_K_V, _K_VT, _K_VN)]
     rows = [np.flatnonzero(m) for m in masks]
@@ -534,6 +606,7 @@ def _parse_fast(data: bytes, src: str) -> _ObjData:
     frows = np.flatnonzero(kind == _K_F)
     groups: list[_FaceGroup] = []
     face_mat = np.full(len(frows), -1, dtype=np.int32)
+    face_smooth = np.zeros(len(frows), dtype=np.int64)
     if len(frows):
         # How many v / vt / vn were defined before each face line (for relative indices);
         # one row for all when every vertex statement comes before the first face.
@@ -545,16 +618,17 @@ def _parse_fast(data: bytes, src: str) -> _ObjData:
         if mat_rows:
             k = np.searchsorted(np.asarray(mat_rows), frows) - 1
             face_mat = np.where(k >= 0, np.asarray(mat_ids, dtype=np.int32)[k], -1)
-    return _ObjData(
+        if smooth_rows:
+            k = np.searchsorted(np.asarray(smooth_rows), frows) - 1
+            face_smooth = np.where(k >= 0, np.asarray(smooth_ids, dtype=np.int64)[k], 0)
+    return st.data(
         positions=positions,
         texcoords=texcoords,
         normals=normals,
         groups=groups,
         face_count=len(frows),
         face_material=face_mat.astype(np.int32),
-        material_names=st.material_names,
-        mtllibs=st.mtllibs,
-        unknown=st.unknown,
+        face_smooth=face_smooth,
     )
 
 
@@ -595,21 +669,45 @@ def _weld(corners: np.ndarray, nv: int, nt: int, nn: int):
 # --------------------------------------------------------------------------- materials
 
 
-def _materials(d: _ObjData, src: str) -> tuple[MtlMaterial, ...]:
+def library_names(args: list[str]) -> list[str]:
+    """The file names an ``mtllib`` statement may mean, most likely first.
+
+    Exporters write names with spaces escaped (``my\\ lib.mtl``), quoted
+    (``"my lib.mtl"``) or bare (``my lib.mtl``, which the specification reads as two
+    libraries), and Windows tools use backslashes as folder separators.
+    """
+    whole = " ".join(args)
+    names = [whole.replace("\\ ", " "), whole]
+    if len(whole) >= 2 and whole[0] == whole[-1] and whole[0] in "\"'":
+        names.insert(0, whole[1:-1])
+    if len(args) > 1 and "\\ " not in whole:
+        names += args
+    out: list[str] = []
+    for name in names:
+        for candidate in (name, name.replace("\\", "/")):
+            if candidate not in out:
+                out.append(candidate)
+    return out
+
+
+def _materials(d: _ObjData, src: str) -> tuple[FileMaterial, ...]:
     """usemtl names in order of first use, then the libraries' other materials."""
     base = Path(src).resolve().parent
-    library: dict[str, MtlMaterial] = {}
+    library: dict[str, FileMaterial] = {}
     order: list[str] = []
     loaded_any = False
     for args in d.mtllibs:
-        names = [" ".join(args)] + (args if len(args) > 1 else [])
+        names = library_names(args)
         path = next((base / nm for nm in names if (base / nm).is_file()), None)
+        if path is None:
+            path = next((base / Path(nm).name for nm in names
+                         if (base / Path(nm).name).is_file()), None)
         if path is None:
             warnings.warn(f"{src}: material library '{' '.join(args)}' not found in {base}; "
                           "its materials are ignored", SceneWarning, stacklevel=4)
             continue
         loaded_any = True
-        for m in read_mtl(path):
+        for m in read_mtl(path, extra_dirs=(str(base),)):
             if m.name not in library:
                 library[m.name] = m
                 order.append(m.name)
@@ -618,13 +716,60 @@ def _materials(d: _ObjData, src: str) -> tuple[MtlMaterial, ...]:
         warnings.warn(f"{src}: material(s) {', '.join(missing)} not found in the material "
                       "libraries", SceneWarning, stacklevel=4)
     names = list(d.material_names) + [nm for nm in order if nm not in d.material_names]
-    return tuple(library.get(nm) or MtlMaterial(name=nm) for nm in names)
+    return tuple(library.get(nm) or FileMaterial(name=nm) for nm in names)
+
+
+def _warn_skipped(d: _ObjData, src: str) -> None:
+    """One warning for the lines and points skipped, one for the indices dropped."""
+    if d.skipped:
+        what = {"l": "line", "p": "point"}
+        listed = ", ".join(f"{n} {what[k]} statement(s) from line {line}"
+                           for k, (n, line) in sorted(d.skipped.items()))
+        warnings.warn(f"{src}: skipped {listed}: only faces are rendered", SceneWarning,
+                      stacklevel=4)
+    if d.dropped:
+        listed = ", ".join(f"{n} face corner(s) name an undefined {k} (first at line {line})"
+                           for k, (n, line) in sorted(d.dropped.items()))
+        warnings.warn(f"{src}: {listed}: those indices are dropped and the faces kept",
+                      SceneWarning, stacklevel=4)
 
 
 # --------------------------------------------------------------------------- assembly
 
 
-def _build(d: _ObjData, src: str) -> Mesh:
+def _computed_normals(d: _ObjData, corners, tri, per_face, smooth_angle_deg):
+    """Normals for the triangle corners that need them: (ids, table) or None.
+
+    ``ids`` (3T,) indexes ``table`` (K, 3) for the corners given none by the file (all
+    of them when ``smooth_angle_deg`` is set), -1 for the others. Smoothing groups
+    decide which faces smooth together; the angle (or, with neither groups nor an
+    angle, :data:`AUTO_SMOOTH_DEG`) creases the rest.
+    """
+    missing = (corners[tri, 2] < 0).reshape(-1)
+    if smooth_angle_deg is None and not missing.any():
+        return None
+    if smooth_angle_deg is not None:
+        missing[:] = True
+    face = np.repeat(np.arange(d.face_count), per_face)
+    if d.has_groups and d.face_smooth is not None:
+        group = d.face_smooth[face]
+        cls = np.where(group > 0, group, -1)
+    else:
+        cls = np.zeros(len(tri), dtype=np.int64)
+    angle = smooth_angle_deg
+    if angle is None and not d.has_groups:
+        angle = AUTO_SMOOTH_DEG
+    cos = None if angle is None else math.cos(math.radians(angle))
+    cn = creased_normals(d.positions, corners[tri, 0], cls, cos, faces=face).reshape(-1, 3)
+    # Equal normals (bit for bit) share one id, so their corners weld.
+    keys = np.ascontiguousarray(cn[missing]).view(np.dtype((np.void, 12))).ravel()
+    uniq, inv = np.unique(keys, return_inverse=True)
+    ids = np.full(len(cn), -1, dtype=np.int64)
+    ids[missing] = inv.reshape(-1)
+    return ids, np.frombuffer(uniq.tobytes(), np.float32).reshape(-1, 3).astype(np.float64)
+
+
+def _build(d: _ObjData, src: str, smooth_angle_deg: float | None = None) -> Mesh:
     """Triangulate, weld and shade the parsed data into a Mesh."""
     if d.face_count == 0:
         raise MeshError("contains no faces", source=src)
@@ -656,35 +801,45 @@ def _build(d: _ObjData, src: str) -> Mesh:
     if single:
         tri = np.arange(len(corners)).reshape(-1, 3)
 
-    nv, nt, nn = len(d.positions), len(d.texcoords), len(d.normals)
+    normal_table = d.normals
+    computed = _computed_normals(d, corners, tri, per_face, smooth_angle_deg)
+    if computed is not None:
+        # Weld triangle corners: a polygon corner may get one normal per triangle.
+        ids, table = computed
+        corners = corners[tri].reshape(-1, 3).copy()
+        need = ids >= 0
+        corners[need, 2] = len(d.normals) + ids[need]
+        tri = np.arange(len(corners)).reshape(-1, 3)
+        normal_table = np.concatenate([d.normals, table]) if len(d.normals) else table
+    nv, nt, nn = len(d.positions), len(d.texcoords), len(normal_table)
     sel_v, sel_t, sel_n, vertex_of_corner = _weld(corners, nv, nt, nn)
     triangles = vertex_of_corner[tri]
-    count = len(sel_v)
 
     uvs = None
     if (sel_t >= 0).any():
         uvs = np.where((sel_t >= 0)[:, None], d.texcoords[np.maximum(sel_t, 0)], 0.0)
 
-    normals = np.zeros((count, 3))
-    have = sel_n >= 0
-    if have.any():
-        fn = d.normals[sel_n[have]]
-        length = np.linalg.norm(fn, axis=1)
-        ok = length > 0
-        rows = np.flatnonzero(have)[ok]
-        normals[rows] = fn[ok] / length[ok, None]
-        have[np.flatnonzero(have)[~ok]] = False
-    if not have.all():
-        # Smooth normals per OBJ position index, so UV seams do not crease the shading.
+    fn = normal_table[np.maximum(sel_n, 0)]
+    length = np.linalg.norm(fn, axis=1)
+    ok = (sel_n >= 0) & (length > 0)
+    normals = np.where(ok[:, None], fn / np.where(ok, length, 1.0)[:, None], 0.0)
+    if not ok.all():
+        # A zero-length file normal: the smooth normal of its position.
         per_position = vertex_normals(d.positions, corners[tri, 0])
-        normals[~have] = per_position[sel_v[~have]]
+        normals[~ok] = per_position[sel_v[~ok]]
 
     materials = _materials(d, src)
-    # usemtl names come first in `materials`, in order of first use; none -> 0.
-    if (d.face_material > 0).any():
-        tri_mat = np.repeat(np.maximum(d.face_material, 0), per_face)
-    else:
-        tri_mat = np.zeros(len(tri), dtype=np.int32)
+    # usemtl names come first in `materials`, in order of first use.
+    tri_mat = np.repeat(d.face_material, per_face).astype(np.int32)
+    if materials and (tri_mat < 0).any():
+        # Faces before any usemtl: a material of their own.
+        taken = {m.name for m in materials}
+        name = next(n for n in ("default", *(f"default_{i}" for i in range(1, 99)))
+                    if n not in taken)
+        tri_mat[tri_mat < 0] = len(materials)
+        materials = (*materials, FileMaterial(name=name))
+    tri_mat = np.maximum(tri_mat, 0)
+    _warn_skipped(d, src)
 
     return Mesh(
         positions=d.positions[sel_v],
@@ -695,7 +850,7 @@ def _build(d: _ObjData, src: str) -> Mesh:
         materials=materials,
         name=Path(src).stem,
         source=src,
-        normals_from_file=bool(have.all()),
+        normals_from_file=computed is None and bool(ok.all()),
     )
 
 
@@ -704,20 +859,6 @@ def _build(d: _ObjData, src: str) -> Mesh:
 
 def _line_of(data: bytes, offset: int) -> int:
     return data.count(b"\n", 0, offset) + 1
-
-
-def _check_text(data: bytes, src: str) -> None:
-    """Reject binary data and invalid UTF-8, naming the line."""
-    nul = data.find(b"\x00")
-    if nul >= 0:
-        raise MeshError("binary data (NUL byte); expected a text OBJ file", source=src,
-                        location=_line_of(data, nul))
-    if not data.isascii():
-        try:
-            data.decode("utf-8")
-        except UnicodeDecodeError as exc:
-            raise MeshError(f"invalid UTF-8 byte 0x{data[exc.start]:02x}; expected a text OBJ "
-                            "file", source=src, location=_line_of(data, exc.start)) from None
 
 
 def _normalize_text(data: bytes) -> bytes:
@@ -734,8 +875,7 @@ def _parse_bytes(data: bytes, src: str = "<obj>", *, fast: bool = True) -> _ObjD
 
     ``fast=False`` forces the per-line parser (the tests compare the two).
     """
-    _check_text(data, src)
-    data = _normalize_text(data)
+    data = _normalize_text(as_utf8(data, src, "OBJ"))
     # Every face is at least one triangle: refuse a huge file before parsing it.
     faces = data.count(b"\nf ") + data.count(b"\nf\t") + data.startswith((b"f ", b"f\t"))
     limits.check_triangles(faces, src, at_least=True)
@@ -747,7 +887,8 @@ def _parse_bytes(data: bytes, src: str = "<obj>", *, fast: bool = True) -> _ObjD
     return _parse_slow(data.decode("utf-8"), src)
 
 
-def read_obj(path: str | os.PathLike, *, fast: bool = True) -> Mesh:
+def read_obj(path: str | os.PathLike, *, fast: bool = True,
+             smooth_angle_deg: float | None = None) -> Mesh:
     """Read a Wavefront OBJ file into a welded triangle mesh.
 
     Parameters
@@ -756,13 +897,18 @@ def read_obj(path: str | os.PathLike, *, fast: bool = True) -> Mesh:
         The ``.obj`` file. ``mtllib`` files resolve against its folder.
     fast : bool
         Use the vectorised parser (default). False forces the per-line parser.
+    smooth_angle_deg : float, optional
+        Compute every normal (the file's are not used), smooth within smoothing
+        groups and creased where faces meet at more than this angle. Without it,
+        the file's normals are used, and corners without one get computed normals
+        (creased at :data:`AUTO_SMOOTH_DEG` when the file has no smoothing groups).
 
     Returns
     -------
     Mesh
         Corners welded by (v, vt, vn) triple, polygons triangulated with their
-        winding kept, normals from the file (normalised) or computed (smooth,
-        area weighted, shared across UV seams).
+        winding kept, normals from the file (normalised) or computed (angle
+        weighted, shared across UV seams, see ``smooth_angle_deg``).
 
     Raises
     ------
@@ -772,4 +918,4 @@ def read_obj(path: str | os.PathLike, *, fast: bool = True) -> Mesh:
     """
     src = os.fspath(path)
     data = limits.read_limited(src, src)
-    return _build(_parse_bytes(data, src, fast=fast), src)
+    return _build(_parse_bytes(data, src, fast=fast), src, smooth_angle_deg)

@@ -7,6 +7,8 @@ found: ``camera.fov_y_deg: expected a number ≤ 179, found 200``.
 
 from __future__ import annotations
 
+import json
+import re
 from collections.abc import Iterable, Sequence
 from typing import Any
 
@@ -31,12 +33,18 @@ _TAGS = frozenset(LIGHT_KINDS) | UNION_TAGS
 _FOUND_LIMIT = 60
 
 
+_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+
+
 def format_path(parts: Iterable[str | int]) -> str:
-    """``("objects", 0, "mesh")`` -> ``"objects[0].mesh"``."""
+    """``("objects", 0, "mesh")`` -> ``"objects[0].mesh"``; a key that is not an
+    identifier (a material named ``Material.001``) is written ``["Material.001"]``."""
     out = ""
     for part in parts:
         if isinstance(part, int):
             out += f"[{part}]"
+        elif not _IDENTIFIER.match(str(part)):
+            out += "[" + json.dumps(str(part), ensure_ascii=False) + "]"
         else:
             out += f".{part}" if out else str(part)
     return out

@@ -11,6 +11,7 @@ from pydantic import (
     Discriminator,
     Field,
     Tag,
+    field_serializer,
     model_serializer,
     model_validator,
 )
@@ -181,9 +182,36 @@ class SceneObject(SceneModel):
         description="A primitive (with its parameters) or a mesh file.",
     )
     transform: Transform = Field(default_factory=Transform, description="Placement in the world.")
-    material: Material = Field(default_factory=Material, description="Surface appearance.")
-    tangents: Literal["seed", "per_fragment", "mikktspace"] = fld(
-        "mikktspace", "How tangent frames are computed for normal mapping.",
+    material: Material | None = Field(
+        None,
+        description="Surface appearance of the whole object. Omitted (or null): the mesh "
+        "file's own materials, one per face (MTL, glTF); a primitive, or a file without "
+        "materials, has the default material. Given: it replaces the file's materials "
+        "(their texture maps still apply where this names none).",
+    )
+    materials: dict[str, Material] = Field(
+        default_factory=dict,
+        description="Changes to the mesh file's materials, by name: each entry holds only "
+        "the fields it changes (e.g. {\"red\": {\"shininess\": 80}}) and applies over the "
+        "file's material of that name (or over 'material' when that is given).",
+    )
+    tangents: Literal["auto", "file", "seed", "per_fragment", "mikktspace"] = fld(
+        "auto", "How tangent frames are computed for normal mapping: 'file' uses the "
+        "tangents the mesh file stores (glTF TANGENT, mesh JSON); 'auto' uses them when "
+        "the file has them, else MikkTSpace.",
         feature="normal_mapping",
     )
     visible: Flag = fld(True, "Render this object.")
+
+    @field_serializer("materials")
+    def _partial(self, value: dict[str, Material], info) -> dict[str, Any]:
+        # Each entry is a patch: only the fields it sets are written, so a file's
+        # Kd or maps are not overwritten by defaults when the scene is saved again.
+        return {name: m.model_dump(mode=info.mode, exclude_unset=True, context=info.context)
+                for name, m in value.items()}
+
+    def material_patch(self, name: str) -> dict[str, Any]:
+        """The fields ``materials[name]`` sets, as JSON data ({} when there is none)."""
+        m = self.materials.get(name)
+        return {} if m is None else m.model_dump(mode="json", exclude_unset=True,
+                                                 context={"expand_textures": True})

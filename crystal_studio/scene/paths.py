@@ -6,6 +6,7 @@ validation and yields a new scene.
 
 from __future__ import annotations
 
+import json
 import re
 from typing import Any
 
@@ -18,11 +19,14 @@ from .model import Scene
 
 __all__ = ["parse_path", "set_by_path"]
 
-_TOKEN = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]|(\.)")
+_TOKEN = re.compile(r'([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]|(\.)|\[("(?:[^"\\]|\\.)*")\]')
 
 
 def parse_path(path: str) -> list[str | int]:
     """``"objects[0].mesh.path"`` -> ``["objects", 0, "mesh", "path"]``.
+
+    A key that is not an identifier is written as a JSON string in brackets:
+    ``objects[0].materials["Material.001"].shininess``.
 
     Raises
     ------
@@ -36,8 +40,13 @@ def parse_path(path: str) -> list[str | int]:
         match = _TOKEN.match(path, pos)
         if match is None:
             break
-        key, index, dot = match.groups()
-        if key is not None:
+        key, index, dot, quoted = match.groups()
+        if quoted is not None:
+            if expect_key and parts:
+                break
+            parts.append(json.loads(quoted))
+            expect_key = False
+        elif key is not None:
             if not expect_key:
                 break
             parts.append(key)
@@ -54,7 +63,8 @@ def parse_path(path: str) -> list[str | int]:
         pos = match.end()
     if pos != len(path) or expect_key:
         raise SceneError(
-            f"invalid path {path!r}: expected keys joined by '.' with [index] for lists",
+            f"invalid path {path!r}: expected keys joined by '.' with [index] for lists "
+            '(["key"] for other keys)',
             location=path or None,
         )
     return parts
@@ -122,10 +132,14 @@ def set_by_path(scene: Scene, path: str, value: Any) -> Scene:
                 location=format_path(parts[:i]) or None,
             )
         elif part not in node and not is_last:
-            raise SceneError(f"unknown key {part!r}", source=scene.source, location=here)
+            if parts[i - 1] != "materials":
+                raise SceneError(f"unknown key {part!r}", source=scene.source, location=here)
+            node[part] = {}  # the first change to a file material: a new patch
         if is_last:
             node[part] = _plain(value)
         else:
+            if node[part] is None and isinstance(node, dict):
+                node[part] = {}  # a field of an omitted model (a material): its defaults
             node = node[part]
     new = validate_scene_data(data, source=scene.source, unknown="error")
     return new.with_origin(scene.base_dir, scene.source)

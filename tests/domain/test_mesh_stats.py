@@ -8,7 +8,15 @@ import numpy as np
 import pytest
 
 from crystal_studio.errors import MeshError
-from crystal_studio.mesh import Mesh, MtlMaterial, make_primitive, mesh_stats, read_obj
+from crystal_studio.mesh import (
+    FileMap,
+    FileMaterial,
+    Mesh,
+    make_primitive,
+    mesh_stats,
+    read_obj,
+)
+from crystal_studio.mesh.maps import find_map, map_candidates
 from crystal_studio.mesh.normals import face_normals, vertex_normals
 
 
@@ -139,7 +147,27 @@ def test_content_hash_is_cached_and_content_sensitive():
     assert len(a.content_hash) == 40
 
 
-def test_material_map_path(tmp_path):
-    m = MtlMaterial(name="x", diffuse_map="tex/d.png", base_dir=str(tmp_path))
-    assert m.map_path("diffuse_map") == str(tmp_path / "tex/d.png")
-    assert m.map_path("normal_map") is None
+@pytest.mark.parametrize("written,found", [
+    ("tex/d.png", "mtl/tex/d.png"),  # relative to the MTL
+    ("tex\\d.png", "mtl/tex/d.png"),  # Windows separators
+    ("C:\\art\\tex\\d.png", "mtl/d.png"),  # a Windows absolute path: the name alone
+    ("elsewhere/other.png", "obj/other.png"),  # beside the OBJ, by name
+], ids=["relative", "backslashes", "windows-absolute", "basename-beside-obj"])
+def test_file_map_resolution(tmp_path, written, found):
+    for rel in ("mtl/tex/d.png", "mtl/d.png", "obj/other.png"):
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_bytes(b"x")
+    fm = FileMaterial(name="x", base_dir=str(tmp_path / "mtl"),
+                      extra_dirs=(str(tmp_path / "obj"),))
+    path, tried = find_map(FileMap(path=written), fm)
+    assert path == tmp_path / found
+    assert tried[: tried.index(path) + 1] == map_candidates(FileMap(path=written), fm)[
+        : tried.index(path) + 1]
+
+
+def test_file_map_not_found_lists_every_folder(tmp_path):
+    fm = FileMaterial(name="x", base_dir=str(tmp_path / "a"), extra_dirs=(str(tmp_path / "b"),))
+    path, tried = find_map(FileMap(path="t/wood.jpg"), fm)
+    assert path is None
+    assert tried == [tmp_path / "a/t/wood.jpg", tmp_path / "b/t/wood.jpg",
+                     tmp_path / "a/wood.jpg", tmp_path / "b/wood.jpg"]

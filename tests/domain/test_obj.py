@@ -80,13 +80,21 @@ def test_cube_with_per_face_uvs_welds_to_24_vertices(tmp_path):
     n = tri_normals(mesh)
     centre = mesh.positions[mesh.triangles].mean(axis=1)
     assert (np.einsum("ij,ij->i", n, centre) > 0).all()
-    # Normals are accumulated per OBJ position: the 3 copies of a corner agree.
+    # No normals and no smoothing groups: creased at AUTO_SMOOTH_DEG, so the cube's 90°
+    # edges stay sharp: each of the 3 copies of a corner carries its face's normal.
     for corner in np.unique(mesh.positions, axis=0):
         same = np.all(mesh.positions == corner, axis=1)
         assert same.sum() == 3
-        assert np.ptp(mesh.normals[same], axis=0).max() == 0
-        # Angle weighted over the fan triangles: outward, between the three face normals.
-        assert np.all(np.sign(mesh.normals[same][0]) == np.sign(corner))
+        axes = np.abs(mesh.normals[same]).argmax(axis=1)
+        assert sorted(axes) == [0, 1, 2]
+        assert np.allclose(np.abs(mesh.normals[same]).max(axis=1), 1.0)
+        assert np.all(mesh.normals[same][np.arange(3), axes] * corner[axes] > 0)  # outward
+    # A crease angle above 90° smooths them again: the copies agree, pointing outward.
+    smooth = read_obj(write(tmp_path, cube_obj()), smooth_angle_deg=120)
+    for corner in np.unique(smooth.positions, axis=0):
+        same = np.all(smooth.positions == corner, axis=1)
+        assert same.sum() == 3 and np.ptp(smooth.normals[same], axis=0).max() == 0
+        assert np.all(np.sign(smooth.normals[same][0]) == np.sign(corner))
 
 
 def test_identical_triples_weld_and_different_vt_split(tmp_path):
@@ -378,15 +386,65 @@ def test_mtl_maps_and_options(tmp_path):
     (tmp_path / "m.mtl").write_text(MTL)
     skin, metal = read_mtl(tmp_path / "m.mtl")
     assert skin.name == "skin"
-    assert skin.kd == (0.8, 0.7, 0.6) and skin.ks == (0.1, 0.1, 0.1) and skin.ns == 32
-    assert skin.diffuse_map == "textures/diffuse.png"
-    assert skin.normal_map == "nm.png" and skin.bump_multiplier == 0.5
-    assert skin.specular_map == "spec file.png"
+    assert skin.base_color == (0.8, 0.7, 0.6) and skin.specular_color == (0.1, 0.1, 0.1)
+    assert skin.shininess == 32
+    assert skin.diffuse_map.path == "textures/diffuse.png"
+    assert skin.diffuse_map.where == '"m.mtl" line 6 (map_Kd)'
+    assert skin.normal_map.path == "nm.png" and skin.normal_scale == 0.5 and skin.bump
+    assert skin.specular_map.path == "spec file.png"
+    assert skin.specular_map.uv == (1.0, 0.0, 0.1, 0.0, 1.0, 0.2)  # -o 0.1 0.2
     assert skin.base_dir == str(tmp_path.resolve())
-    assert skin.map_path("diffuse_map") == str(tmp_path.resolve() / "textures/diffuse.png")
-    assert metal.kd == (0.5, 0.5, 0.5)
-    assert metal.normal_map == "normal.tga"  # `norm` wins over `bump`
+    assert metal.base_color == (0.5, 0.5, 0.5)
+    # `norm` wins over `bump` (and its -bm goes with the bump map)
+    assert metal.normal_map.path == "normal.tga" and not metal.bump
+    assert metal.normal_scale is None
     assert metal.specular_map is None
+
+
+@pytest.mark.parametrize("line,path,uv,wrap", [
+    ("map_Kd -colorspace sRGB -o 0.1 diffuse.jpg", "diffuse.jpg",
+     (1.0, 0.0, 0.1, 0.0, 1.0, 0.0), "repeat"),
+    ("map_Kd -s 2 3 1 -o 0.5 0.25 0 -clamp on my tex.png", "my tex.png",
+     (2.0, 0.0, 0.5, 0.0, 3.0, 0.25), "clamp"),
+    ("map_Kd -blendu off -blendv off -mm 0 1 -texres 512 -imfchan l -cc on t.tga", "t.tga",
+     (1.0, 0.0, 0.0, 0.0, 1.0, 0.0), "repeat"),
+    ('map_Kd "quoted name.png"', "quoted name.png", (1.0, 0.0, 0.0, 0.0, 1.0, 0.0), "repeat"),
+    ("map_Kd C:\\tex\\wood.jpg", "C:\\tex\\wood.jpg", (1.0, 0.0, 0.0, 0.0, 1.0, 0.0),
+     "repeat"),
+    ("map_Kd -o -0.5 1 -5.png", "-5.png", (1.0, 0.0, -0.5, 0.0, 1.0, 1.0), "repeat"),
+], ids=["colorspace", "scale-offset-clamp", "every-option", "quoted", "windows", "dash-name"])
+def test_mtl_map_options_stay_apart_from_the_file_name(tmp_path, line, path, uv, wrap):
+    (tmp_path / "m.mtl").write_text(f"newmtl a\n{line}\n")
+    (mat,) = read_mtl(tmp_path / "m.mtl")
+    assert mat.diffuse_map.path == path
+    assert mat.diffuse_map.uv == pytest.approx(uv)
+    assert mat.diffuse_map.wrap == wrap
+
+
+def test_mtl_unknown_option_warns_and_keeps_the_name(tmp_path):
+    (tmp_path / "m.mtl").write_text("newmtl a\nmap_Kd -gamma 2.2 tex.png\n")
+    with pytest.warns(UserWarning, match=r"m.mtl: line 2: map_Kd: unknown option '-gamma'"):
+        (mat,) = read_mtl(tmp_path / "m.mtl")
+    assert mat.diffuse_map.path == "tex.png"
+
+
+@pytest.mark.parametrize("lines,opacity", [
+    ("d 0.25", 0.25), ("Tr 0.25", 0.75), ("d 0.5\nTr 0.9", 0.5), ("Tr 0.9\nd 0.5", 0.5),
+    ("d -halo 0.3", 0.3), ("Kd 1 1 1", None),
+], ids=["d", "Tr", "d-then-Tr", "Tr-then-d", "halo", "none"])
+def test_mtl_opacity_from_d_or_tr(tmp_path, lines, opacity):
+    (tmp_path / "m.mtl").write_text(f"newmtl a\n{lines}\n")
+    (mat,) = read_mtl(tmp_path / "m.mtl")
+    assert mat.opacity == (None if opacity is None else pytest.approx(opacity))
+
+
+def test_mtl_bom_and_latin1(tmp_path):
+    (tmp_path / "bom.mtl").write_bytes(b"\xef\xbb\xbfnewmtl caf\xc3\xa9\nKd 1 0 0\n")
+    (a,) = read_mtl(tmp_path / "bom.mtl")
+    assert a.name == "caf\u00e9" and a.base_color == (1.0, 0.0, 0.0)
+    (tmp_path / "latin.mtl").write_bytes(b"# \xe9t\xe9\nnewmtl b\xe9\nKd 0 1 0\n")
+    (b,) = read_mtl(tmp_path / "latin.mtl")
+    assert b.name == "b\u00e9" and b.base_color == (0.0, 1.0, 0.0)
 
 
 def test_obj_materials_from_mtllib(tmp_path):
@@ -394,10 +452,12 @@ def test_obj_materials_from_mtllib(tmp_path):
     text = ("mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n"
             "f 1 2 3\nusemtl metal\nf 2 4 3\nusemtl skin\nf 1 3 2\nusemtl metal\nf 2 3 4\n")
     mesh = read_obj(write(tmp_path, text))
-    assert [m.name for m in mesh.materials] == ["metal", "skin"]
-    assert mesh.triangle_material.tolist() == [0, 0, 1, 0]
-    assert mesh.materials[1].normal_map == "nm.png"
-    assert mesh_stats(mesh)["materials"] == ["metal", "skin"]
+    # The face before any usemtl gets a material of its own, after the named ones.
+    assert [m.name for m in mesh.materials] == ["metal", "skin", "default"]
+    assert mesh.triangle_material.tolist() == [2, 0, 1, 0]
+    assert mesh.materials[1].normal_map.path == "nm.png"
+    assert mesh.materials[1].extra_dirs == (str(tmp_path.resolve()),)
+    assert mesh_stats(mesh)["materials"] == ["metal", "skin", "default"]
 
 
 def test_missing_mtl_warns_not_raises(tmp_path):
@@ -426,8 +486,6 @@ MALFORMED = [
     ("index-too-big", GOOD3 + "f 1 2 4\n", 4, "index 4 out of range; expected 1..3"),
     ("index-too-negative", GOOD3 + "f -4 -1 -2\n", 4, "index -4 out of range"),
     ("forward-reference", "v 0 0 0\nv 1 0 0\nf 1 2 3\nv 0 1 0\n", 3, "index 3 out of range"),
-    ("vt-out-of-range", GOOD3 + "vt 0 0\nf 1/1 2/2 3/1\n", 5, "texture coordinate index 2"),
-    ("vn-out-of-range", GOOD3 + "vn 0 0 1\nf 1//1 2//1 3//0\n", 5, "normal index 0"),
     ("two-corners", GOOD3 + "f 1 2\n", 4, "at least 3 corners, found 2"),
     ("no-corners", GOOD3 + "f\n", 4, "at least 3 corners, found 0"),
     ("bad-corner", GOOD3 + "f 1/1/1/1 2 3\n", 4, "bad face corner '1/1/1/1'"),
@@ -462,10 +520,9 @@ def test_malformed_lines_name_the_line(tmp_path, text, line, match):
     "data,line,match",
     [
         (b"v 0 0 0\n\x00\x01\x02\x03binary", 2, "NUL"),
-        (b"v 0 0 0\nv 1 0 0\n# caf\xe9\nv 0 1 0\nf 1 2 3\n", 3, "invalid UTF-8 byte 0xe9"),
         (bytes(range(256)) * 4, 1, "NUL"),
     ],
-    ids=["nul", "latin-1", "all-bytes"],
+    ids=["nul", "all-bytes"],
 )
 def test_binary_garbage_is_an_error_naming_the_line(tmp_path, data, line, match):
     with pytest.raises(MeshError, match=match) as info:
@@ -732,3 +789,94 @@ def test_many_concave_quads_are_vectorised(tmp_path):
     assert mesh.triangle_count == 2 * n
     areas = tri_normals(mesh)[:, 2] / 2
     np.testing.assert_allclose(areas, 0.75, rtol=1e-6)  # each dart (area 1.5) split in half
+
+
+# ----------------------------------------------------------------------------- real files
+
+
+@pytest.mark.parametrize("fast", [True, False], ids=["fast", "slow"])
+def test_bom_and_latin1_bytes_load(tmp_path, fast):
+    body = GOOD3.encode() + b"f 1 2 3\n"
+    bom = read_obj(write(tmp_path, b"\xef\xbb\xbf" + body), fast=fast)
+    assert bom.triangle_count == 1
+    latin = read_obj(write(tmp_path, b"# caf\xe9 \xa9 2004\nusemtl r\xf6t\n" + body), fast=fast)
+    assert latin.triangle_count == 1 and latin.materials[0].name == "r\u00f6t"
+
+
+@pytest.mark.parametrize("statement,filename", [
+    ("mtllib my\\ lib.mtl", "my lib.mtl"),
+    ('mtllib "my lib.mtl"', "my lib.mtl"),
+    ("mtllib my lib.mtl", "my lib.mtl"),
+    ("mtllib sub\\lib.mtl", "sub/lib.mtl"),
+    ("mtllib C:\\Users\\me\\lib.mtl", "lib.mtl"),
+], ids=["escaped", "quoted", "bare", "backslash-folder", "windows-absolute"])
+def test_mtllib_names_as_exporters_write_them(tmp_path, statement, filename):
+    (tmp_path / filename).parent.mkdir(parents=True, exist_ok=True)
+    (tmp_path / filename).write_text("newmtl red\nKd 1 0 0\n")
+    mesh = read_obj(write(tmp_path, f"{statement}\n{GOOD3}usemtl red\nf 1 2 3\n"))
+    assert mesh.materials[0].base_color == (1.0, 0.0, 0.0)
+
+
+def _fandisk_like():
+    """A box edge: a front quad (+z) and a floor (+y) at 90°; a fold 20° off the front."""
+    c, s = np.cos(np.radians(20)), np.sin(np.radians(20))
+    return ("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 -1\nv 1 0 -1\n"
+            f"v {1 + c} 0 {-s}\nv {1 + c} 1 {-s}\n")
+
+
+@pytest.mark.parametrize("fast", [True, False], ids=["fast", "slow"])
+def test_smoothing_groups_when_the_file_has_no_normals(tmp_path, fast):
+    base = _fandisk_like()
+    # The front quad and the floor quad share the edge 1-2 at 90°.
+    one_group = base + "s 1\nf 1 2 3 4\nf 1 2 6 5\n"
+    mesh = read_obj(write(tmp_path, one_group), fast=fast)
+    assert mesh.vertex_count == 6 and not mesh.normals_from_file  # smooth: shared
+    at_edge = mesh.normals[np.all(mesh.positions == (0, 0, 0), axis=1)]
+    np.testing.assert_allclose(at_edge, [[0, np.sqrt(0.5), np.sqrt(0.5)]], atol=1e-6)
+    two = read_obj(write(tmp_path, base + "s 1\nf 1 2 3 4\ns 2\nf 1 2 6 5\n"), fast=fast)
+    assert two.vertex_count == 8  # the shared edge split in two
+    off = read_obj(write(tmp_path, base + "s off\nf 1 2 3 4\nf 1 2 6 5\n"), fast=fast)
+    assert off.vertex_count == 8
+    assert sorted(map(tuple, np.unique(off.normals, axis=0))) == [(0, 0, 1), (0, 1, 0)]
+
+
+def test_auto_smooth_angle_without_normals_or_groups(tmp_path):
+    text = _fandisk_like() + "f 1 2 3 4\nf 1 2 6 5\nf 2 7 8 3\n"
+    mesh = read_obj(write(tmp_path, text))
+    # 90° to the floor: creased at v1 and v2; 20° to the fold: smooth across edge 2-3.
+    assert mesh.vertex_count == 10
+    at2 = mesh.normals[np.all(mesh.positions == (1, 0, 0), axis=1)]
+    assert len(at2) == 2  # one for the floor, one shared by the front and the fold
+    up = at2[np.abs(at2[:, 2]) > 0.5][0]
+    assert 0 < np.degrees(np.arccos(up[2])) < 20
+    # An explicit angle below 20° creases the fold too; above 90° smooths everything.
+    assert read_obj(write(tmp_path, text), smooth_angle_deg=10).vertex_count == 12
+    assert read_obj(write(tmp_path, text), smooth_angle_deg=100).vertex_count == 8
+
+
+def test_explicit_angle_replaces_file_normals(tmp_path):
+    text = GOOD3 + "v 1 1 -1\nvn 0 0 1\nf 1//1 2//1 3//1\nf 2//1 4//1 3//1\n"
+    assert read_obj(write(tmp_path, text)).normals_from_file
+    mesh = read_obj(write(tmp_path, text), smooth_angle_deg=1)
+    assert not mesh.normals_from_file and mesh.vertex_count == 6
+
+
+@pytest.mark.parametrize("fast", [True, False], ids=["fast", "slow"])
+def test_undefined_normals_and_uvs_are_dropped_with_a_warning(tmp_path, fast):
+    text = GOOD3 + "vn 0 0 1\nvt 0 0\nf 1/1/1 2/1/1 3/5/7\n"
+    path = write(tmp_path, text)
+    with pytest.warns(UserWarning) as record:
+        mesh = read_obj(path, fast=fast)
+    msg = " ".join(str(w.message) for w in record)
+    assert str(path) in msg
+    assert "1 face corner(s) name an undefined normal (first at line 6)" in msg
+    assert "undefined texture coordinate (first at line 6)" in msg
+    assert mesh.triangle_count == 1 and not mesh.normals_from_file
+
+
+def test_lines_and_points_are_skipped_with_a_warning(tmp_path):
+    text = GOOD3 + "l 1 2\nl 2 3\np 1\nf 1 2 3\n"
+    with pytest.warns(UserWarning, match=r"skipped 2 line statement\(s\) from line 4, "
+                      r"1 point statement\(s\) from line 6: only faces are rendered"):
+        mesh = read_obj(write(tmp_path, text))
+    assert mesh.triangle_count == 1

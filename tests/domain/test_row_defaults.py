@@ -42,8 +42,8 @@ def test_texture_slot_defaults_agree():
 
 def test_noise_defaults_agree():
     obj = SceneObject(name="o", mesh={"primitive": "cube"})
-    nz = obj.material.noise
-    _same(L.NOISE, cc.noise_row(nz, cc._pattern_xf(obj)), L.NOISE.defaults())
+    nz = Material().noise
+    _same(L.NOISE, cc.noise_row(nz, cc._pattern_xf(obj, nz)), L.NOISE.defaults())
 
 
 def test_light_defaults_agree():

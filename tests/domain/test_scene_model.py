@@ -139,9 +139,11 @@ def test_defaults():
 
 def test_object_and_material_defaults():
     obj = load_scene({"objects": [{"mesh": {"path": "a.obj"}}]}).objects[0]
-    assert obj.name == "object" and obj.visible is True and obj.tangents == "mikktspace"
+    assert obj.name == "object" and obj.visible is True and obj.tangents == "auto"
     assert obj.transform.translate == (0, 0, 0) and obj.transform.scale == 1
-    m = obj.material
+    # No material: the file's own; a primitive (or a file without any) the default one.
+    assert obj.material is None and obj.materials == {}
+    m = Material()
     assert m.base_color == (0.8, 0.8, 0.8)
     assert (m.ambient, m.diffuse, m.specular, m.shininess) == (1.0, 0.8, 0.5, 32)
     assert m.texture is m.normal_map is m.specular_map is None

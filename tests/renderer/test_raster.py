@@ -140,7 +140,7 @@ def test_nearest_triangle_wins_and_far_plane_clips():
         n,
         np.zeros((6, 2)),
         np.array([[0, 1, 2], [3, 4, 5]]),
-        tri_object=np.array([0, 1]),
+        tri_material=np.array([0, 1]),
         materials=np.tile(
             make_inputs(pos, n, np.zeros((6, 2)), np.array([[0, 1, 2]])).materials, (2, 1)
         ),

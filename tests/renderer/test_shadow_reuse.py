@@ -93,7 +93,7 @@ def test_centre_pass_records_and_most_of_a_lit_floor_is_flat():
     p, rec, centre_sid, flag = _centre_and_sample_one(inputs)
     v = rec.vis[0]
     assert np.all(v[centre_sid < 0] == -1.0)  # background looks nothing up
-    floor = np.isin(centre_sid, np.flatnonzero(inputs.tri_object[p.tris.tri] == 1))
+    floor = np.isin(centre_sid, np.flatnonzero(inputs.tri_material[p.tris.tri] == 1))
     assert set(np.unique(v[floor])) >= {0.0, 1.0}
     u = rec.for_samples(centre_sid, flag).vis[0]
     assert (u[floor] >= 0).mean() > 0.9
