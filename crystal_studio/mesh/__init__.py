@@ -15,8 +15,9 @@ from urllib.parse import urlsplit
 from ..cache import LRUCache
 from ..errors import MeshError, ResourceError, os_reason
 from ..resources import ResourceRef, as_ref, resolve
+from .gltf import read_gltf
 from .meshjson import read_mesh_json
-from .model import Mesh, MtlMaterial
+from .model import FileMap, FileMaterial, Mesh
 from .normals import face_normals, vertex_normals
 from .obj import read_obj
 from .ply import read_ply
@@ -26,13 +27,15 @@ from .stl import read_stl
 
 __all__ = [
     "Mesh",
-    "MtlMaterial",
+    "FileMap",
+    "FileMaterial",
     "clear_mesh_cache",
     "face_normals",
     "list_primitives",
     "load_mesh",
     "make_primitive",
     "mesh_stats",
+    "read_gltf",
     "read_obj",
     "read_ply",
     "read_stl",
@@ -40,7 +43,8 @@ __all__ = [
 ]
 
 #: The reader of each file format load_mesh reads, by lower-case suffix.
-_READERS = {".obj": read_obj, ".ply": read_ply, ".stl": read_stl, ".json": read_mesh_json}
+_READERS = {".obj": read_obj, ".ply": read_ply, ".stl": read_stl, ".json": read_mesh_json,
+            ".gltf": read_gltf, ".glb": read_gltf}
 #: File formats load_mesh reads, by lower-case suffix.
 SUPPORTED_SUFFIXES = tuple(_READERS)
 #: How many meshes the in-process cache keeps (least recently used go first).
