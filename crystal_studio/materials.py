@@ -38,7 +38,8 @@ def _clip(x: float, lo: float, hi: float) -> float:
 def file_material(fm: FileMaterial | None) -> Material:
     """A mesh file's material as a scene material (without its maps).
 
-    ``Kd`` is the albedo, so the diffuse coefficient is 1; ``Ks`` gives the specular
+    ``Kd`` is the albedo (white under a ``map_Kd`` without ``Kd``), so the diffuse
+    coefficient is 1; ``Ks`` gives the specular
     coefficient (its mean: highlights are white here), ``Ns`` the exponent, ``-bm`` or
     glTF's normal ``scale`` the normal strength. Values are clipped to the scene
     model's ranges. None (no file material) gives the default material.
@@ -48,6 +49,8 @@ def file_material(fm: FileMaterial | None) -> Material:
     fields: dict[str, Any] = {"diffuse": 1.0, "specular": DEFAULT_FILE_SPECULAR}
     if fm.base_color is not None:
         fields["base_color"] = tuple(_clip(c, 0.0, 1.0) for c in fm.base_color)
+    elif fm.diffuse_map is not None:
+        fields["base_color"] = (1.0, 1.0, 1.0)  # Blender writes map_Kd without Kd: the image
     if fm.specular_color is not None:
         fields["specular"] = _clip(sum(fm.specular_color) / 3.0, 0.0, 1.0)
     if fm.shininess is not None:

@@ -18,8 +18,8 @@ from ..resources import ResourceRef, as_ref, resolve
 from .gltf import read_gltf
 from .meshjson import read_mesh_json
 from .model import FileMap, FileMaterial, Mesh
-from .normals import face_normals, vertex_normals
-from .obj import read_obj
+from .normals import crease, face_normals, vertex_normals
+from .obj import AUTO_SMOOTH_DEG, read_obj
 from .ply import read_ply
 from .primitives import canonical_spec, list_primitives, make_primitive
 from .stats import mesh_stats
@@ -62,7 +62,7 @@ def _ref_of(spec) -> ResourceRef:
     """The file reference in a path or ``{"path": ..., "url": ..., "sha256": ...}`` spec."""
     if isinstance(spec, (str, os.PathLike)):
         return as_ref(spec)
-    extra = sorted(map(str, set(spec) - {"path", "url", "sha256"}))
+    extra = sorted(map(str, set(spec) - {"path", "url", "sha256", "smooth_angle_deg"}))
     if extra:
         raise MeshError(f"mesh spec: unexpected key(s) {', '.join(map(repr, extra))}; "
                         "expected 'path' and/or 'url' (and 'sha256'), or 'primitive' with "
@@ -145,5 +145,28 @@ def load_mesh(spec, base_dir: str | os.PathLike | None = None) -> Mesh:
         st = resolved.stat()
     except (OSError, ValueError) as exc:
         raise MeshError(f"cannot open: {os_reason(exc)}", source=resolved) from None
-    key = ("file", str(resolved), st.st_mtime_ns, st.st_size)
-    return _cache.get(key, lambda: _READERS[suffix](resolved))
+    angle = _smooth_angle(spec)
+    key = ("file", str(resolved), st.st_mtime_ns, st.st_size, angle)
+    return _cache.get(key, lambda: _read(suffix, resolved, angle))
+
+
+def _smooth_angle(spec) -> float | None:
+    """The ``smooth_angle_deg`` of a mesh spec (None when absent)."""
+    value = spec.get("smooth_angle_deg") if isinstance(spec, Mapping) else None
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 180:
+        raise MeshError(f"mesh spec 'smooth_angle_deg': expected a number of degrees in "
+                        f"0..180, found {value!r}", source="mesh")
+    return float(value)
+
+
+def _read(suffix: str, path: Path, angle: float | None) -> Mesh:
+    """Read a mesh file; with ``angle``, its normals computed again, creased there. An STL
+    or PLY file without normals is creased at AUTO_SMOOTH_DEG, as an OBJ without any."""
+    if suffix == ".obj":
+        return read_obj(path, smooth_angle_deg=angle)  # honours smoothing groups too
+    mesh = _READERS[suffix](path)
+    if angle is None and suffix in (".stl", ".ply") and not mesh.normals_from_file:
+        angle = AUTO_SMOOTH_DEG  # no normals in the file: crease as for an OBJ
+    return mesh if angle is None else crease(mesh, angle)

@@ -164,3 +164,46 @@ def creased_normals(positions, triangles, smooth_class, cos_limit=None, faces=No
     flat0 = np.einsum("ij,ij->i", out, out) == 0
     out[flat0] = FALLBACK_NORMAL
     return out.reshape(-1, 3, 3).astype(np.float32)
+
+
+def crease(mesh, angle_deg: float):
+    """``mesh`` with its normals computed again, creased at ``angle_deg``.
+
+    Vertices are shared by position for the smoothing (a UV seam does not crease) and
+    split where a corner's normal differs; stored tangent frames are dropped (they
+    belonged to the old normals).
+
+    Parameters
+    ----------
+    mesh : Mesh
+        Any mesh.
+    angle_deg : float
+        Faces meeting at more than this angle get separate normals (180: all smooth).
+
+    Returns
+    -------
+    Mesh
+    """
+    from dataclasses import replace
+
+    p = mesh.positions
+    shared, at = np.unique(p, axis=0, return_inverse=True)
+    cn = creased_normals(shared, at.reshape(-1)[mesh.triangles], np.zeros(len(mesh.triangles)),
+                         float(np.cos(np.radians(angle_deg))))
+    # A new vertex per (old vertex, normal) pair.
+    old = mesh.triangles.reshape(-1).astype(np.int64)
+    bits = np.ascontiguousarray(cn.reshape(-1, 3)).view(np.int32)
+    key = np.concatenate([old[:, None], bits.astype(np.int64)], axis=1)
+    uniq, inv = np.unique(key, axis=0, return_inverse=True)
+    first = np.zeros(len(uniq), np.int64)
+    first[inv.reshape(-1)] = np.arange(len(old))
+    src = uniq[:, 0]
+    return replace(
+        mesh,
+        positions=p[src],
+        normals=cn.reshape(-1, 3)[first],
+        uvs=None if mesh.uvs is None else mesh.uvs[src],
+        triangles=inv.reshape(-1, 3),
+        normals_from_file=False,
+        tangents=None, bitangents=None, tangent_signs=None,
+    )

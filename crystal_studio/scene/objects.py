@@ -84,6 +84,13 @@ class FileMesh(SceneModel):
     )
     url: Url | None = fld(None, URL_DESCRIPTION)
     sha256: Sha256 | None = fld(None, SHA256_DESCRIPTION)
+    smooth_angle_deg: Number | None = fld(
+        None,
+        "Compute the normals again, smooth where faces meet at less than this angle and "
+        "creased elsewhere (OBJ smoothing groups still apply). Null: the file's normals; "
+        "a file without any gets them creased at 60 degrees (or by its smoothing groups).",
+        ge=0, le=180, step=1.0, unit="deg",
+    )
 
     @model_validator(mode="after")
     def _source(self):
@@ -92,7 +99,10 @@ class FileMesh(SceneModel):
 
     @model_serializer(mode="wrap")
     def _compact(self, handler, info) -> Any:
-        return drop_none_refs(handler(self))
+        data = drop_none_refs(handler(self))
+        if isinstance(data, dict) and data.get("smooth_angle_deg", 0) is None:
+            del data["smooth_angle_deg"]
+        return data
 
 
 def _mesh_input(value: Any) -> Any:
