@@ -35,6 +35,19 @@ class LRUCache(Generic[V]):
                 self._d.popitem(last=False)
         return value
 
+    def put(self, key: Hashable, value: V) -> None:
+        """Cache ``value`` for ``key`` (replacing what was there)."""
+        with self._lock:
+            self._d[key] = value
+            self._d.move_to_end(key)
+            while len(self._d) > self.size:
+                self._d.popitem(last=False)
+
+    def peek(self, key: Hashable) -> V | None:
+        """The value cached for ``key``, or None (nothing is built)."""
+        with self._lock:
+            return self._d.get(key)
+
     def clear(self) -> None:
         with self._lock:
             self._d.clear()

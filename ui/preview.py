@@ -328,9 +328,16 @@ class PreviewWidget(QWidget):
         """What an object's layer is drawn from (its material, but for colour, is not)."""
         return (obj.mesh.model_dump_json(), obj.transform.model_dump_json(), obj.tangents)
 
-    @staticmethod
-    def _colour(obj) -> tuple:
-        return tuple(min(1.0, c ** (1 / 2.2) * 1.2 + 0.05) for c in obj.material.base_color)
+    def _colour(self, obj) -> tuple:
+        """The object's colour: its material's, or its file's first material's."""
+        from crystal_studio.materials import object_materials
+        from crystal_studio.mesh import loaded_mesh
+
+        mesh = None
+        if obj.material is None:
+            mesh = loaded_mesh(obj.mesh.model_dump(mode="json"), self.doc.scene.base_dir)
+        rgb = object_materials(obj, mesh)[0].material.base_color
+        return tuple(min(1.0, c ** (1 / 2.2) * 1.2 + 0.05) for c in rgb)
 
     def rebuild(self) -> None:
         """Redraw the layers whose scene state changed (GUI thread only)."""

@@ -86,8 +86,9 @@ def _unit_rows(v: np.ndarray) -> np.ndarray:
 
 
 def frames_of(mesh: Mesh, mode: str) -> TangentFrames:
-    """The frames the renderer uses for an object in ``mode`` (stored ones win)."""
-    return tangent_frames(mesh, mode)
+    """The frames the renderer uses for an object in ``mode``."""
+    # What the renderer uses: stored frames for "auto" / "file", else computed ones.
+    return tangent_frames(mesh, mode, use_stored=mode in ("auto", "file"))
 
 
 def centroid_frames(mesh: Mesh) -> tuple[np.ndarray, ...]:

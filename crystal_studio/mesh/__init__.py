@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 from collections.abc import Mapping
@@ -33,6 +34,7 @@ __all__ = [
     "face_normals",
     "list_primitives",
     "load_mesh",
+    "loaded_mesh",
     "make_primitive",
     "mesh_stats",
     "read_gltf",
@@ -51,11 +53,31 @@ SUPPORTED_SUFFIXES = tuple(_READERS)
 CACHE_SIZE = 16
 
 _cache: LRUCache[Mesh] = LRUCache(CACHE_SIZE)
+#: The last mesh each spec loaded as, for :func:`loaded_mesh`.
+_by_spec: LRUCache[Mesh] = LRUCache(CACHE_SIZE)
 
 
 def clear_mesh_cache() -> None:
     """Forget every cached mesh."""
     _cache.clear()
+    _by_spec.clear()
+
+
+def _spec_key(spec, base_dir) -> str:
+    return json.dumps([spec if isinstance(spec, Mapping) else os.fspath(spec),
+                       None if base_dir is None else os.fspath(base_dir)],
+                      sort_keys=True, default=str)
+
+
+def loaded_mesh(spec, base_dir=None) -> Mesh | None:
+    """The mesh ``spec`` last loaded as (by :func:`load_mesh`), or None: reads no file,
+    so the studio's GUI thread can show a mesh's materials without loading it."""
+    if isinstance(spec, Mesh):
+        return spec
+    try:
+        return _by_spec.peek(_spec_key(spec, base_dir))
+    except (TypeError, ValueError):
+        return None
 
 
 def _ref_of(spec) -> ResourceRef:
@@ -115,6 +137,13 @@ def load_mesh(spec, base_dir: str | os.PathLike | None = None) -> Mesh:
     """
     if isinstance(spec, Mesh):
         return spec
+    mesh = _load(spec, base_dir)
+    with contextlib.suppress(TypeError, ValueError):
+        _by_spec.put(_spec_key(spec, base_dir), mesh)
+    return mesh
+
+
+def _load(spec, base_dir) -> Mesh:
     if isinstance(spec, Mapping) and "primitive" in spec:
         if "path" in spec or "url" in spec:
             raise MeshError("mesh spec: give either 'path' (or 'url') or 'primitive', not both",

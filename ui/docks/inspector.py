@@ -263,17 +263,25 @@ class InspectorDock(QDockWidget):
 
     def _maps(self, obj) -> dict:
         """Resolved paths (or None) and refs of the object's normal map and texture."""
+        from crystal_studio.materials import object_materials
+        from crystal_studio.mesh import loaded_mesh
+        from crystal_studio.mesh.maps import find_map
         from crystal_studio.resources import resolve_path
 
+        mesh = loaded_mesh(obj.mesh.model_dump(mode="json"), self.doc.scene.base_dir)
+        first = object_materials(obj, mesh)[0]  # the file's first material, or the object's
         out = {}
         for which in ("normal_map", "texture"):
-            ref = getattr(obj.material, which)
+            ref = getattr(first.material, which)
             path = None
             if ref is not None and ref.path is not None:  # (a generated map has no file)
                 try:
                     path = str(resolve_path(ref.path, self.doc.scene.base_dir, what="texture"))
                 except CrystalStudioError:
                     path = None
+            elif (fmap := first.file_map(which)) is not None and fmap.path is not None:
+                found, _ = find_map(fmap, first.file)  # a map the mesh file names
+                path = None if found is None else str(found)
             out[which] = (path, ref)
         return out
 

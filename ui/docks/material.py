@@ -1,5 +1,11 @@
 """Material dock: colours, coefficients and the texture / normal / specular map slots.
 
+An object whose mesh file defines materials (MTL, glTF) shades each face with its
+own; a picker chooses which one the form edits: "Whole object" (the object's
+``material``, which replaces them all) or one of the file's by name, whose edits are
+kept as a patch in ``objects[i].materials[name]`` over the file's values. The form
+always shows the values in effect (the file's, until something changes them).
+
 A material's feature sub-models (crystal, solid facets: fields whose metadata
 names a shading feature and that are forms of their own) are edited in that
 feature's group of the Shading dock, beside its switch; a link here leads there.
@@ -7,20 +13,120 @@ feature's group of the Shading dock, beside its switch; a link here leads there.
 
 from __future__ import annotations
 
-from PySide6.QtCore import Signal
-from PySide6.QtWidgets import QGroupBox, QLabel, QVBoxLayout
+import json
+from typing import Any
 
-from crystal_studio.scene import Material, field_info
+from PySide6.QtCore import QTimer, Signal
+from PySide6.QtWidgets import QComboBox, QFormLayout, QGroupBox, QLabel, QVBoxLayout
+
+from crystal_studio.errors import SceneError
+from crystal_studio.materials import object_materials
+from crystal_studio.mesh import loaded_mesh
+from crystal_studio.scene import Material, field_info, parse_path
 
 from ..fields import Form, label_text
 from .base import SceneDock
 from .object import ObjectSelection
+
+#: The picker's entry for the object's own ``material``.
+WHOLE = ""
 
 
 def feature_groups(model_cls) -> list[dict]:
     """The fields of ``model_cls`` that the Shading dock shows as forms of their own."""
     return [fi for fi in field_info(model_cls) if fi.get("feature") and fi.get("model")
             is not None and "TextureMap" not in fi["type"]]
+
+
+def file_material_names(doc, i: int) -> list[str] | None:
+    """The names of object ``i``'s file materials ([] for none; None while its mesh
+    has not been loaded yet: nothing is read on the GUI thread)."""
+    obj = doc.scene.objects[i]
+    spec = obj.mesh.model_dump(mode="json")
+    if "primitive" in spec:
+        return []
+    mesh = loaded_mesh(spec, doc.scene.base_dir)
+    if mesh is None:
+        return None
+    return [m.name for m in mesh.materials]
+
+
+def _set_in(data: dict, parts: list, value: Any) -> dict:
+    """A copy of ``data`` with ``value`` at ``parts`` (missing objects created)."""
+    out = dict(data)
+    head = parts[0]
+    if len(parts) == 1:
+        out[head] = value
+    else:
+        inner = out.get(head)
+        out[head] = _set_in(inner if isinstance(inner, dict) else {}, parts[1:], value)
+    return out
+
+
+class MaterialView:
+    """The document as the Material form sees it: one of an object's materials.
+
+    Reads give the values in effect (an omitted material's defaults, a file material's
+    values under its patch); the first edit of an omitted material sets the whole
+    ``material``, an edit of a file material sets the object's ``materials`` patches,
+    so that one undo step takes each edit back exactly. Everything else is the
+    document's.
+    """
+
+    def __init__(self, doc, index: int, name: str):
+        self._doc, self.index, self.name = doc, index, name
+        whole = f"objects[{index}].material"
+        key = json.dumps(name, ensure_ascii=False)
+        self.prefix = whole if name == WHOLE else f"objects[{index}].materials[{key}]"
+
+    def __getattr__(self, attr):
+        return getattr(self._doc, attr)
+
+    def _obj(self):
+        return self._doc.scene.objects[self.index]
+
+    def effective(self) -> dict:
+        """The material in effect, as JSON data (texture maps in their object form)."""
+        obj = self._obj()
+        if self.name == WHOLE:
+            mat = obj.material if obj.material is not None else Material()
+        else:
+            mesh = loaded_mesh(obj.mesh.model_dump(mode="json"), self._doc.scene.base_dir)
+            mats = {om.name: om.material for om in object_materials(obj, mesh)}
+            mat = mats.get(self.name, Material())
+        return mat.model_dump(mode="json", context={"expand_textures": True})
+
+    def _sub(self, path: str) -> list | None:
+        if path == self.prefix:
+            return []
+        if path.startswith(self.prefix + ".") or path.startswith(self.prefix + "["):
+            return parse_path(path)[len(parse_path(self.prefix)):]
+        return None
+
+    def get(self, path: str) -> Any:
+        sub = self._sub(path)
+        if sub is None:
+            return self._doc.get(path)
+        node: Any = self.effective()
+        for part in sub:
+            try:
+                node = node[part]
+            except (KeyError, IndexError, TypeError):
+                raise SceneError("no such value", location=path) from None
+        return node
+
+    def set(self, path: str, value: Any, drag_id: int = 0) -> bool:
+        sub = self._sub(path)
+        obj = self._obj()
+        if sub is None or not sub:
+            return self._doc.set(path, value, drag_id)
+        if self.name == WHOLE:
+            if obj.material is not None:
+                return self._doc.set(path, value, drag_id)
+            return self._doc.set(self.prefix, _set_in(self.effective(), sub, value), drag_id)
+        patches = {n: obj.material_patch(n) for n in obj.materials}
+        patches[self.name] = _set_in(patches.get(self.name, {}), sub, value)
+        return self._doc.set(f"objects[{self.index}].materials", patches, drag_id)
 
 
 class MaterialDock(SceneDock):
@@ -31,26 +137,80 @@ class MaterialDock(SceneDock):
     def __init__(self, doc, selection: ObjectSelection, parent=None):
         super().__init__("Material", "dockMaterial", doc, parent)
         self.selection = selection
+        self.picked: dict[int, str] = {}  # object index -> the material the form edits
         selection.changed.connect(lambda _i: self.rebuild())
         self.form: Form | None = None
+        self.picker: QComboBox | None = None
+        self.view: MaterialView | None = None
         self.rebuild()
 
     def structure(self):
         objs = self.doc.scene.objects
-        return (len(objs), self.selection.index)
+        i = self.selection.index
+        if i >= len(objs):
+            return (len(objs), i)
+        names = file_material_names(self.doc, i)
+        return (len(objs), i, objs[i].name, objs[i].material is None,
+                None if names is None else tuple(names))
+
+    def refresh_materials(self) -> None:
+        """Rebuild if the selected object's file materials became known (after a load)."""
+        if self.structure() != self._structure:
+            self.rebuild()
+
+    def _choice(self, i: int, names: list[str]) -> str:
+        obj = self.doc.scene.objects[i]
+        picked = self.picked.get(i)
+        if picked is not None and (picked == WHOLE or picked in names):
+            return picked
+        return names[0] if names and obj.material is None else WHOLE
+
+    def pick(self, name: str) -> None:
+        """Edit the file material ``name`` ("" for the whole object's material)."""
+        self.picked[self.selection.index] = name
+        self.rebuild()
 
     def build(self, layout) -> None:
         objs = self.doc.scene.objects
         i = self.selection.index
+        self.picker = None
         if i >= len(objs):
             layout.addWidget(QLabel("No object selected."))
             self.form = None
             return
+        names = file_material_names(self.doc, i)
+        choice = self._choice(i, names or [])
         box = QGroupBox(f"Material of “{objs[i].name}”")
-        moved = feature_groups(Material)
-        self.form = Form(self.doc, Material, f"objects[{i}].material",
-                         skip=tuple(fi["name"] for fi in moved))
         lay = QVBoxLayout(box)
+        if names:
+            row = QFormLayout()
+            self.picker = QComboBox()
+            self.picker.setObjectName("materialPicker")
+            self.picker.addItem("Whole object (replaces the file's materials)", WHOLE)
+            for n in names:
+                patched = " (changed)" if n in objs[i].materials else ""
+                self.picker.addItem(f"{n}{patched}", n)
+            self.picker.setCurrentIndex(self.picker.findData(choice))
+            self.picker.setToolTip("Which material the form edits: one of the mesh file's, "
+                                   "by name, or the whole object's")
+            self.picker.currentIndexChanged.connect(
+                lambda k: self.pick(self.picker.itemData(k)))
+            row.addRow("Edit", self.picker)
+            lay.addLayout(row)
+            if choice == WHOLE and objs[i].material is None:
+                note = QLabel("The faces use the file's materials; a change here gives the "
+                              "whole object one material.")
+                note.setWordWrap(True)
+                lay.addWidget(note)
+        elif names is None:
+            lay.addWidget(QLabel("Reading the mesh's materials…"))
+            QTimer.singleShot(300, self.refresh_materials)  # the render worker loads it
+        moved = feature_groups(Material)
+        self.view = MaterialView(self.doc, i, choice)
+        if hasattr(self.selection, "set_material"):
+            self.selection.set_material(choice)  # the Shading dock edits the same one
+        self.form = Form(self.view, Material, self.view.prefix,
+                         skip=tuple(fi["name"] for fi in moved))
         lay.addWidget(self.form)
         if moved:
             colour = "#5b9bff"  # readable on the dark and the light theme
@@ -62,3 +222,6 @@ class MaterialDock(SceneDock):
             note.linkActivated.connect(self.showFeature.emit)
             lay.addWidget(note)
         layout.addWidget(box)
+
+
+__all__ = ["MaterialDock", "MaterialView", "feature_groups", "file_material_names"]

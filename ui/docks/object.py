@@ -33,18 +33,26 @@ MESH_FILTER = "Meshes (*.obj *.ply *.stl *.json);;All files (*)"
 
 
 class ObjectSelection(QObject):
-    """The object the Object and Material docks edit."""
+    """The object the Object, Material and Shading docks edit, and which of its
+    materials (``material``: a file material's name, "" for the object's own)."""
 
     changed = Signal(int)
+    materialChanged = Signal(str)
 
     def __init__(self, parent=None):
         super().__init__(parent)
         self.index = 0
+        self.material = ""
 
     def set(self, i: int) -> None:
         if i != self.index:
             self.index = i
             self.changed.emit(i)
+
+    def set_material(self, name: str) -> None:
+        if name != self.material:
+            self.material = name
+            self.materialChanged.emit(name)
 
 
 class PrimitiveParam(QWidget):

@@ -20,11 +20,12 @@ from PySide6.QtCore import QSignalBlocker, Qt
 from PySide6.QtWidgets import QFormLayout, QGroupBox, QLabel, QVBoxLayout, QWidget
 
 from crystal_studio.document import path_affects
-from crystal_studio.scene import Shading, field_info
+from crystal_studio.scene import Material, SceneObject, Shading, field_info
 from crystal_studio.scene.base import SceneModel
 
 from ..fields import FieldEditor, Form, label_text, make_editor
 from .base import SceneDock
+from .material import WHOLE, MaterialView
 
 
 @functools.cache
@@ -56,8 +57,13 @@ def _owner(list_name: str, k: int, item) -> str:
     return f"{label_text(list_name)} {k}"
 
 
-def feature_params(scene, selected: int) -> dict[str, list[FeatureParam]]:
-    """Feature name → its parameters in ``scene`` (objects: only the selected one)."""
+def feature_params(scene, selected: int, material=None) -> dict[str, list[FeatureParam]]:
+    """Feature name → its parameters in ``scene`` (objects: only the selected one).
+
+    ``material`` is ``(JSON path prefix, Material)``: the selected object's material the
+    docks edit (a file material, or an omitted one's defaults); by default its
+    ``material`` field.
+    """
     out: dict[str, list[FeatureParam]] = {}
 
     def walk(model, prefix: str, owner: str) -> None:
@@ -65,7 +71,13 @@ def feature_params(scene, selected: int) -> dict[str, list[FeatureParam]]:
             name = fi["name"]
             path = f"{prefix}.{name}" if prefix else name
             value = getattr(model, name)
-            if fi.get("feature"):
+            if isinstance(model, SceneObject) and name == "material":
+                if material is not None:
+                    path, value = material
+                elif value is None:
+                    value = Material()  # an omitted material: its defaults
+                walk(value, path, owner)
+            elif fi.get("feature"):
                 out.setdefault(fi["feature"], []).append(FeatureParam(path, fi, owner))
             elif isinstance(value, SceneModel):
                 walk(value, path, owner)
@@ -168,6 +180,8 @@ class ShadingDock(SceneDock):
         self.selection = selection
         if selection is not None:
             selection.changed.connect(lambda _i: self.rebuild())
+            if hasattr(selection, "materialChanged"):
+                selection.materialChanged.connect(lambda _n: self.rebuild())
         self.groups: dict[str, FeatureGroup] = {}
         self.other_groups: dict[str, Form] = {}
         self.rebuild()
@@ -175,19 +189,34 @@ class ShadingDock(SceneDock):
     def _selected(self) -> int:
         return self.selection.index if self.selection is not None else 0
 
+    def _view(self) -> MaterialView | None:
+        """The material of the selected object the Material dock edits, as a document."""
+        i = self._selected()
+        if not 0 <= i < len(self.doc.scene.objects):
+            return None
+        return MaterialView(self.doc, i, getattr(self.selection, "material", WHOLE))
+
+    def _params(self):
+        view = self._view()
+        material = None
+        if view is not None:
+            material = (view.prefix, Material.model_validate(view.effective()))
+        return feature_params(self.doc.scene, self._selected(), material), view
+
     def structure(self):
-        params = feature_params(self.doc.scene, self._selected())
+        params, _ = self._params()
         return tuple((k, tuple((p.path, p.owner) for p in v)) for k, v in params.items())
 
     def build(self, layout: QVBoxLayout) -> None:
         self.groups, self.other_groups = {}, {}
-        params = feature_params(self.doc.scene, self._selected())
+        params, view = self._params()
+        doc = view if view is not None else self.doc
         for fi in _fields(Shading):
             path = f"shading.{fi['name']}"
             if fi.get("feature"):
                 continue  # a parameter of a feature: inside that feature's group
             if fi["type"] == "bool":
-                g = FeatureGroup(self.doc, path, fi, params.get(fi["name"], []))
+                g = FeatureGroup(doc, path, fi, params.get(fi["name"], []))
                 self.groups[fi["name"]] = g
                 layout.addWidget(g)
             elif fi.get("model") is not None:

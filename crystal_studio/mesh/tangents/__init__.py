@@ -63,6 +63,9 @@ __all__ = [
 
 #: The modes :func:`tangent_frames` computes (a mesh with stored frames reports "file").
 MODES = ("seed", "per_fragment", "mikktspace")
+#: The modes a scene object names: also "file" (the stored frames) and "auto" (those
+#: when the mesh stores them, else MikkTSpace).
+SCENE_MODES = ("auto", "file", *MODES)
 #: How many meshes' frames the in-process cache keeps.
 CACHE_SIZE = 8
 
@@ -206,11 +209,12 @@ def tangent_frames(mesh: Mesh, mode: str = "mikktspace", *,
     Parameters
     ----------
     mesh : Mesh
-    mode : {"seed", "per_fragment", "mikktspace"}
-        How to compute them (see the module docstring).
+    mode : {"auto", "file", "seed", "per_fragment", "mikktspace"}
+        How to compute them (see the module docstring); "auto" and "file" return the
+        mesh's stored frames, and compute MikkTSpace for a mesh without any.
     use_stored : bool
-        When the mesh carries stored frames, return those (mode ``"file"``)
-        instead of computing; False recomputes with ``mode``.
+        For a computed mode: when the mesh carries stored frames, return those (mode
+        ``"file"``) instead of computing; False recomputes with ``mode``.
 
     Returns
     -------
@@ -223,9 +227,11 @@ def tangent_frames(mesh: Mesh, mode: str = "mikktspace", *,
     MeshError
         Unknown mode.
     """
-    if mode not in MODES:
-        raise MeshError(f"unknown tangent mode {mode!r}; expected one of {', '.join(MODES)}",
-                        source="tangents")
+    if mode in ("auto", "file"):
+        mode, use_stored = "mikktspace", True
+    elif mode not in MODES:
+        raise MeshError(f"unknown tangent mode {mode!r}; expected one of "
+                        f"{', '.join(SCENE_MODES)}", source="tangents")
     if use_stored and mesh.tangents is not None:
         return TangentFrames(mesh, mesh.tangents, mesh.bitangents, mesh.tangent_signs,
                              "file", 0)

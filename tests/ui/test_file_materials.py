@@ -1,0 +1,101 @@
+"""The Material dock edits a mesh file's own materials (Blender's multi-material OBJ)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from crystal_studio.presets import preset_path
+
+from .conftest import wait_final
+
+BLENDER = Path(__file__).resolve().parents[1] / "data" / "blender"
+
+
+@pytest.fixture
+def multimat_scene(tmp_path):
+    data = json.loads(preset_path("crystal-sphere").read_text(encoding="utf-8"))
+    data["image"]["width"], data["image"]["height"] = 96, 72
+    data["shading"]["antialiasing"]["samples"] = 1
+    obj = data["objects"][0]
+    obj["mesh"] = {"path": str(BLENDER / "multimat.obj")}
+    obj.pop("material", None)  # the file's own materials
+    p = tmp_path / "multimat.json"
+    p.write_text(json.dumps(data), encoding="utf-8")
+    return p
+
+
+def _editor(w, suffix):
+    return next(e for e in w.material_dock.form.editors if e.path.endswith(suffix))
+
+
+def test_the_picker_edits_one_file_material_as_a_patch(qtbot, studio, multimat_scene):
+    w = studio(multimat_scene)
+    wait_final(qtbot, w)  # the worker has loaded the mesh: its materials are known
+    dock = w.material_dock
+    qtbot.waitUntil(lambda: dock.picker is not None, timeout=5000)
+    names = [dock.picker.itemData(k) for k in range(dock.picker.count())]
+    assert names == ["", "Red", "GreenChecker", "BlueGlassBumps"]
+    assert dock.picker.currentData() == "Red"  # the file's first, not "whole object"
+    assert dock.form is not None
+    # The form shows the file's values: Kd 0.8 0 0, Ns 640, Ks 0.9.
+    assert _editor(w, ".shininess").spin.value() == pytest.approx(640)
+    assert dock.view.get(_editor(w, ".base_color").path) == pytest.approx([0.8, 0, 0])
+    count = w.doc.undo_stack.count()
+    _editor(w, ".shininess").spin.setValue(100.0)
+    obj = w.doc.scene.objects[0]
+    assert obj.material is None
+    assert obj.material_patch("Red") == {"shininess": 100.0}  # only what changed
+    assert w.doc.undo_stack.count() == count + 1
+    # Another file material: its own values; the first keeps its patch.
+    dock.picker.setCurrentIndex(dock.picker.findData("BlueGlassBumps"))
+    assert dock.view.get(_editor(w, ".base_color").path) == pytest.approx([0, 0, 0.8])
+    assert _editor(w, ".shininess").spin.value() == pytest.approx(40, abs=1e-3)
+    w.undo_action.trigger()
+    assert w.doc.scene.objects[0].materials == {}
+
+
+def test_editing_the_whole_object_replaces_the_file_materials_and_undoes(qtbot, studio,
+                                                                          multimat_scene):
+    w = studio(multimat_scene)
+    wait_final(qtbot, w)
+    dock = w.material_dock
+    qtbot.waitUntil(lambda: dock.picker is not None, timeout=5000)
+    dock.picker.setCurrentIndex(dock.picker.findData(""))
+    assert w.doc.scene.objects[0].material is None  # picking edits nothing
+    assert not w.doc.model.dirty
+    _editor(w, ".shininess").spin.setValue(77.0)
+    mat = w.doc.scene.objects[0].material
+    assert mat is not None and mat.shininess == 77.0 and mat.base_color == (0.8, 0.8, 0.8)
+    w.undo_action.trigger()
+    assert w.doc.scene.objects[0].material is None
+
+
+def test_a_primitive_without_a_material_edits_the_default_one(qtbot, studio, small_scene,
+                                                              tmp_path):
+    data = json.loads(small_scene().read_text(encoding="utf-8"))
+    data["objects"][0].pop("material")
+    p = tmp_path / "plain.json"
+    p.write_text(json.dumps(data), encoding="utf-8")
+    w = studio(p)
+    assert w.material_dock.picker is None  # a primitive has no file materials
+    assert _editor(w, ".shininess").spin.value() == pytest.approx(32)
+    _editor(w, ".shininess").spin.setValue(50.0)
+    assert w.doc.scene.objects[0].material.shininess == 50.0
+
+
+def test_the_shading_dock_edits_the_picked_file_material(qtbot, studio, multimat_scene):
+    w = studio(multimat_scene)
+    wait_final(qtbot, w)
+    qtbot.waitUntil(lambda: w.material_dock.picker is not None, timeout=5000)
+    w.material_dock.picker.setCurrentIndex(w.material_dock.picker.findData("GreenChecker"))
+    group = w.shading_dock.groups["crystal"]
+    paths = {e.path for e in group.editors}
+    assert 'objects[0].materials["GreenChecker"].crystal.enabled' in paths
+    enabled = next(e for e in group.editors if e.path.endswith("crystal.enabled"))
+    enabled.commit(True)
+    obj = w.doc.scene.objects[0]
+    assert obj.material is None
+    assert obj.material_patch("GreenChecker") == {"crystal": {"enabled": True}}
