@@ -99,14 +99,55 @@ def vertex_normals(positions, triangles) -> np.ndarray:
     return _normalize(acc).astype(np.float32)
 
 
-def creased_normals(positions, triangles, smooth_class, cos_limit=None, faces=None):
+def _dense(key: np.ndarray, limit: int) -> tuple[np.ndarray, int]:
+    """Ids in 0..n-1 for the distinct values of ``key``: the key itself when it is below
+    ``limit`` (no sort), else from a sort."""
+    if len(key) == 0 or (key.min() >= 0 and key.max() < limit):
+        return key, int(limit)
+    uniq, inv = np.unique(key, return_inverse=True)
+    return inv.reshape(-1), len(uniq)
+
+
+def _sums(ids: np.ndarray, n: int, weighted: np.ndarray) -> np.ndarray:
+    """Per row, the sum of ``weighted`` over the rows with the same id."""
+    acc = np.empty_like(weighted)
+    for c in range(3):
+        acc[:, c] = np.bincount(ids, weights=weighted[:, c], minlength=n)[ids]
+    return acc
+
+
+def _pair_sums(rows: np.ndarray, group: np.ndarray, unit_face: np.ndarray,
+               weighted: np.ndarray, poly: np.ndarray, cos_limit: float) -> np.ndarray:
+    """For the corners ``rows`` (sorted by ``group``): the sum over the corners of their
+    group whose face is within the crease angle (or of the same polygon)."""
+    starts = np.flatnonzero(np.r_[True, group[1:] != group[:-1]])
+    lengths = np.diff(np.r_[starts, len(group)])
+    run = np.repeat(np.arange(len(starts)), lengths)
+    k = lengths[run]
+    left = np.repeat(np.arange(len(rows)), k)
+    right = starts[run[left]] + (np.arange(len(left)) - np.repeat(np.cumsum(k) - k, k))
+    a, b = rows[left], rows[right]
+    fa, fb = a // 3, b // 3
+    keep = (np.einsum("ij,ij->i", unit_face[fa], unit_face[fb]) >= cos_limit) | (
+        poly[fa] == poly[fb])
+    acc = np.empty((len(rows), 3))
+    for c in range(3):
+        acc[:, c] = np.bincount(left[keep], weights=weighted[b[keep], c], minlength=len(rows))
+    return acc
+
+
+def creased_normals(positions, triangles, smooth_class, cos_limit=None, faces=None, *,
+                    return_ids: bool = False):
     """Corner normals that stay smooth within smoothing groups and crease elsewhere.
 
     A corner of triangle f at vertex v gets n = normalize(Σ_g α_g,v n_g) over the
-    triangles g at v that are f itself or share f's smoothing class and, with
+    triangles g at v that belong to f's polygon, or share f's smoothing class and, with
     ``cos_limit``, meet it at an angle below the crease (n_f · n_g ≥ cos_limit); α and
-    n as in :func:`vertex_normals`. Corners with the same set of such triangles get
-    bit-identical normals (the sums run in the same order), so they weld.
+    n as in :func:`vertex_normals`.
+
+    Work stays near linear: flat corners sum over their polygon, and a vertex's class
+    whose faces all lie within half the crease angle of their mean (so within the angle
+    of each other) sums over all of them; only the rest compare faces pairwise.
 
     Parameters
     ----------
@@ -116,18 +157,23 @@ def creased_normals(positions, triangles, smooth_class, cos_limit=None, faces=No
         Vertex indices (shared by position).
     smooth_class : array_like, (M,) int
         The triangle's smoothing class: triangles of one class >= 0 are smoothed
-        together; -1 is flat (each triangle alone).
+        together; -1 is flat (each polygon alone).
     cos_limit : float, optional
         Cosine of the crease angle; None for no angle limit.
     faces : array_like, (M,) int, optional
         The polygon each triangle came from: a polygon's triangles always smooth
         together (default: each triangle is its own polygon).
+    return_ids : bool
+        Also return an id per corner: corners with one id share one normal (they may
+        weld); different ids may still hold equal normals.
 
     Returns
     -------
     ndarray, (M, 3, 3) float32
         Unit normal of each corner; a corner whose sum is zero gets its triangle's
         normal, or (0, 0, 1) on a degenerate triangle.
+    ndarray, (3 M,) int64
+        With ``return_ids``: the corners' ids, in 0..max.
     """
     p = np.asarray(positions, dtype=np.float64)
     t = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
@@ -136,34 +182,55 @@ def creased_normals(positions, triangles, smooth_class, cos_limit=None, faces=No
     unit = _normalize(_cross(p, t), fallback=(0.0, 0.0, 0.0))
     weighted = (_corner_angles(p, t)[:, :, None] * unit[:, None, :]).reshape(-1, 3)
     vert = t.ravel()
-    # Corners sorted by vertex: each vertex's corners form a run of length k, and its
-    # k² (corner, corner) pairs are enumerated run by run.
-    order = np.argsort(vert, kind="stable")
-    sv = vert[order]
-    starts = np.flatnonzero(np.r_[True, sv[1:] != sv[:-1]])
-    lengths = np.diff(np.r_[starts, len(sv)])
-    run = np.repeat(np.arange(len(starts)), lengths)  # run of each sorted corner
-    k = lengths[run]
-    left = np.repeat(np.arange(len(sv)), k)
-    within = np.arange(len(left)) - np.repeat(np.cumsum(k) - k, k)
-    right = starts[run[left]] + within
-    a, b = order[left], order[right]  # corner ids
-    fa, fb = a // 3, b // 3
-    same = poly[fa] == poly[fb]
-    keep = (cls[fa] == cls[fb]) & (cls[fa] >= 0)
-    if cos_limit is not None:
-        keep &= np.einsum("ij,ij->i", unit[fa], unit[fb]) >= cos_limit
-    keep |= same
-    a, b = a[keep], b[keep]
-    acc = np.empty((len(vert), 3), dtype=np.float64)
-    for c in range(3):
-        acc[:, c] = np.bincount(a, weights=weighted[b, c], minlength=len(vert))
-    face = np.repeat(unit, 3, axis=0)
+    tri = np.repeat(np.arange(len(t)), 3)
+    n_v = max(len(p), 1)
+    acc = np.empty_like(weighted)
+    ids = np.empty(len(vert), np.int64)
+    base = 0  # ids of each kind of corner follow those of the kinds before
+    flat = cls[tri] < 0
+    if flat.any():  # a flat corner: its polygon's triangles at the vertex
+        g, n = _dense(vert[flat] + n_v * poly[tri[flat]], 0)
+        acc[flat] = _sums(g, n, weighted[flat])
+        # Coplanar polygons meeting at a vertex share its normal: one id per
+        # (vertex, unit normal in float32).
+        unit32 = _normalize(acc[flat], fallback=(0.0, 0.0, 0.0)).astype(np.float32)
+        key = np.concatenate([vert[flat, None], unit32.view(np.int32).astype(np.int64)], 1)
+        _, inv = np.unique(key, axis=0, return_inverse=True)
+        ids[flat], base = inv.reshape(-1), int(inv.max()) + 1
+    smooth = np.flatnonzero(~flat)
+    if len(smooth):
+        # Groups (vertex, class): dense ids without a sort when there are few classes.
+        sc = cls[tri[smooth]]
+        rank, n_cls = (sc - sc.min(), int(sc.max() - sc.min()) + 1)
+        if n_cls * n_v > 4 * len(vert) + n_v:
+            rank, n_cls = _dense(sc, 0)
+        g, n = _dense(vert[smooth] + n_v * rank, n_v * n_cls)
+        sums = _sums(g, n, weighted[smooth])
+        ids[smooth] = base + g
+        if cos_limit is None:
+            acc[smooth] = sums
+        else:
+            mean = _normalize(sums, fallback=(0.0, 0.0, 0.0))
+            half = np.cos(0.5 * np.arccos(np.clip(cos_limit, -1.0, 1.0)))
+            off = np.einsum("ij,ij->i", unit[tri[smooth]], mean) < half
+            hard = (np.bincount(g, weights=off.astype(np.float64), minlength=n) > 0)[g]
+            acc[smooth[~hard]] = sums[~hard]
+            if hard.any():
+                # A group with a face beyond half the angle: compare its faces pairwise.
+                order = np.argsort(g[hard], kind="stable")
+                rows, grp = smooth[hard][order], g[hard][order]
+                acc[rows] = pair = _pair_sums(rows, grp, unit, weighted, poly, cos_limit)
+                # Corners with equal sums (bit for bit) share an id.
+                bits = np.ascontiguousarray(pair).view(np.int64)
+                key = np.concatenate([grp[:, None], bits], axis=1)
+                _, inv = np.unique(key, axis=0, return_inverse=True)
+                ids[rows] = base + n + inv.reshape(-1)
+    face = unit[tri]
     length = np.sqrt(np.einsum("ij,ij->i", acc, acc))
     out = np.where(length[:, None] > 0, acc / np.maximum(length, 1e-300)[:, None], face)
-    flat0 = np.einsum("ij,ij->i", out, out) == 0
-    out[flat0] = FALLBACK_NORMAL
-    return out.reshape(-1, 3, 3).astype(np.float32)
+    out[np.einsum("ij,ij->i", out, out) == 0] = FALLBACK_NORMAL
+    out = out.reshape(-1, 3, 3).astype(np.float32)
+    return (out, ids) if return_ids else out
 
 
 def crease(mesh, angle_deg: float):

@@ -760,13 +760,12 @@ def _computed_normals(d: _ObjData, corners, tri, per_face, smooth_angle_deg):
     if angle is None and not d.has_groups:
         angle = AUTO_SMOOTH_DEG
     cos = None if angle is None else math.cos(math.radians(angle))
-    cn = creased_normals(d.positions, corners[tri, 0], cls, cos, faces=face).reshape(-1, 3)
-    # Equal normals (bit for bit) share one id, so their corners weld.
-    keys = np.ascontiguousarray(cn[missing]).view(np.dtype((np.void, 12))).ravel()
-    uniq, inv = np.unique(keys, return_inverse=True)
-    ids = np.full(len(cn), -1, dtype=np.int64)
-    ids[missing] = inv.reshape(-1)
-    return ids, np.frombuffer(uniq.tobytes(), np.float32).reshape(-1, 3).astype(np.float64)
+    cn, ids = creased_normals(d.positions, corners[tri, 0], cls, cos, faces=face,
+                              return_ids=True)
+    # One normal per id: corners with the same id weld.
+    table = np.zeros((int(ids.max()) + 1 if len(ids) else 0, 3))
+    table[ids] = cn.reshape(-1, 3)
+    return np.where(missing, ids, -1), table
 
 
 def _build(d: _ObjData, src: str, smooth_angle_deg: float | None = None) -> Mesh:
