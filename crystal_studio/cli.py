@@ -52,10 +52,17 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for docs and tests)."""
     p = _Parser(prog="crystal-studio", description="Design and render crystal-like materials.")
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
-    r = sub.add_parser("render", help="render a scene or preset to an image")
-    r.add_argument("scene", help="scene JSON path or bundled preset name")
+    r = sub.add_parser("render", help="render a scene, preset or mesh file to an image",
+                       description="Render a scene JSON or a bundled preset; or a mesh "
+                       "file (.obj, .ply, .stl, .gltf, .glb or mesh JSON) as it is, with its "
+                       "own materials, framed by a camera from a 3/4 view, under default "
+                       "lights.")
+    r.add_argument("scene", metavar="SCENE|MESH",
+                   help="scene JSON path, bundled preset name, or mesh file (.obj, .ply, "
+                        ".stl, .gltf, .glb, mesh JSON), framed automatically")
     r.add_argument("-o", "--output", required=True, help="output image (.png, .tif, .jpg)")
-    r.add_argument("--size", type=_size, help="image size WxH (default: the scene's)")
+    r.add_argument("--size", type=_size,
+                   help="image size WxH (default: the scene's; 800x800 for a mesh)")
     r.add_argument("--aa", type=_positive, help="anti-aliasing samples per pixel")
     r.add_argument(
         "--aov",
@@ -275,8 +282,19 @@ def _warm_up(groups: list[str], quiet: bool) -> None:
         sys.stderr.write(f" {seconds:.1f} s\n")
 
 
+def _render_scene(source: str, size: tuple[int, int] | None):
+    """The scene ``render`` draws: a mesh file framed at ``size``, else a scene or preset."""
+    from .api import load_scene
+    from .framing import is_mesh_path, mesh_scene
+
+    if is_mesh_path(source):
+        w, h = size if size else (None, None)
+        return mesh_scene(source, width=w, height=h)
+    return load_scene(source)
+
+
 def cmd_render(args) -> int:
-    from .api import load_scene, render_progressive
+    from .api import render_progressive
     from .images import WRITE_FORMATS, save_array, save_image
 
     out = Path(args.output)
@@ -292,7 +310,7 @@ def cmd_render(args) -> int:
 
     from .compile import compile_scene, kernel_groups
 
-    scene = load_scene(args.scene)
+    scene = _render_scene(args.scene, args.size)
     groups = kernel_groups(scene, aovs=bool(set(args.aov) - {"depth"}))
     renderer.warm.start(groups)  # on a cold cache, other processes compile meanwhile
     w, h = args.size if args.size else (None, None)

@@ -10,8 +10,6 @@ last good scene stays on screen.
 from __future__ import annotations
 
 import contextlib
-import json
-import re
 import threading
 import time
 import warnings
@@ -30,8 +28,12 @@ from PySide6.QtWidgets import (
 
 from crystal_studio.api import load_scene
 from crystal_studio.errors import CrystalStudioError
+from crystal_studio.framing import (
+    is_mesh_json,  # noqa: F401 (moved there; importable here)
+    is_mesh_path,
+    mesh_scene,
+)
 from crystal_studio.mesh import load_mesh
-from crystal_studio.mesh.meshjson import FORMAT as MESH_JSON_FORMAT
 from crystal_studio.mesh.meshjson import save_mesh_json
 from crystal_studio.presets import DEFAULT_PRESET
 from crystal_studio.scene import Scene, save_scene
@@ -57,33 +59,10 @@ from .theme import apply_theme
 from .unsaved import ask_to_save
 from .worker import RenderedFrame, RenderWorker
 
-SCENE_FILTER = ("Scenes and meshes (*.json *.obj *.ply *.stl);;Scene JSON (*.json);;"
-                "Meshes (*.obj *.ply *.stl *.json);;All files (*)")
-#: Mesh files opened into the current scene (a .json is a mesh when it says so).
-MESH_SUFFIXES = (".obj", ".ply", ".stl")
+SCENE_FILTER = ("Scenes and meshes (*.json *.obj *.ply *.stl *.gltf *.glb);;Scene JSON (*.json);;"
+                "Meshes (*.obj *.ply *.stl *.gltf *.glb *.json);;All files (*)")
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tga", ".tif", ".tiff", ".bmp")
 MAX_RECENT = 10
-
-
-_FORMAT_KEY = re.compile(r'"format"\s*:\s*"' + re.escape(MESH_JSON_FORMAT) + '"')
-
-
-def is_mesh_json(path: Path) -> bool:
-    """True for a mesh JSON file: a top-level ``"format": "crystal-studio-mesh"``.
-
-    Our writer puts the key first, so the first KiB usually tells; otherwise the
-    document is parsed (scene files are small). Unreadable or invalid JSON counts
-    as a scene, whose loader then reports the problem.
-    """
-    try:
-        with open(path, "rb") as f:
-            head = f.read(1024).decode("utf-8", "replace")
-        if _FORMAT_KEY.search(head):
-            return True
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return False
-    return isinstance(data, dict) and data.get("format") == MESH_JSON_FORMAT
 
 
 def _import_preview() -> None:
@@ -507,41 +486,22 @@ class MainWindow(QMainWindow):
     # --- opening -------------------------------------------------------------------------
 
     def _scene_from_path(self, path: Path, base: Scene | None) -> tuple[Scene, Path | None]:
-        """(scene, path to save it under) for a scene / mesh file or preset name."""
-        name = str(path)
-        suffix = path.suffix.lower()
-        if suffix in MESH_SUFFIXES or (suffix == ".json" and path.is_file()
-                                       and is_mesh_json(path)):
-            mesh = load_mesh(path.resolve())
-            scene = base if base is not None else load_scene(DEFAULT_PRESET)
-            return self._with_mesh(scene, path.resolve(), mesh), None
-        if suffix == ".json" or path.is_file():
+        """(scene, path to save it under) for a scene / mesh file or preset name.
+
+        A mesh becomes the only object of ``base`` (its lights, background and shading
+        kept; a new scene of its own at start-up), framed by a new camera and shown with
+        its own materials (see :func:`crystal_studio.framing.mesh_scene`).
+        """
+        if is_mesh_path(path):
+            return mesh_scene(path, base=base), None
+        if path.suffix.lower() == ".json" or path.is_file():
             scene = load_scene(path)
             from crystal_studio.compile import compile_scene  # Numba: after the window shows
 
             compile_scene(scene)  # surfaces missing meshes / textures now
             return scene, path
-        scene = load_scene(name)  # a preset name
+        scene = load_scene(str(path))  # a preset name
         return scene, None
-
-    def _with_mesh(self, scene: Scene, path: Path, mesh) -> Scene:
-        """``scene`` with its first object's mesh replaced, scaled to fit a unit sphere."""
-        import numpy as np
-
-        lo, hi = mesh.bounds
-        centre = (lo + hi) / 2
-        radius = float(np.linalg.norm(hi - lo)) / 2 or 1.0
-        s = 1.0 / radius
-        obj = {"name": path.stem, "mesh": {"path": str(path)},
-               "transform": {"translate": [float(-c * s) for c in centre],
-                             "rotate_deg": [0, 0, 0], "scale": s}}
-        if scene.objects:
-            new = scene.copy_with("objects[0].mesh", obj["mesh"])
-            new = new.copy_with("objects[0].name", obj["name"])
-            new = new.copy_with("objects[0].transform", obj["transform"])
-        else:
-            new = scene.copy_with("objects", [obj])
-        return new
 
     def load_path(self, path, *, undoable: bool = True) -> bool:
         """Open a scene, mesh, or image (as the current object's colour texture)."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -207,3 +208,93 @@ def test_usage_errors_exit_2_as_a_process(tmp_path):
         timeout=120,
     )
     assert r.returncode == 1 and len(r.stderr.strip().splitlines()) == 1
+
+
+# --- rendering a mesh file directly ----------------------------------------------------------
+
+BLENDER = Path(__file__).resolve().parents[1] / "data" / "blender"
+
+QUAD_PLY = (
+    "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+    "property float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n"
+    "0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2\n3 0 2 3\n"
+)
+
+TETRA = (((0, 0, 0), (0, 1, 0), (1, 0, 0)), ((0, 0, 0), (1, 0, 0), (0, 0, 1)),
+         ((0, 0, 0), (0, 0, 1), (0, 1, 0)), ((1, 0, 0), (0, 1, 0), (0, 0, 1)))
+
+
+def _ascii_stl(triangles) -> str:
+    facets = []
+    for tri in triangles:
+        corners = "".join(f"vertex {x} {y} {z}\n" for x, y, z in tri)
+        facets.append(f"facet normal 0 0 0\nouter loop\n{corners}endloop\nendfacet\n")
+    return "solid t\n" + "".join(facets) + "endsolid t\n"
+
+
+def _render_mesh(tmp_path, mesh, size="96x96", name="mesh.png"):
+    out = tmp_path / name
+    code = main(["render", str(mesh), "-o", str(out), "--size", size, "--aa", "1",
+                 "--aov", "object_id", "--quiet"])
+    assert code == 0
+    with Image.open(out) as im:
+        assert im.size == tuple(int(v) for v in size.split("x"))
+    oid = np.load(tmp_path / f"{out.stem}.object_id.npy")
+    assert oid.dtype == np.int32 and set(np.unique(oid)) <= {-1, 0}
+    return oid
+
+
+def _framed(oid, lo=0.1, hi=0.9):
+    """The object covers a sensible part of the image and keeps off its border."""
+    covered = (oid == 0).mean()
+    assert lo < covered < hi, covered
+    border = np.r_[oid[0], oid[-1], oid[:, 0], oid[:, -1]]
+    assert (border == -1).all()
+
+
+def test_render_an_obj_directly_frames_it(tmp_path, capsys):
+    oid = _render_mesh(tmp_path, BLENDER / "multimat.obj")
+    _framed(oid)
+    rows, cols = np.nonzero(oid == 0)  # roughly centred
+    assert abs(rows.mean() - 48) < 12 and abs(cols.mean() - 48) < 12
+    assert capsys.readouterr().err == ""
+
+
+def test_render_a_glb_directly_and_a_wide_size_sets_the_aspect(tmp_path):
+    _framed(_render_mesh(tmp_path, BLENDER / "baked_lowpoly.glb", size="160x64"), lo=0.05)
+
+
+def test_render_a_ply_stl_and_mesh_json_written_here(tmp_path):
+    from crystal_studio.mesh import load_mesh
+    from crystal_studio.mesh.meshjson import save_mesh_json
+
+    ply, stl, mj = tmp_path / "quad.ply", tmp_path / "tetra.stl", tmp_path / "ball.json"
+    ply.write_text(QUAD_PLY, encoding="ascii")
+    stl.write_text(_ascii_stl(TETRA), encoding="ascii")
+    save_mesh_json(mj, load_mesh({"primitive": "icosphere"}))
+    for mesh in (ply, stl, mj):
+        _framed(_render_mesh(tmp_path, mesh, size="64x64", name=f"{mesh.stem}.png"), lo=0.05)
+
+
+@pytest.mark.parametrize("name", ["missing.obj", "missing.glb"])
+def test_a_missing_mesh_file_is_one_line_naming_it(tmp_path, capsys, name):
+    code = main(["render", str(tmp_path / name), "-o", str(tmp_path / "x.png"), "--quiet"])
+    err = capsys.readouterr().err.strip()
+    assert code != 0 and len(err.splitlines()) == 1 and name in err
+    assert err.startswith("crystal-studio: error: ")
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_a_malformed_mesh_file_is_one_line_naming_it(tmp_path, capsys):
+    bad = tmp_path / "broken.obj"
+    bad.write_text("v 0 0 0\nv 1 0 0\nf 1 2 7\n", encoding="utf-8")
+    assert main(["render", str(bad), "-o", str(tmp_path / "x.png"), "--quiet"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "broken.obj" in err
+
+
+def test_render_help_names_mesh_files(capsys):
+    with pytest.raises(SystemExit):
+        main(["render", "--help"])
+    out = capsys.readouterr().out
+    assert ".glb" in out and "mesh" in out
