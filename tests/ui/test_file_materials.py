@@ -99,3 +99,26 @@ def test_the_shading_dock_edits_the_picked_file_material(qtbot, studio, multimat
     obj = w.doc.scene.objects[0]
     assert obj.material is None
     assert obj.material_patch("GreenChecker") == {"crystal": {"enabled": True}}
+
+
+def test_the_dock_lists_the_file_maps_and_whether_they_were_found(qtbot, studio, tmp_path):
+    import shutil
+
+    from PySide6.QtWidgets import QLabel
+
+    for name in ("multimat.obj", "multimat.mtl", "bumps_normal.png"):
+        shutil.copy(BLENDER / name, tmp_path / name)  # checker.png missing
+    data = json.loads(preset_path("crystal-sphere").read_text(encoding="utf-8"))
+    data["image"]["width"], data["image"]["height"] = 64, 48
+    data["objects"][0]["mesh"] = {"path": str(tmp_path / "multimat.obj")}
+    data["objects"][0].pop("material")
+    (tmp_path / "s.json").write_text(json.dumps(data), encoding="utf-8")
+    w = studio(tmp_path / "s.json")
+    wait_final(qtbot, w)
+    dock = w.material_dock
+    qtbot.waitUntil(lambda: dock.picker is not None, timeout=5000)
+    dock.picker.setCurrentIndex(dock.picker.findData("GreenChecker"))
+    text = dock.findChild(QLabel, "fileMaps").text()
+    assert text == "From the file: colour: checker.png — not found, not used"
+    dock.picker.setCurrentIndex(dock.picker.findData("BlueGlassBumps"))
+    assert dock.findChild(QLabel, "fileMaps").text() == "From the file: normal: bumps_normal.png"

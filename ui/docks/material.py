@@ -170,6 +170,29 @@ class MaterialDock(SceneDock):
         self.picked[self.selection.index] = name
         self.rebuild()
 
+    def _file_maps(self, i: int, name: str) -> str:
+        """A line on the maps the file names for material ``name`` and whether each was
+        found (the same search the renderer makes)."""
+        from crystal_studio.mesh.maps import find_map
+
+        mesh = loaded_mesh(self.doc.scene.objects[i].mesh.model_dump(mode="json"),
+                           self.doc.scene.base_dir)
+        fm = next((m for m in (mesh.materials if mesh else ()) if m.name == name), None)
+        if fm is None:
+            return ""
+        parts = []
+        for what, fmap in (("colour", fm.diffuse_map), ("specular", fm.specular_map),
+                           ("normal", fm.normal_map)):
+            if fmap is None:
+                continue
+            if fmap.data is not None:
+                parts.append(f"{what}: embedded image")
+                continue
+            found, _ = find_map(fmap, fm)
+            state = "" if found is not None else " — not found, not used"
+            parts.append(f"{what}: {fmap.path}{state}")
+        return "From the file: " + "; ".join(parts) if parts else ""
+
     def build(self, layout) -> None:
         objs = self.doc.scene.objects
         i = self.selection.index
@@ -197,6 +220,14 @@ class MaterialDock(SceneDock):
                 lambda k: self.pick(self.picker.itemData(k)))
             row.addRow("Edit", self.picker)
             lay.addLayout(row)
+            maps = self._file_maps(i, choice)
+            if maps:
+                label = QLabel(maps)
+                label.setObjectName("fileMaps")
+                label.setWordWrap(True)
+                label.setToolTip("Maps the mesh file names for this material; a map set "
+                                 "below replaces the file's")
+                lay.addWidget(label)
             if choice == WHOLE and objs[i].material is None:
                 note = QLabel("The faces use the file's materials; a change here gives the "
                               "whole object one material.")
