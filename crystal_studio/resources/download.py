@@ -8,9 +8,12 @@ is checked (size, length, SHA-256) and only then renamed into place, so the
 cache never holds a partial or wrong file. A cached copy is used without any
 network access (offline too); with a ``sha256`` it is checked first.
 
-Limits (module attributes, so tests and embedders can change them):
-:data:`CONNECT_TIMEOUT`, :data:`READ_TIMEOUT` (longest silence between bytes),
-:data:`TOTAL_TIMEOUT` (a whole download), :data:`MAX_BYTES`, :data:`MAX_REDIRECTS`.
+Limits (module attributes, so tests and embedders can change them; the timeouts also by
+environment variable): :data:`CONNECT_TIMEOUT`, :data:`READ_TIMEOUT` (longest silence
+between bytes), :data:`HEADER_TIMEOUT` (from the request to its last header, so a server
+that trickles its headers byte by byte cannot hold a download), :data:`TOTAL_TIMEOUT` (a
+whole download), :data:`MAX_BYTES`, :data:`MAX_REDIRECTS`. A watchdog shuts the socket
+when the header or the total deadline passes, whatever the server sends.
 ``CRYSTAL_STUDIO_OFFLINE=1`` forbids downloading (the cache is still used).
 """
 
@@ -29,12 +32,26 @@ from ..errors import ResourceError
 from .locations import cache_dir
 from .ref import check_url, url_problem
 
-#: Seconds to wait for a TCP (and TLS) connection.
-CONNECT_TIMEOUT = 10.0
-#: Seconds the server may stay silent before the download is abandoned.
-READ_TIMEOUT = 30.0
-#: Seconds a whole download (all redirects and the body) may take.
-TOTAL_TIMEOUT = 300.0
+
+def _seconds(name: str, default: float) -> float:
+    try:
+        value = float(os.environ.get(name, default))
+    except ValueError:
+        return default
+    return value if value > 0 else default
+
+
+#: Seconds to wait for a TCP (and TLS) connection (``CRYSTAL_STUDIO_CONNECT_TIMEOUT``).
+CONNECT_TIMEOUT = _seconds("CRYSTAL_STUDIO_CONNECT_TIMEOUT", 10.0)
+#: Seconds the server may stay silent before the download is abandoned
+#: (``CRYSTAL_STUDIO_READ_TIMEOUT``).
+READ_TIMEOUT = _seconds("CRYSTAL_STUDIO_READ_TIMEOUT", 20.0)
+#: Seconds from sending a request to its last response header
+#: (``CRYSTAL_STUDIO_HEADER_TIMEOUT``).
+HEADER_TIMEOUT = _seconds("CRYSTAL_STUDIO_HEADER_TIMEOUT", 15.0)
+#: Seconds a whole download (all redirects and the body) may take
+#: (``CRYSTAL_STUDIO_DOWNLOAD_TIMEOUT``).
+TOTAL_TIMEOUT = _seconds("CRYSTAL_STUDIO_DOWNLOAD_TIMEOUT", 120.0)
 #: The largest file downloaded, in bytes.
 MAX_BYTES = 256 * 1024 * 1024
 #: How many redirects are followed.
@@ -50,13 +67,93 @@ _locks_guard = threading.Lock()
 _digests: dict[tuple, str] = {}
 
 
+_active = threading.local()  # the watchdog of this thread's download
+
+
+class _Watchdog:
+    """Shuts the socket of this thread's download when a deadline passes.
+
+    urllib3's timeouts bound each socket operation, not a phase: a server that sends a
+    header byte every few seconds never trips them. The watchdog's timer closes the
+    socket, so the blocked read returns at once and the download fails with its reason.
+    """
+
+    def __init__(self) -> None:
+        self.sock = None
+        self.timer: threading.Timer | None = None
+        self.fired = False
+        self.on_connect: tuple[float, float] | None = None  # (seconds, deadline)
+        self._lock = threading.Lock()
+
+    def watch(self, sock) -> None:
+        """The connection is up: watch its socket; the header clock starts now."""
+        with self._lock:
+            self.sock = sock
+            fired = self.fired
+        if fired:
+            self._shut()
+        elif self.on_connect is not None:
+            seconds, deadline = self.on_connect
+            self.arm(min(seconds, deadline - time.monotonic()))
+
+    def arm(self, seconds: float) -> None:
+        self.cancel()
+        self.timer = threading.Timer(max(seconds, 0.0), self._fire)
+        self.timer.daemon = True
+        self.timer.start()
+
+    def cancel(self) -> None:
+        if self.timer is not None:
+            self.timer.cancel()
+            self.timer = None
+
+    def _fire(self) -> None:
+        with self._lock:
+            self.fired = True
+        self._shut()
+
+    def _shut(self) -> None:
+        import socket
+
+        sock = self.sock
+        if sock is not None:
+            try:
+                sock.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+
+
+def _watched_pools(urllib3) -> dict:
+    """Connection pools whose connections hand their socket to the thread's watchdog."""
+
+    def connect(cls):
+        class Watched(cls):
+            def connect(self):
+                super().connect()
+                dog = getattr(_active, "dog", None)
+                if dog is not None:
+                    dog.watch(self.sock)
+
+        return Watched
+
+    class Pool(urllib3.HTTPConnectionPool):
+        ConnectionCls = connect(urllib3.connection.HTTPConnection)
+
+    class TLSPool(urllib3.HTTPSConnectionPool):
+        ConnectionCls = connect(urllib3.connection.HTTPSConnection)
+
+    return {"http": Pool, "https": TLSPool}
+
+
 def _http():
     """urllib3 and the shared pool, imported on the first download (not at start-up)."""
     global _pool
     import urllib3
 
     if _pool is None:
-        _pool = urllib3.PoolManager(num_pools=4, maxsize=4, retries=False)
+        pool = urllib3.PoolManager(num_pools=4, maxsize=4, retries=False)
+        pool.pool_classes_by_scheme = _watched_pools(urllib3)
+        _pool = pool
     return urllib3, _pool
 
 
@@ -190,6 +287,15 @@ def _network_error(exc: Exception, timeout: float) -> str:
 
 
 def _download(url: str, target: Path, sha256: str | None, what: str) -> None:
+    dog = _active.dog = _Watchdog()
+    try:
+        _request(url, target, sha256, what, dog)
+    finally:
+        dog.cancel()
+        _active.dog = None
+
+
+def _request(url: str, target: Path, sha256: str | None, what: str, dog: _Watchdog) -> None:
     urllib3, pool = _http()
     start = time.monotonic()
     deadline = start + TOTAL_TIMEOUT
@@ -204,14 +310,23 @@ def _download(url: str, target: Path, sha256: str | None, what: str) -> None:
                                 source=url)
         timeout = urllib3.Timeout(connect=min(CONNECT_TIMEOUT, left),
                                   read=min(READ_TIMEOUT, left))
+        dog.fired = False
+        dog.on_connect = (HEADER_TIMEOUT, deadline)
+        dog.arm(left)  # until the connection is up (urllib3 bounds the connect itself)
         try:
             resp = pool.request("GET", current, headers=headers, preload_content=False,
                                  redirect=False, retries=False, timeout=timeout)
-        except urllib3.exceptions.HTTPError as exc:
-            raise ResourceError(f"{what}: {_network_error(exc, CONNECT_TIMEOUT)}",
-                                source=current) from None
-        except (OSError, ValueError) as exc:
+        except (urllib3.exceptions.HTTPError, OSError, ValueError) as exc:
+            if dog.fired:
+                limit = min(HEADER_TIMEOUT, TOTAL_TIMEOUT)
+                raise ResourceError(f"{what}: network error: no complete response headers "
+                                    f"within {limit:g} s", source=current) from None
+            if isinstance(exc, urllib3.exceptions.HTTPError):
+                raise ResourceError(f"{what}: {_network_error(exc, CONNECT_TIMEOUT)}",
+                                    source=current) from None
             raise ResourceError(f"{what}: network error: {exc}", source=current) from None
+        dog.on_connect = None
+        dog.arm(deadline - time.monotonic())  # the body: until the total deadline
         try:
             if resp.status in _REDIRECTS:
                 location = resp.headers.get("Location")
@@ -229,7 +344,13 @@ def _download(url: str, target: Path, sha256: str | None, what: str) -> None:
                 reason = f" {resp.reason}" if resp.reason else ""
                 raise ResourceError(f"{what}: download failed: HTTP {resp.status}{reason}",
                                     source=current)
-            _save_body(resp, url, target, sha256, what, deadline)
+            try:
+                _save_body(resp, url, target, sha256, what, deadline)
+            except ResourceError:
+                if dog.fired:
+                    raise ResourceError(f"{what}: download took longer than "
+                                        f"{TOTAL_TIMEOUT:g} s", source=url) from None
+                raise
             return
         finally:
             # Never reuse a connection (the server may close it, a body may be unread).

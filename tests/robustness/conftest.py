@@ -25,6 +25,7 @@ def limits(monkeypatch):
 
     monkeypatch.setattr(download, "CONNECT_TIMEOUT", 2.0)
     monkeypatch.setattr(download, "READ_TIMEOUT", 0.5)
+    monkeypatch.setattr(download, "HEADER_TIMEOUT", 0.8)
     monkeypatch.setattr(download, "TOTAL_TIMEOUT", 1.5)
     monkeypatch.setattr(download, "MAX_BYTES", 256 * 1024)
     monkeypatch.setattr(download, "MAX_REDIRECTS", 3)

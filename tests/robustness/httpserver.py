@@ -5,6 +5,8 @@ Routes (``GET``):
 ``/file/<name>``        the bytes registered with :meth:`LocalServer.add` (200)
 ``/slow/<name>``        waits ``slow_s`` before answering (longer than the read timeout)
 ``/trickle/<name>``     headers at once, then one byte every 0.2 s
+``/slow-headers/<name>`` the status line and headers one byte every 0.1 s (each gap is
+                        shorter than the read timeout, the whole far longer)
 ``/truncated/<name>``   announces the full length, sends half, closes
 ``/huge``               announces ``huge_bytes`` in Content-Length (sends a little)
 ``/endless``            no Content-Length; streams zeros until the client goes away
@@ -59,6 +61,15 @@ class _Handler(BaseHTTPRequestHandler):
                     self.wfile.write(bytes([b]))
                     self.wfile.flush()
                     time.sleep(0.2)
+            elif kind == "slow-headers":
+                body = srv.files.get(name, b"late")
+                head = (f"HTTP/1.1 200 OK\r\nContent-Length: {len(body)}\r\n"
+                        f"X-Padding: {'p' * 60}\r\n\r\n").encode()
+                for b in head:
+                    self.wfile.write(bytes([b]))
+                    self.wfile.flush()
+                    time.sleep(0.1)
+                self.wfile.write(body)
             elif kind == "truncated":
                 body = srv.files.get(name, b"y" * 1000)
                 self._send(200, body[: len(body) // 2], length=len(body))

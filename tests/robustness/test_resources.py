@@ -161,6 +161,31 @@ def test_trickling_server_hits_the_total_deadline(dirs, server, limits):
     assert not _cache_files(dirs["cache"])
 
 
+def test_trickled_headers_hit_the_header_deadline(dirs, server, limits, monkeypatch):
+    monkeypatch.setattr(limits, "TOTAL_TIMEOUT", 30.0)  # the header clock must act alone
+    t0 = time.monotonic()
+    with pytest.raises(ResourceError) as e:
+        resolve({"url": server.url("/slow-headers/x.png")}, dirs["tmp"], what="texture")
+    assert time.monotonic() - t0 < 5.0  # 0.8 s, for headers that take over 10 s to arrive
+    assert "no complete response headers within 0.8 s" in _one_line(e.value)
+    assert not _cache_files(dirs["cache"])
+
+
+def test_default_download_limits_are_seconds_and_can_be_set(monkeypatch):
+    import importlib
+
+    from crystal_studio.resources import download
+
+    assert (download.CONNECT_TIMEOUT, download.HEADER_TIMEOUT, download.READ_TIMEOUT,
+            download.TOTAL_TIMEOUT) == (10.0, 15.0, 20.0, 120.0)
+    monkeypatch.setenv("CRYSTAL_STUDIO_DOWNLOAD_TIMEOUT", "45")
+    try:
+        assert importlib.reload(download).TOTAL_TIMEOUT == 45.0
+    finally:
+        monkeypatch.delenv("CRYSTAL_STUDIO_DOWNLOAD_TIMEOUT")
+        importlib.reload(download)
+
+
 def test_truncated_download(dirs, server, limits):
     with pytest.raises(ResourceError) as e:
         resolve({"url": server.url("/truncated/x.obj")}, dirs["tmp"], what="mesh")
