@@ -7,7 +7,6 @@ distance where its bounding sphere fits the image.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import re
@@ -15,7 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .mesh import SUPPORTED_SUFFIXES, load_mesh
+from .errors import CrystalStudioError
+from .files import open_input
+from .jsonio import load_json
+from .mesh import SUPPORTED_SUFFIXES, limits, load_mesh
 from .mesh.meshjson import FORMAT as MESH_JSON_FORMAT
 from .scene import Scene
 from .scene.io import validate_scene_data
@@ -66,12 +68,14 @@ def is_mesh_json(path: str | os.PathLike) -> bool:
     """
     path = Path(path)
     try:
-        with open(path, "rb") as f:
+        # Only a regular file within the mesh size cap is read, with the JSON limits: a
+        # FIFO, a device or a hostile document is left to the scene loader to refuse.
+        with open_input(path, "JSON file", limits.MAX_FILE_BYTES) as f:
             head = f.read(1024).decode("utf-8", "replace")
         if _FORMAT_KEY.search(head):
             return True
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        data = load_json(path, source=path, max_bytes=limits.MAX_FILE_BYTES)
+    except (OSError, ValueError, CrystalStudioError):
         return False
     return isinstance(data, dict) and data.get("format") == MESH_JSON_FORMAT
 

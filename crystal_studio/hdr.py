@@ -77,44 +77,57 @@ def save_hdr(path: str | os.PathLike, rgb: np.ndarray) -> Path:
 
 
 _PFM_HEADER = re.compile(rb"(P[Ff])\s+(\d{1,9})\s+(\d{1,9})\s+([-+]?[0-9.eE+-]{1,32})\s")
+#: The most header bytes read: the magic, the size and the scale with some white space.
+_PFM_HEADER_BYTES = 256
 
 
 def load_pfm(path: str | os.PathLike) -> np.ndarray:
     """Read a colour or grey PFM as float32 H×W×C, row 0 at the top.
 
+    Only a regular file is opened, of at most :data:`crystal_studio.files.MAX_IMAGE_BYTES`
+    (``CRYSTAL_STUDIO_MAX_IMAGE_BYTES``); the header is read first, and then only the
+    W×H×C floats it promises (bytes after them are not read).
+
     Raises
     ------
     ImageError
-        Unreadable file, a malformed header (``PF``/``Pf``, width, height, scale),
-        more than :data:`crystal_studio.images.MAX_PIXELS` pixels, or fewer pixel
-        bytes than the header promises.
+        Unreadable or non-regular file, a file above the size cap, a malformed header
+        (``PF``/``Pf``, width, height, scale), more than
+        :data:`crystal_studio.images.MAX_PIXELS` pixels, or fewer pixel bytes than the
+        header promises.
     """
-    from .images import MAX_PIXELS
+    from . import files
+    from .images import MAX_PIXELS, pixel_limit_text
 
     p = Path(path)
-    try:
-        data = p.read_bytes()
-    except (OSError, ValueError) as exc:
-        raise ImageError(f"cannot open: {os_reason(exc)}", source=p) from None
-    m = _PFM_HEADER.match(data)
-    if m is None:
-        raise ImageError("not a PFM file: expected 'PF' or 'Pf', width, height and scale "
-                         "separated by white space", source=p)
-    kind, w, h = m.group(1), int(m.group(2)), int(m.group(3))
-    try:
-        scale = float(m.group(4))
-    except ValueError:
-        scale = math.nan
-    if not math.isfinite(scale) or scale == 0.0:
-        raise ImageError(f"PFM scale must be a non-zero number, found {m.group(4)!r}",
-                         source=p)
-    if w < 1 or h < 1:
-        raise ImageError(f"PFM size is {w}×{h}; expected at least 1×1", source=p)
-    if w * h > MAX_PIXELS:
-        raise ImageError(f"image is {w}×{h}; expected at most {MAX_PIXELS} pixels", source=p)
-    c = 3 if kind == b"PF" else 1
-    need = w * h * c * 4
-    pixels = data[m.end():]
+    with files.open_input(p, "image", files.MAX_IMAGE_BYTES,
+                          env="CRYSTAL_STUDIO_MAX_IMAGE_BYTES", error=ImageError) as fh:
+        try:
+            head = fh.read(_PFM_HEADER_BYTES)
+            m = _PFM_HEADER.match(head)
+            if m is None:
+                raise ImageError("not a PFM file: expected 'PF' or 'Pf', width, height and "
+                                 "scale separated by white space", source=p)
+            kind, w, h = m.group(1), int(m.group(2)), int(m.group(3))
+            try:
+                scale = float(m.group(4))
+            except ValueError:
+                scale = math.nan
+            if not math.isfinite(scale) or scale == 0.0:
+                raise ImageError(f"PFM scale must be a non-zero number, found "
+                                 f"{m.group(4)!r}", source=p)
+            if w < 1 or h < 1:
+                raise ImageError(f"PFM size is {w}×{h}; expected at least 1×1", source=p)
+            if w * h > MAX_PIXELS:
+                raise ImageError(f"image is {w}×{h}; {pixel_limit_text()}", source=p)
+            c = 3 if kind == b"PF" else 1
+            need = w * h * c * 4
+            fh.seek(m.end())
+            pixels = fh.read(need)  # what the header promises, never the rest of the file
+        except (OSError, ValueError) as exc:
+            raise ImageError(f"cannot read: {os_reason(exc)}", source=p) from None
+        except MemoryError:
+            raise ImageError("not enough memory to read the image", source=p) from None
     if len(pixels) < need:
         raise ImageError(f"truncated PFM: the header promises {w}×{h}×{c} floats "
                          f"({need} bytes), found {len(pixels)} bytes", source=p)

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from .errors import SceneError
+from .jsonio import load_json
 from .resources import PRESETS_DIR
 
 #: The look the studio and the CLI open on.
@@ -36,7 +36,7 @@ def preset_path(name: str) -> Path:
 def preset_description(name: str) -> str:
     """The preset's one-line ``description`` (empty if none)."""
     try:
-        data = json.loads(preset_path(name).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        data = load_json(preset_path(name), error=SceneError, what="preset")
+    except SceneError:
         return ""
     return str(data.get("description", "")) if isinstance(data, dict) else ""

@@ -43,6 +43,7 @@ from urllib.parse import unquote, unquote_to_bytes, urlsplit
 import numpy as np
 
 from ..errors import MeshError, SceneWarning
+from ..jsonio import load_json
 from . import limits
 from .model import IDENTITY_UV, FileMap, FileMaterial, Mesh
 from .normals import FALLBACK_NORMAL, face_normals
@@ -256,13 +257,13 @@ def _split_glb(src: str, data: bytes) -> tuple[bytes, bytes | None]:
 def _decode_json(src: str, text: bytes) -> dict:
     """The glTF JSON object, its asset version and required extensions checked."""
     try:
-        raw = json.loads(text.decode("utf-8-sig"))
+        text.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise MeshError(f"not UTF-8 text ({exc.reason} at byte {exc.start}); expected glTF "
                         "JSON or a .glb", source=src) from None
-    except json.JSONDecodeError as exc:
-        raise MeshError(f"not JSON: {exc.msg} at line {exc.lineno} column {exc.colno}; "
-                        "expected a glTF 2.0 JSON document", source=src) from None
+    # Bounded: nesting depth, number digits and size, each refused in one line.
+    raw = load_json(text.removeprefix(b"\xef\xbb\xbf"), source=src, error=MeshError,
+                    max_bytes=limits.MAX_FILE_BYTES, what="glTF JSON")
     if not isinstance(raw, dict):
         raise MeshError(f"expected a JSON object, found {type(raw).__name__}", source=src)
     asset = raw.get("asset")

@@ -5,7 +5,9 @@ memory while reading is about 650 bytes per triangle, about 20 times the size of
 text file. Binary STL and PLY take about a fifth of that. So:
 
 - files larger than :data:`MAX_FILE_BYTES` (default 512 MiB) are refused before they are
-  read (``CRYSTAL_STUDIO_MAX_MESH_BYTES``);
+  read (``CRYSTAL_STUDIO_MAX_MESH_BYTES``), and so is anything but a regular file (a
+  folder, a named pipe, a device, also through a symbolic link: see
+  :mod:`crystal_studio.files`);
 - meshes with more than :data:`MAX_TRIANGLES` triangles (default 4 M, ≈ 2.6 GB peak while
   reading; ``CRYSTAL_STUDIO_MAX_TRIANGLES``) are refused, as early as the format allows:
   from the header (binary STL, PLY), from a count of face lines before parsing (OBJ), or
@@ -18,36 +20,32 @@ change them).
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
-from ..errors import MeshError, os_reason
+from .. import files
+from ..errors import MeshError
+from ..files import env_limit
 
-MAX_FILE_BYTES = int(os.environ.get("CRYSTAL_STUDIO_MAX_MESH_BYTES", 512 * 1024 * 1024))
-MAX_TRIANGLES = int(os.environ.get("CRYSTAL_STUDIO_MAX_TRIANGLES", 4_000_000))
+MAX_FILE_BYTES = env_limit("CRYSTAL_STUDIO_MAX_MESH_BYTES", 512 * 1024 * 1024)
+MAX_TRIANGLES = env_limit("CRYSTAL_STUDIO_MAX_TRIANGLES", 4_000_000)
 
 
 def check_file_size(path: str | os.PathLike, src=None, verb: str = "open") -> int:
-    """The size of ``path`` in bytes; a MeshError when it cannot be opened or is too big."""
-    try:
-        size = Path(path).stat().st_size
-    except (OSError, ValueError) as exc:
-        raise MeshError(f"cannot {verb}: {os_reason(exc)}", source=src or path) from None
-    if size > MAX_FILE_BYTES:
+    """The size of ``path`` in bytes; a MeshError when it cannot be opened, is not a
+    regular file (a folder, a FIFO, a device; links are followed) or is too big."""
+    st = files.check_regular(path, "mesh", error=MeshError, source=src or path, verb=verb)
+    if st.st_size > MAX_FILE_BYTES:
         raise MeshError(
-            f"file is {size / 2**20:.0f} MiB; mesh files above {MAX_FILE_BYTES / 2**20:.0f} MiB "
-            "are refused (set CRYSTAL_STUDIO_MAX_MESH_BYTES to allow more)", source=src or path)
-    return size
+            f"file is {st.st_size / 2**20:.0f} MiB; mesh files above "
+            f"{MAX_FILE_BYTES / 2**20:.0f} MiB are refused (set CRYSTAL_STUDIO_MAX_MESH_BYTES "
+            "to allow more)", source=src or path)
+    return st.st_size
 
 
 def read_limited(path: str | os.PathLike, src=None, verb: str = "open") -> bytes:
-    """The bytes of ``path`` after :func:`check_file_size`."""
+    """The bytes of ``path`` after :func:`check_file_size`; never more than the cap."""
     check_file_size(path, src, verb)
-    try:
-        return Path(path).read_bytes()
-    except (OSError, ValueError) as exc:
-        raise MeshError(f"cannot {verb}: {os_reason(exc)}", source=src or path) from None
-    except MemoryError:
-        raise MeshError("not enough memory to read the file", source=src or path) from None
+    return files.read_input(path, "mesh", MAX_FILE_BYTES, env="CRYSTAL_STUDIO_MAX_MESH_BYTES",
+                            error=MeshError, source=src or path, verb=verb)
 
 
 def check_triangles(count: int, src=None, *, at_least: bool = False) -> None:

@@ -25,6 +25,7 @@ import numpy as np
 
 from ..atomic import atomic_write_text
 from ..errors import MeshError, SceneWarning, os_reason
+from ..jsonio import load_json
 from . import limits
 from .model import Mesh
 from .normals import vertex_normals
@@ -102,8 +103,17 @@ def _is_number(x) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool)
 
 
-def _rows(doc: dict, key: str, width: int, src: str, integer: bool = False) -> np.ndarray:
-    """``doc[key]`` as an (n, width) float64 (or int64) array, or a MeshError naming the row."""
+def _has_bool(rows: list) -> bool:
+    return any(x is True or x is False for row in rows if isinstance(row, list) for x in row)
+
+
+def _rows(doc: dict, key: str, width: int, src: str, integer: bool = False,
+          bools: bool = True) -> np.ndarray:
+    """``doc[key]`` as an (n, width) float64 (or int64) array, or a MeshError naming the row.
+
+    numpy reads ``true`` as 1: with ``bools`` (the document has a ``true`` or ``false``
+    somewhere) the rows are searched for them.
+    """
     value = doc[key]
     what = "integers" if integer else "numbers"
     if not isinstance(value, list):
@@ -114,7 +124,8 @@ def _rows(doc: dict, key: str, width: int, src: str, integer: bool = False) -> n
     except (ValueError, TypeError):  # ragged
         arr = None
     kinds = "iu" if integer else "iuf"
-    if arr is None or arr.dtype.kind not in kinds or arr.shape != (len(value), width):
+    if (arr is None or arr.dtype.kind not in kinds or arr.shape != (len(value), width)
+            or (bools and _has_bool(value))):
         for i, row in enumerate(value):
             if not isinstance(row, list):
                 raise MeshError(f"expected {width} {what}, found {_kind(row)}",
@@ -175,11 +186,9 @@ def parse_mesh_json(text: str, src: str = "<mesh json>", name: str = "mesh") -> 
         the JSON path, e.g. ``tan[12]: expected 3 numbers, found 2``), lengths that
         do not match ``positions``, or vertex indices out of range.
     """
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise MeshError(f"invalid JSON: {e.msg} (column {e.colno})", source=src,
-                        location=e.lineno) from None
+    doc = load_json(text, source=src, error=MeshError, what="mesh JSON",
+                    max_bytes=limits.MAX_FILE_BYTES, bytes_env="CRYSTAL_STUDIO_MAX_MESH_BYTES")
+    bools = "true" in text or "false" in text
     if not isinstance(doc, dict):
         raise MeshError(f"expected a JSON object, found {_kind(doc)}", source=src)
     if doc.get("format") != FORMAT:
@@ -198,12 +207,12 @@ def parse_mesh_json(text: str, src: str = "<mesh json>", name: str = "mesh") -> 
             raise MeshError(f"missing required key '{key}'", source=src)
     if isinstance(doc["triangles"], list):
         limits.check_triangles(len(doc["triangles"]), src)
-    pos = _rows(doc, "positions", 3, src)
+    pos = _rows(doc, "positions", 3, src, bools=bools)
     n = len(pos)
     arrays = {"positions": pos}
     for key, width in (("normals", 3), ("uvs", 2), ("tan", 3), ("binorm", 3)):
         if key in doc:
-            arrays[key] = _rows(doc, key, width, src)
+            arrays[key] = _rows(doc, key, width, src, bools=bools)
     if "tangent_sign" in doc:
         arrays["tangent_sign"] = _signs(doc, src)
     frames = [k for k in _FRAME_KEYS if k in doc]
@@ -215,7 +224,7 @@ def parse_mesh_json(text: str, src: str = "<mesh json>", name: str = "mesh") -> 
         if len(arr) != n:
             raise MeshError(f"expected {n} entries like positions, found {len(arr)}",
                             source=src, location=key)
-    tri = _rows(doc, "triangles", 3, src, integer=True)
+    tri = _rows(doc, "triangles", 3, src, integer=True, bools=bools)
     if len(tri) == 0:
         raise MeshError("contains no triangles; expected at least one [i, j, k] row",
                         source=src, location="triangles")

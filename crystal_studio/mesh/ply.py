@@ -53,6 +53,8 @@ _MESHIO_ASCII = {"i1": "int8", "u1": "uint8", "i2": "short", "u2": "uint16",
                  "i4": "int32", "u4": "uint32", "f4": "float", "f8": "double"}
 _MESHIO_BINARY = {**_MESHIO_ASCII, "i2": "uint16"}
 _FORMATS = {"ascii": None, "binary_little_endian": "<", "binary_big_endian": ">"}
+#: Most digits an element count may have (10^18 rows is beyond any file already).
+_COUNT_DIGITS = 18
 _HEADER_HELP = "expected a PLY header ('ply', 'format ...', elements, 'end_header')"
 
 
@@ -136,11 +138,15 @@ def _parse_header(data: bytes, src: str) -> _Header:
         elif key == "element":
             if not have_format:
                 raise _bad(f"expected a 'format' line before '{text}'", src, line)
-            if len(words) != 3 or not words[2].isdigit():
-                raise _bad(f"expected 'element <name> <count>', found '{text}'", src, line)
+            if len(words) != 3 or not (words[2].isascii() and words[2].isdigit()):
+                raise _bad(f"expected 'element <name> <count>', found '{text[:80]}'", src, line)
+            digits = words[2].lstrip("0")
+            if len(digits) > _COUNT_DIGITS:
+                raise _bad(f"element '{words[1][:40]}': a count of {len(digits)} digits; "
+                           f"expected at most {_COUNT_DIGITS}", src, line)
             if any(e[0] == words[1] for e in elements):
                 raise _bad(f"element '{words[1]}' declared twice", src, line)
-            elements.append((words[1], int(words[2]), line, []))
+            elements.append((words[1], int(digits or "0"), line, []))
         elif key == "property":
             if not elements:
                 raise _bad(f"expected an 'element' line before '{text}'", src, line)

@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import os
 import struct
+import warnings
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import MeshError, os_reason
+from ..errors import MeshError, SceneWarning, os_reason
 from . import limits
 from .model import Mesh
 from .normals import vertex_normals
@@ -56,6 +57,15 @@ def _corners(path: Path, data: bytes) -> np.ndarray:
         if len(data) < need:
             raise MeshError(f"truncated binary STL: the header promises {count} triangles "
                             f"({need} bytes), found {len(data)} bytes", source=src)
+        if len(data) > need:
+            extra = len(data) - need
+            records, rest = divmod(extra, _RECORD)
+            what = (f"{records} more triangle record{'s' if records != 1 else ''}"
+                    + (f" and {rest} bytes" if rest else "") if records
+                    else f"{extra} more bytes")
+            tris = f"{count} triangle{'s' if count != 1 else ''}"
+            warnings.warn(f"{src}: binary STL: the file holds {what} after the {tris} its "
+                          "header counts; they are not read", SceneWarning, stacklevel=4)
         try:
             meshes = [stl_mesh.Mesh.from_file(src, calculate_normals=False, mode=Mode.BINARY)]
         except _LIB_ERRORS as exc:

@@ -25,6 +25,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from ..errors import ResourceError
+from ..files import file_kind
 from . import locations
 from .download import fetch
 from .ref import ResourceRef, as_ref
@@ -121,6 +122,10 @@ def resolve(
             try:
                 if c.is_file():
                     return c.resolve()
+                if c.exists() and not c.is_dir():
+                    # A FIFO or a device by that name: say so (opening it could block).
+                    kind = file_kind(c.stat().st_mode)
+                    raise ResourceError(f"{what} is {kind}, not a regular file", source=c)
             except OSError as e:  # an unreadable folder on the way, a name too long
                 raise ResourceError(f"{what} cannot be read: {e.strerror or e}",
                                     source=c) from None

@@ -78,7 +78,12 @@ def data_path(loc: Sequence[str | int], data: Any = None, *, keep_last: bool = F
 
 def short_repr(value: Any, limit: int = _FOUND_LIMIT) -> str:
     """``repr(value)`` cut to about ``limit`` characters."""
-    text = repr(value)
+    try:
+        text = repr(value)
+    except ValueError:  # an int past Python's digit limit for str(), perhaps in a list
+        if isinstance(value, int):
+            return f"an integer of about {int(value.bit_length() * 0.30103) + 1} digits"
+        return f"{json_type_name(value)} holding an integer of over 4300 digits"
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 

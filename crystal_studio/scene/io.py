@@ -18,6 +18,7 @@ from pydantic import ValidationError
 
 from ..atomic import atomic_write_text
 from ..errors import SceneError, SceneWarning, os_reason
+from ..jsonio import load_json
 from .errors_format import data_path, format_path, json_type_name, scene_error_from_errors
 from .migrate import migrate
 from .model import Scene
@@ -84,24 +85,8 @@ def load_scene(
 
 
 def _read_json(path: Path) -> Any:
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise SceneError("cannot open: no such file", source=path) from None
-    except IsADirectoryError:
-        raise SceneError("cannot open: it is a folder, not a file", source=path) from None
-    except UnicodeDecodeError as exc:
-        raise SceneError(f"cannot open: not UTF-8 text (byte {exc.start})", source=path) from None
-    except (OSError, ValueError) as exc:
-        raise SceneError(f"cannot open: {os_reason(exc)}", source=path) from None
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise SceneError(
-            f"invalid JSON: {exc.msg} (column {exc.colno})", source=path, location=exc.lineno
-        ) from None
-    except RecursionError:
-        raise SceneError("invalid JSON: nested too deeply", source=path) from None
+    # Regular files only, size-capped, depth / digit / range bounded: see crystal_studio.jsonio.
+    return load_json(path, source=path, error=SceneError, what="scene")
 
 
 def validate_scene_data(

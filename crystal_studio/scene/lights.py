@@ -6,7 +6,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field
 
-from .base import RGB, Direction, Flag, Number, SceneModel, Vec3, fld
+from .base import RGB, Direction, Flag, Intensity, SceneModel, Vec3, fld
 
 __all__ = ["DirectionalLight", "PointLight", "AmbientLight", "Light", "LIGHT_KINDS"]
 
@@ -22,7 +22,7 @@ class DirectionalLight(SceneModel):
         (-1.0, -1.0, -1.0), "Direction the light travels (world space, need not be unit)."
     )
     color: RGB = fld((1.0, 1.0, 1.0), "Linear RGB colour of the light.")
-    intensity: Number = fld(1.0, "Multiplier on the colour.", ge=0, step=0.05, widget="slider")
+    intensity: Intensity = fld(1.0, "Multiplier on the colour.", ge=0, step=0.05, widget="slider")
     shadows: Flag = fld(False, "Cast shadows from this light (shadow mapping).",
                         feature="shadows")
 
@@ -33,7 +33,7 @@ class PointLight(SceneModel):
     kind: Literal["point"] = fld("point", "Light type.")
     position: Vec3 = fld((0.0, 2.0, 2.0), "World-space position of the light.", unit="world")
     color: RGB = fld((1.0, 1.0, 1.0), "Linear RGB colour of the light.")
-    intensity: Number = fld(1.0, "Multiplier on the colour.", ge=0, step=0.05, widget="slider")
+    intensity: Intensity = fld(1.0, "Multiplier on the colour.", ge=0, step=0.05, widget="slider")
     falloff: Literal["inverse_square", "none"] = fld(
         "inverse_square", "How intensity falls off with distance."
     )
@@ -46,7 +46,7 @@ class AmbientLight(SceneModel):
 
     kind: Literal["ambient"] = fld("ambient", "Light type.")
     color: RGB = fld((1.0, 1.0, 1.0), "Linear RGB colour of the light.")
-    intensity: Number = fld(0.1, "Multiplier on the colour.", ge=0, step=0.01, widget="slider")
+    intensity: Intensity = fld(0.1, "Multiplier on the colour.", ge=0, step=0.01, widget="slider")
 
 
 #: Any light; JSON picks the type by ``kind``.

@@ -8,7 +8,7 @@ from pydantic import BeforeValidator, model_serializer, model_validator
 from pydantic_core import PydanticCustomError
 
 from ..textures.voronoi import VoronoiMap
-from .base import RGB, Flag, Integer, Number, SceneModel, Vec2, fld
+from .base import RGB, Coordinate, Flag, Integer, Number, SceneModel, UVScale, Vec2, fld
 from .noise import NoiseMaterial
 from .resource import SHA256_DESCRIPTION, URL_DESCRIPTION, Sha256, Url, check_file_source
 
@@ -35,11 +35,11 @@ class TextureMap(SceneModel):
     voronoi: VoronoiMap | None = fld(
         None, "A generated tileable Voronoi facet normal map instead of a file."
     )
-    scale: Vec2 = fld((1.0, 1.0), "UV repeat count (su, sv).", step=0.1, widget="vector2")
+    scale: UVScale = fld((1.0, 1.0), "UV repeat count (su, sv).", step=0.1, widget="vector2")
     offset: Vec2 = fld(
         (0.0, 0.0), "UV offset (ou, ov), applied after scaling.", step=0.01, widget="vector2"
     )
-    rotation_deg: Number = fld(
+    rotation_deg: Coordinate = fld(
         0.0,
         "UV rotation about (0.5, 0.5), counter-clockwise.",
         unit="deg",

@@ -10,12 +10,26 @@ import hashlib
 import json
 import math
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, PrivateAttr, model_serializer, model_validator
 from pydantic_core import PydanticCustomError
 
-from .base import RGB, Direction, Integer, Number, SceneModel, Vec3, fld
+from .base import (
+    MAX_COORD,
+    MAX_FAR_NEAR,
+    MIN_DISTANCE,
+    RGB,
+    Coordinate,
+    Direction,
+    Integer,
+    Number,
+    Range,
+    SceneModel,
+    Vec3,
+    fld,
+    range_number,
+)
 from .lights import Light, default_lights
 from .objects import SceneObject
 from .resource import (
@@ -119,6 +133,10 @@ class Image(SceneModel):
     background: Background = Field(default_factory=Background, description="Background.")
 
 
+#: A near distance or view height: a number in 1e-6…1e6.
+_Distance = Annotated[Number, Range(MIN_DISTANCE, MAX_COORD)]
+
+
 class Camera(SceneModel):
     """A look-at camera; OpenGL-style view space (looks down -Z)."""
 
@@ -134,10 +152,13 @@ class Camera(SceneModel):
         step=1.0,
         widget="slider",
     )
-    near: Number = fld(0.1, "Near clipping distance.", gt=0, unit="world", step=0.01)
-    far: Number = fld(100.0, "Far clipping distance (> near).", gt=0, unit="world", step=1.0)
+    near: _Distance = fld(0.1, "Near clipping distance.", gt=0, unit="world", step=0.01)
+    far: Annotated[Number, Range(MIN_DISTANCE, MAX_FAR_NEAR)] = fld(
+        100.0, "Far clipping distance (> near, at most 1e7 × near).", gt=0, unit="world",
+        step=1.0,
+    )
     projection: Literal["perspective", "orthographic"] = fld("perspective", "Projection type.")
-    ortho_height: Number = fld(
+    ortho_height: _Distance = fld(
         2.0, "Height of the orthographic view in world units.", gt=0, unit="world", step=0.1
     )
 
@@ -149,12 +170,19 @@ class Camera(SceneModel):
                 "expected far > near ({near})",
                 {"field": "far", "found": self.far, "near": self.near},
             )
+        if self.far > self.near * MAX_FAR_NEAR:  # depth precision, and a finite projection
+            raise PydanticCustomError(
+                "far_near_ratio",
+                "expected far ≤ {ratio} × near = {limit}",
+                {"field": "far", "found": self.far, "ratio": range_number(MAX_FAR_NEAR),
+                 "limit": f"{self.near * MAX_FAR_NEAR:g}"},
+            )
         view = [t - p for t, p in zip(self.target, self.position, strict=True)]
-        if math.hypot(*view) == 0.0:
+        if math.hypot(*view) < MIN_DISTANCE:
             raise PydanticCustomError(
                 "camera_target",
-                "expected a target different from the position",
-                {"field": "target", "found": list(self.target)},
+                "expected a target different from the position (at least {d} away)",
+                {"field": "target", "found": list(self.target), "d": range_number(MIN_DISTANCE)},
             )
         ux, uy, uz = self.up
         vx, vy, vz = view
@@ -180,7 +208,7 @@ class Environment(SceneModel):
     intensity: Number = fld(
         1.0, "Multiplies the environment's radiance.", ge=0, le=100, step=0.05, widget="slider"
     )
-    rotation_deg: Number = fld(
+    rotation_deg: Coordinate = fld(
         0.0, "Turns the environment about the world's up axis (+Y).",
         unit="deg", step=1.0, widget="slider",
     )

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from annotated_types import Gt
 from pydantic import (
     BeforeValidator,
     ConfigDict,
@@ -18,7 +17,7 @@ from pydantic import (
 from pydantic_core import PydanticCustomError
 
 from ..mesh.primitives import PRIMITIVE_NAMES
-from .base import Flag, Number, PositiveVec3, SceneModel, Vec3, fld
+from .base import Flag, Number, PositiveScale, PositiveVec3, SceneModel, Vec3, fld
 from .material import Material
 from .resource import (
     SHA256_DESCRIPTION,
@@ -152,11 +151,9 @@ def _scale_tag(value: Any) -> str | None:
     return None
 
 
-_PositiveNumber = Annotated[Number, Gt(0)]
-
-#: A uniform scale (number > 0) or a per-axis one (3 numbers > 0).
+#: A uniform scale (a number in 1e-6…1e6) or a per-axis one (3 of them).
 Scale = Annotated[
-    Annotated[_PositiveNumber, Tag("uniform")] | Annotated[PositiveVec3, Tag("per_axis")],
+    Annotated[PositiveScale, Tag("uniform")] | Annotated[PositiveVec3, Tag("per_axis")],
     Discriminator(
         _scale_tag,
         custom_error_type="scale_type",

@@ -20,7 +20,8 @@ class Antialiasing(SceneModel):
     )
     filter: Literal["box", "tent", "gaussian"] = fld("tent", "Reconstruction filter.")
     seed: Integer = fld(
-        0, "Seed of the jitter pattern (same seed, same image).", ge=0, widget="spin"
+        0, "Seed of the jitter pattern (same seed, same image).", ge=0, le=2**31 - 1,
+        widget="spin",
     )
 
 

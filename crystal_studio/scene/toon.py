@@ -2,11 +2,23 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import model_validator
 
-from .base import RGB, Flag, Integer, Number, SceneModel, fld
+from .base import (
+    MAX_COLOR,
+    MAX_FAR_NEAR,
+    MIN_DISTANCE,
+    RGB,
+    Flag,
+    Integer,
+    Number,
+    Range,
+    SceneModel,
+    fld,
+    range_number,
+)
 
 __all__ = ["BUNDLED_TOON_TEXTURES", "Outlines", "ToonStyle", "XToonStyle"]
 
@@ -51,6 +63,9 @@ class ToonStyle(SceneModel):
             raise ValueError("thresholds: expected ascending values between 0 and 1")
         if any(v < 0 for v in self.tones):
             raise ValueError("tones: expected values ≥ 0")
+        if any(v > MAX_COLOR for v in self.tones):
+            raise ValueError(f"tones: expected values in the allowed range "
+                             f"0…{range_number(MAX_COLOR)}")
         return self
 
     def resolved(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
@@ -73,11 +88,11 @@ class XToonStyle(SceneModel):
         "depth",
         "Detail D: depth 1 − log(z/z_min)/log r, orientation |n·v|^r, highlight |v·r|^s.",
     )
-    z_min: Number | None = fld(
+    z_min: Annotated[Number, Range(MIN_DISTANCE, MAX_FAR_NEAR)] | None = fld(
         None, "Depth detail: the depth where D = 1 (null = auto, the scene's nearest).",
         gt=0, unit="world",
     )
-    r: Number | None = fld(
+    r: Annotated[Number, Range(1, MAX_FAR_NEAR)] | None = fld(
         None, "Depth detail: z_max / z_min, where D reaches 0 (null = auto, the scene's range).",
         gt=1,
     )

@@ -674,7 +674,10 @@ def test_index_out_of_range(tmp_path):
 
 
 @pytest.mark.parametrize("name, data, location, text", [
-    ("nojson.gltf", b"{ not json", None, "not JSON"),
+    ("nojson.gltf", b"{ not json", 1, "invalid JSON"),
+    ("deep.gltf", b"[" * 100_000, 1, "nested more than 64 levels deep"),
+    ("digits.gltf", b'{"asset": {"version": "2.0"}, "n": ' + b"9" * 5000 + b"}", 1,
+     "a number of more than 300 digits"),
     ("array.gltf", b"[1, 2]", None, "expected a JSON object, found list"),
     ("magic.glb", b"glTX" + struct.pack("<II", 2, 20) + b"\0" * 8, None, "bad GLB magic"),
     ("short.glb", b"glT", None, "truncated GLB header"),

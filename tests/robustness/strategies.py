@@ -3,7 +3,10 @@
 The grammar strategies produce mostly well-formed statements with hostile values (NaN,
 1e39, index 0, negative and out-of-range indices, odd white space, CR line ends,
 continuations, junk tokens); :func:`mutated` applies byte-level edits (delete, duplicate,
-insert, flip, truncate, splice) to a seed file drawn from real ones.
+insert, flip, truncate, splice) to a seed file drawn from real ones. For the bounded JSON
+reader and the scene ranges, :func:`hostile_json_text` splices long integers, numbers
+beyond a double and deep nesting into a real document's text, and
+:func:`huge_number_mutation` replaces its numbers with finite but absurd ones.
 """
 
 from __future__ import annotations
@@ -201,6 +204,101 @@ def json_mutation(draw, seed_doc):
             parent[key][draw(_JUNK)] = _fresh(draw)
         elif isinstance(parent[key], list):
             parent[key].append(_fresh(draw))
+    return doc
+
+
+# --- bounded input: huge numbers, deep nesting, long integers ---------------------------
+
+#: Finite numbers outside every scene range (and the edges of the double), either sign.
+huge_numbers = st.one_of(
+    st.floats(min_value=1e6, max_value=1.7976931348623157e308).flatmap(
+        lambda x: st.sampled_from([x, -x])),
+    st.sampled_from([1e308, -1e308, 1.7976931348623157e308, 5e-324, -5e-324, 1e-300,
+                     1e6 + 1, -1e6 - 1, 1e7 + 1, 1e4 + 1, 1e3 + 1, 2.0**63, 10**20, 10**300,
+                     -(10**299), 2**64]),
+)
+
+#: Nesting around a value: often just past the limit (64), sometimes far past it.
+_DEPTHS = st.one_of(st.integers(60, 70), st.sampled_from([200, 1000, 5000, 100_000]))
+
+
+@st.composite
+def deep_json(draw) -> str:
+    """``[[[...]]]``, ``{"a": {"a": ...}}`` or a mix, a few levels to 100 000 deep."""
+    depth = draw(_DEPTHS)
+    form = draw(st.sampled_from(["list", "object", "mixed"]))
+    inner = draw(st.sampled_from(["", "0", '"x"', "[]", "{}"]))
+    if form == "list":
+        return "[" * depth + inner + "]" * depth
+    if form == "object":
+        return '{"a": ' * depth + (inner or "0") + "}" * depth
+    pairs = [("[", "]") if i % 2 else ('{"a": ', "}") for i in range(depth)]
+    return "".join(o for o, _ in pairs) + (inner or "0") + "".join(c for _, c in pairs[::-1])
+
+
+#: Number tokens that are too long or beyond a double: 5000-digit integers and the like.
+long_number_text = st.one_of(
+    st.integers(290, 6000).map(lambda n: "9" * n),
+    st.integers(290, 6000).map(lambda n: "-" + "1" * n),
+    st.integers(300, 1000).map(lambda n: "1" * n + ".5"),
+    st.integers(300, 5000).map(lambda n: "0." + "0" * n + "1"),
+    st.sampled_from(["1e400", "-1e999", "1.8e308", "2E+308", "1e-400", "1e00000000400",
+                     "9" * 300 + "e10", "1" * 4301, "1" * 4300]),
+)
+
+_HOSTILE_TOKEN = st.one_of(
+    long_number_text,
+    deep_json(),
+    huge_numbers.map(lambda x: json.dumps(x)),
+)
+
+
+@st.composite
+def hostile_json_text(draw, seed_doc) -> bytes:
+    """``seed_doc`` as JSON text with 1-2 values replaced by hostile tokens (text, not
+    values: a 5000-digit integer or a 100 000-level nesting cannot go through json.dumps)."""
+    doc = json.loads(json.dumps(seed_doc))
+    tokens = []
+    for k in range(draw(st.integers(1, 2))):
+        paths = list(json_paths(doc))
+        path = draw(st.sampled_from(paths))
+        marker = f"\x00hostile{k}\x00"
+        if not path:
+            doc = marker
+        else:
+            parent = doc
+            for part in path[:-1]:
+                parent = parent[part]
+            parent[path[-1]] = marker
+        tokens.append((json.dumps(marker), draw(_HOSTILE_TOKEN)))
+    text = json.dumps(doc, indent=draw(st.sampled_from([None, 1])))
+    for marker, token in tokens:
+        text = text.replace(marker, token)
+    return text.encode()
+
+
+def _number_paths(doc, prefix=()):
+    for path in json_paths(doc, prefix):
+        node = doc
+        for part in path:
+            node = node[part]
+        if isinstance(node, (int, float)) and not isinstance(node, bool):
+            yield path
+
+
+@st.composite
+def huge_number_mutation(draw, seed_doc):
+    """``seed_doc`` (deep-copied) with 1-3 of its numbers replaced by :data:`huge_numbers`."""
+    doc = json.loads(json.dumps(seed_doc))
+    paths = list(_number_paths(doc))
+    if not paths:
+        return doc
+    for _ in range(draw(st.integers(1, 3))):
+        path = draw(st.sampled_from(paths))
+        parent = doc
+        for part in path[:-1]:
+            parent = parent[part]
+        parent[path[-1]] = draw(huge_numbers)
     return doc
 
 

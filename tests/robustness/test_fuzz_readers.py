@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import io
 import json
+import math
 import struct
 import warnings
 from collections import Counter
@@ -26,6 +27,8 @@ from crystal_studio.errors import CrystalStudioError, ImageError, MeshError, Sce
 
 from .strategies import (
     fuzz_settings,
+    hostile_json_text,
+    huge_number_mutation,
     json_mutation,
     json_values,
     mtl_text,
@@ -250,6 +253,86 @@ def test_mutated_presets_compile_or_raise_our_error(data):
     scene = _outcome("scene-compile", lambda: load_scene(data, base_dir=ROOT / "presets"))
     if not isinstance(scene, CrystalStudioError):
         _outcome("scene-compile", lambda: compile_scene(scene))
+
+
+# --- bounded input: long integers, deep nesting, huge numbers --------------------------
+
+
+def _floats_in(value):
+    if isinstance(value, float):
+        yield value
+    elif isinstance(value, dict):
+        for v in value.values():
+            yield from _floats_in(v)
+    elif isinstance(value, (list, tuple)):
+        for v in value:
+            yield from _floats_in(v)
+
+
+def _bounded_error(exc: CrystalStudioError, path: Path) -> None:
+    """A hostile JSON input's error names the file, and the line when the JSON is at fault."""
+    assert str(exc).startswith(f"{path}: ")
+    if exc.message.startswith("invalid JSON"):
+        assert isinstance(exc.location, int) and "(column " in exc.message, str(exc)
+
+
+@fuzz_settings(0.6)
+@given(st.sampled_from(sorted(PRESETS)).flatmap(lambda name: hostile_json_text(PRESETS[name])))
+def test_scene_reader_on_hostile_json(folder, data):
+    """Long integers, deep nesting, numbers beyond a double: one SceneError with its line."""
+    from crystal_studio.scene import load_scene
+
+    path = _write(folder, "hostile-scene.json", data)
+    scene = _outcome("scene-hostile", lambda: load_scene(path))
+    if isinstance(scene, CrystalStudioError):
+        assert isinstance(scene, SceneError)
+        _bounded_error(scene, path)
+        return
+    assert all(math.isfinite(x) and abs(x) <= 1e7 for x in _floats_in(scene.model_dump()))
+
+
+@fuzz_settings(0.7)
+@given(st.sampled_from(sorted(PRESETS)).flatmap(lambda name: huge_number_mutation(PRESETS[name])))
+def test_scene_model_on_huge_numbers(data):
+    """Finite but absurd numbers: a SceneError naming the JSON path, or a scene whose every
+    number is within the model's ranges (no float above 1e7 in magnitude)."""
+    from crystal_studio.scene import load_scene
+
+    scene = _outcome("scene-huge", lambda: load_scene(data))
+    if isinstance(scene, CrystalStudioError):
+        assert isinstance(scene, SceneError)
+        assert isinstance(scene.location, str) and scene.location, str(scene)
+        return
+    assert all(math.isfinite(x) and abs(x) <= 1e7 for x in _floats_in(scene.model_dump()))
+
+
+@fuzz_settings(0.4)
+@given(hostile_json_text(MJ_DOC))
+def test_mesh_json_reader_on_hostile_json(folder, data):
+    from crystal_studio.mesh.meshjson import read_mesh_json
+
+    path = _write(folder, "hostile-mesh.json", data)
+    mesh = _outcome("mesh-json-hostile", lambda: read_mesh_json(path))
+    if isinstance(mesh, CrystalStudioError):
+        assert isinstance(mesh, MeshError)
+        _bounded_error(mesh, path)
+    else:
+        _check_mesh(mesh)
+
+
+SPEC_SEED = {"scene": "crystal-sphere", "width": 32, "height": 32,
+             "turntable": {"frames": 4, "axis": [0, 1, 0], "degrees": 90.0}}
+
+
+@fuzz_settings(0.3)
+@given(hostile_json_text(SPEC_SEED))
+def test_batch_spec_reader_on_hostile_json(folder, data):
+    from crystal_studio.batch.spec import load_spec
+
+    path = _write(folder, "hostile-spec.json", data)
+    spec = _outcome("batch-spec-hostile", lambda: load_spec(path))
+    if isinstance(spec, CrystalStudioError):
+        assert str(spec).startswith(f"{path}: ")
 
 
 # --- images ----------------------------------------------------------------------------
