@@ -9,6 +9,7 @@ from pathlib import Path
 import renderer
 from renderer import CancelToken, Frame
 
+from . import budget
 from .errors import SceneError
 from .mesh import Mesh, load_mesh
 from .presets import list_presets, preset_path
@@ -42,8 +43,24 @@ def load_scene(source) -> Scene:
     return _load_scene_file(source)
 
 
-def _resolve(scene, width, height, samples, compile=True):
-    scene = load_scene(scene) if not isinstance(scene, Scene) else scene
+def check_render(scene: Scene, width=None, height=None, samples=None) -> tuple[int, int, int]:
+    """The image size and samples a render of ``scene`` would use, checked against the
+    render limits (:mod:`crystal_studio.budget`) before anything is allocated.
+
+    Every render goes through here (:func:`render`, :func:`render_progressive`, the CLI,
+    batch frames, the studio).
+
+    Returns
+    -------
+    (width, height, samples)
+
+    Raises
+    ------
+    SceneError
+        A size or sample count out of range; a :class:`~crystal_studio.budget.LimitError`
+        (a SceneError) for a render above the memory budget, shadow maps above it, or
+        too many objects, naming the estimate and the limit.
+    """
     w = int(width if width is not None else scene.image.width)
     h = int(height if height is not None else scene.image.height)
     n = int(samples if samples is not None else scene.shading.antialiasing.samples)
@@ -51,6 +68,13 @@ def _resolve(scene, width, height, samples, compile=True):
         raise SceneError(f"image size: expected 1…16384 pixels a side, found {w}×{h}")
     if n < 1 or n > 4096:
         raise SceneError(f"samples: expected 1…4096, found {n}")
+    budget.check_render(scene, w, h, n)
+    return w, h, n
+
+
+def _resolve(scene, width, height, samples, compile=True):
+    scene = load_scene(scene) if not isinstance(scene, Scene) else scene
+    w, h, n = check_render(scene, width, height, samples)
     from .compile import compile_scene  # imports the Numba kernels: on first render
 
     return compile_scene(scene) if compile else None, w, h, n
@@ -104,6 +128,7 @@ def render(
 
 __all__ = [
     "CancelToken",
+    "check_render",
     "Frame",
     "Mesh",
     "load_mesh",

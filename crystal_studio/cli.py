@@ -60,7 +60,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scene", metavar="SCENE|MESH",
                    help="scene JSON path, bundled preset name, or mesh file (.obj, .ply, "
                         ".stl, .gltf, .glb, mesh JSON), framed automatically")
-    r.add_argument("-o", "--output", required=True, help="output image (.png, .tif, .jpg)")
+    r.add_argument("-o", "--output", required=True,
+                   help="output image: .png, .tif, .jpg (8-bit sRGB) or .exr, .pfm (32-bit "
+                        "float linear; an EXR also holds the --aov layers)")
     r.add_argument("--size", type=_size,
                    help="image size WxH (default: the scene's; 800x800 for a mesh)")
     r.add_argument("--aa", type=_positive, help="anti-aliasing samples per pixel")
@@ -69,7 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         choices=AOVS,
         default=[],
-        help="also write OUT.NAME.npy (repeatable)",
+        help="also write OUT.NAME.npy (repeatable); in an .exr also as channels",
     )
     r.add_argument("--quiet", action="store_true", help="no progress on stderr")
     b = sub.add_parser("batch", help="render a turntable, camera path or sweep on Dask")
@@ -266,8 +268,9 @@ class _Progress:
 
 def aov_path(output: str | os.PathLike, name: str) -> Path:
     """``OUT.png`` → ``OUT.NAME.npy``."""
-    out = Path(output)
-    return out.with_name(f"{out.stem}.{name}.npy")
+    from .images import aov_path as path
+
+    return path(output, name)
 
 
 def _warm_up(groups: list[str], quiet: bool) -> None:
@@ -294,37 +297,30 @@ def _render_scene(source: str, size: tuple[int, int] | None):
 
 
 def cmd_render(args) -> int:
-    from .api import render_progressive
-    from .images import WRITE_FORMATS, save_array, save_image
+    from .api import check_render, render_progressive
+    from .images import check_render_output, save_render
 
     out = Path(args.output)
-    if out.suffix.lower() not in WRITE_FORMATS:
-        raise CrystalStudioError(
-            f"unsupported output format '{out.suffix}'; expected one of "
-            f"{', '.join(sorted(WRITE_FORMATS))}",
-            source=out,
-        )
-    if not out.parent.exists():
-        raise CrystalStudioError("output folder does not exist", source=out.parent)
+    aovs = list(dict.fromkeys(args.aov))
+    check_render_output(out, aovs)  # format, folder, writable: before anything renders
     import renderer.warm
 
     from .compile import compile_scene, kernel_groups
 
     scene = _render_scene(args.scene, args.size)
-    groups = kernel_groups(scene, aovs=bool(set(args.aov) - {"depth"}))
-    renderer.warm.start(groups)  # on a cold cache, other processes compile meanwhile
     w, h = args.size if args.size else (None, None)
+    w, h, n = check_render(scene, w, h, args.aa)  # the render limits (crystal_studio.budget)
+    groups = kernel_groups(scene, aovs=bool(set(aovs) - {"depth"}))
+    renderer.warm.start(groups)  # on a cold cache, other processes compile meanwhile
     inputs = compile_scene(scene)  # meshes, tangents, textures, generated maps
     _warm_up(groups, args.quiet)
     progress = _Progress(args.quiet)
     final = None
-    for frame in render_progressive(scene, w, h, args.aa, preview=False, inputs=inputs):
+    for frame in render_progressive(scene, w, h, n, preview=False, inputs=inputs):
         progress.update(frame)
         final = frame
     progress.done()
-    save_image(out, final.rgb)
-    for name in dict.fromkeys(args.aov):
-        save_array(aov_path(out, name), final.aovs[name])
+    save_render(out, final.rgb, {name: final.aovs[name] for name in aovs})
     if not args.quiet:
         print(f"wrote {out}", file=sys.stderr)
     return 0
@@ -521,6 +517,12 @@ def main(argv: list[str] | None = None) -> int:
             return handlers[args.command](args)
     except CrystalStudioError as e:
         print(f"crystal-studio: error: {e}", file=sys.stderr)
+        return 1
+    except MemoryError as e:  # past the estimates of crystal_studio.budget: still one line
+        detail = " ".join(str(e).split())
+        print(f"crystal-studio: error: out of memory{f' ({detail})' if detail else ''}; set "
+              "CRYSTAL_STUDIO_MEMORY_BUDGET lower to have such renders refused up front",
+              file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("crystal-studio: interrupted", file=sys.stderr)

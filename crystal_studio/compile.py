@@ -29,6 +29,7 @@ from renderer.inputs import RenderInputs, Texture8, Textures, default_material
 from renderer.transforms import model_matrix, uv_affine
 from renderer.vertex import transform_normals, transform_points, transform_tangents
 
+from .budget import check_scene
 from .cache import LRUCache
 from .errors import CrystalStudioError, SceneError, SceneWarning
 from .images import NORMAL8, height_to_normal, is_height_map, load_texture, load_texture_data
@@ -552,6 +553,7 @@ def compile_scene(scene: Scene) -> RenderInputs:
     """
     if not isinstance(scene, Scene):
         raise SceneError(f"expected a Scene, found {type(scene).__name__}")
+    check_scene(scene)  # the render limits: objects, shadow-map memory (crystal_studio.budget)
     table = _TextureTable()
     parts, mats, slots, noise, xf, owner = [], [], [], [], [], []
     crystal = False

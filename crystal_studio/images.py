@@ -9,6 +9,8 @@ from __future__ import annotations
 import hashlib
 import io
 import os
+import sys
+import tempfile
 import warnings
 from pathlib import Path
 
@@ -18,12 +20,18 @@ from PIL import Image, UnidentifiedImageError
 from renderer.color import srgb8_to_linear, srgb_to_linear, to_srgb8
 from renderer.inputs import Texture8
 
-from .atomic import atomic_path
+from . import files
+from .atomic import atomic_path, atomic_paths
 from .cache import LRUCache
 from .errors import ImageError, os_reason
+from .files import env_limit
 
-#: Refuse images with more pixels than this (decompression-bomb guard).
-MAX_PIXELS = 64 * 1024 * 1024
+#: Refuse images with more pixels than this (decompression-bomb guard;
+#: ``CRYSTAL_STUDIO_MAX_IMAGE_PIXELS``). Image files above
+#: :data:`crystal_studio.files.MAX_IMAGE_BYTES` are refused before they are opened.
+MAX_PIXELS = env_limit("CRYSTAL_STUDIO_MAX_IMAGE_PIXELS", 64 * 1024 * 1024)
+#: Modes that hold no colour, only grey (and alpha): never a tangent-space normal map.
+_GREY_MODES = frozenset({"1", "L", "LA", "La", "I", "I;16", "I;16B", "I;16L", "I;16N", "F"})
 #: How many decoded images the in-process cache keeps.
 CACHE_SIZE = 32
 #: Output formats by suffix.
@@ -141,16 +149,37 @@ def load_texture_data(data: bytes, label: str, colorspace: str = "srgb"):
                                          src=label))
 
 
+def pixel_limit_text() -> str:
+    """"expected at most N pixels (set CRYSTAL_STUDIO_MAX_IMAGE_PIXELS to allow more)"."""
+    return (f"expected at most {MAX_PIXELS} pixels (set CRYSTAL_STUDIO_MAX_IMAGE_PIXELS to "
+            "allow more)")
+
+
+def _open_input(p, src):
+    """``p`` opened for reading: a regular file within the size cap (a BytesIO as is)."""
+    if isinstance(p, io.BytesIO):
+        return p
+    return files.open_input(p, "image", files.MAX_IMAGE_BYTES,
+                            env="CRYSTAL_STUDIO_MAX_IMAGE_BYTES", error=ImageError, source=src)
+
+
 def _read(p, colorspace: str, keep_bytes: bool = False, src=None):
     src = p if src is None else src
+    fh = _open_input(p, src)
     try:
-        with warnings.catch_warnings():
+        with fh, warnings.catch_warnings():
             warnings.simplefilter("error", Image.DecompressionBombWarning)
-            with Image.open(p) as im:
+            with Image.open(fh) as im:
                 w, h = im.size
                 if w * h > MAX_PIXELS:
+                    raise ImageError(f"image is {w}×{h}; {pixel_limit_text()}", source=src)
+                if colorspace == "normal" and im.mode in _GREY_MODES:
+                    channels = len(im.getbands())
+                    what = ("grey and alpha" if "A" in im.getbands() or "a" in im.getbands()
+                            else "grey")
                     raise ImageError(
-                        f"image is {w}×{h}; expected at most {MAX_PIXELS} pixels", source=src
+                        f"normal map is a {what} image ({im.mode}: {channels} channel"
+                        f"{'s' if channels != 1 else ''}); expected an RGB image", source=src
                     )
                 im.load()
                 arr = _decode(im, colorspace, keep_bytes)
@@ -252,6 +281,10 @@ def write_rgb8(path: str | os.PathLike, rgb8: np.ndarray, formats: dict, what: s
         For a suffix not in ``formats`` or a failed write (the old file is left intact).
     """
     p = Path(path)
+    return _write(p, _rgb8_writer(p, rgb8, formats, what))
+
+
+def _rgb8_writer(p: Path, rgb8: np.ndarray, formats: dict, what: str):
     fmt = formats.get(p.suffix.lower())
     if fmt is None:
         raise ImageError(
@@ -260,6 +293,7 @@ def write_rgb8(path: str | os.PathLike, rgb8: np.ndarray, formats: dict, what: s
             source=p,
         )
     im = Image.fromarray(np.ascontiguousarray(rgb8, np.uint8), "RGB")
+
     # Encode in memory, then write the bytes ourselves: Pillow's TIFF writer ignores a
     # failed write (a full disk left a truncated file that replaced the old one).
     def write(tmp: Path) -> None:
@@ -267,16 +301,20 @@ def write_rgb8(path: str | os.PathLike, rgb8: np.ndarray, formats: dict, what: s
         im.save(buf, format=fmt)
         tmp.write_bytes(buf.getbuffer())
 
-    return _write(p, write)
+    return write
 
 
 def save_array(path: str | os.PathLike, array: np.ndarray) -> Path:
     """Write a NumPy ``.npy`` file atomically."""
+    return _write(Path(path), _array_writer(array))
+
+
+def _array_writer(array: np.ndarray):
     def write(tmp: Path) -> None:
         with open(tmp, "wb") as fh:  # a file object: np.save would add ".npy" to a name
             np.save(fh, array, allow_pickle=False)
 
-    return _write(Path(path), write)
+    return write
 
 
 def _write(p: Path, write) -> Path:
@@ -286,4 +324,172 @@ def _write(p: Path, write) -> Path:
             write(tmp)
     except (OSError, ValueError) as e:
         raise ImageError(f"cannot write: {os_reason(e)}", source=p) from None
+    return p
+
+
+# --- a render's image and AOVs, together ---------------------------------------------------
+
+#: 32-bit float linear output formats by suffix.
+FLOAT_FORMATS = {".exr": "OpenEXR", ".pfm": "PFM"}
+#: Every format :func:`save_render` writes: 8-bit sRGB and float linear.
+RENDER_FORMATS = {**WRITE_FORMATS, **FLOAT_FORMATS}
+#: The EXR channels of each AOV (:func:`save_render`); the image is ``R``, ``G``, ``B``.
+EXR_AOV_CHANNELS = {
+    "depth": ("Z",),
+    "normal": ("N.x", "N.y", "N.z"),
+    "object_id": ("object_id",),
+    "shadow": ("shadow",),
+}
+
+
+def aov_path(output: str | os.PathLike, name: str) -> Path:
+    """``OUT.png`` → ``OUT.NAME.npy``: where an AOV is written beside its image."""
+    out = Path(output)
+    return out.with_name(f"{out.stem}.{name}.npy")
+
+
+def _openexr(source):
+    try:
+        import OpenEXR
+    except ImportError:
+        raise ImageError("EXR output needs the 'openexr' package (pip install openexr)",
+                         source=source) from None
+    return OpenEXR
+
+
+def check_render_output(path: str | os.PathLike, aovs=()) -> Path:
+    """Check, before a render, that :func:`save_render` can write ``path`` and its AOVs.
+
+    The suffix must be one of :data:`RENDER_FORMATS` (EXR needs the ``openexr``
+    package), the folder must exist and take a new file, and neither the image nor an
+    ``OUT.NAME.npy`` may be a folder.
+
+    Raises
+    ------
+    ImageError
+        One line naming the path and what was expected.
+    """
+    p = Path(path)
+    if p.suffix.lower() not in RENDER_FORMATS:
+        raise ImageError(f"unsupported output format '{p.suffix}'; expected one of "
+                         f"{', '.join(sorted(RENDER_FORMATS))}", source=p)
+    for name in aovs:
+        if name not in EXR_AOV_CHANNELS:
+            raise ImageError(f"unknown AOV {name!r}; expected one of "
+                             f"{', '.join(EXR_AOV_CHANNELS)}", source=p)
+    if p.suffix.lower() == ".exr":
+        _openexr(p)
+    folder = p.parent
+    if not folder.exists():
+        raise ImageError("output folder does not exist", source=folder)
+    if not folder.is_dir():
+        raise ImageError("expected an output folder, found a file", source=folder)
+    for target in [p, *(aov_path(p, name) for name in aovs)]:
+        if target.is_dir():
+            raise ImageError("it is a folder; expected a file name to write", source=target)
+    try:  # a file of our temp pattern, so a kill here leaves nothing the next save keeps
+        fd, probe = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as e:
+        raise ImageError(f"cannot write in the output folder: {os_reason(e)}",
+                         source=folder) from None
+    return p
+
+
+def _float_rgb(rgb, source) -> np.ndarray:
+    a = np.asarray(rgb, dtype=np.float32)
+    if a.ndim != 3 or a.shape[2] != 3:
+        raise ImageError(f"expected an H×W×3 image, found shape {a.shape}", source=source)
+    return a
+
+
+def _exr_writer(p: Path, rgb: np.ndarray, aovs: dict):
+    openexr = _openexr(p)
+    a = _float_rgb(rgb, p)
+    h, w = a.shape[:2]
+    channels = {c: np.ascontiguousarray(a[:, :, k]) for k, c in enumerate("RGB")}
+    for name, value in aovs.items():
+        names = EXR_AOV_CHANNELS.get(name)
+        if names is None:
+            raise ImageError(f"unknown AOV {name!r}; expected one of "
+                             f"{', '.join(EXR_AOV_CHANNELS)}", source=p)
+        v = np.asarray(value)
+        v = v.reshape(v.shape[:2] + (-1,)) if v.ndim >= 2 else v
+        if v.shape != (h, w, len(names)):
+            raise ImageError(f"AOV {name!r} has shape {np.shape(value)}; expected {h}×{w}"
+                             f"{f'×{len(names)}' if len(names) > 1 else ''}", source=p)
+        for k, c in enumerate(names):  # float32 (object ids exact below 2^24, -1 kept)
+            channels[c] = np.ascontiguousarray(v[:, :, k], dtype=np.float32)
+    header = {"compression": openexr.ZIP_COMPRESSION, "type": openexr.scanlineimage}
+
+    def write(tmp: Path) -> None:
+        try:
+            openexr.File(header, channels).write(str(tmp))
+        except RuntimeError as exc:  # OpenEXR's own write errors (a full disk ...)
+            detail = str(exc).rsplit(". ", 1)[-1].rstrip(".") or str(exc)
+            raise OSError(detail) from None
+
+    return write
+
+
+def _pfm_writer(p: Path, rgb: np.ndarray):
+    a = np.ascontiguousarray(_float_rgb(rgb, p))
+    h, w, _ = a.shape
+    scale = -1.0 if sys.byteorder == "little" else 1.0  # negative scale: little-endian
+    header = f"PF\n{w} {h}\n{scale:.1f}\n".encode("ascii")
+
+    def write(tmp: Path) -> None:  # colour PFM: float32, bottom row first
+        with open(tmp, "wb") as fh:
+            fh.write(header)
+            fh.write(a[::-1].tobytes())
+
+    return write
+
+
+def save_render(path: str | os.PathLike, rgb: np.ndarray, aovs: dict | None = None) -> Path:
+    """Save a render: the image by suffix and each AOV as ``OUT.NAME.npy``, all or nothing.
+
+    PNG, TIFF and JPEG are 8-bit sRGB; EXR (32-bit float, ZIP) and PFM keep the linear
+    radiance as it is. An EXR also holds the AOVs as channels beside ``R``, ``G``,
+    ``B`` (:data:`EXR_AOV_CHANNELS`: ``Z`` depth, ``N.x`` ``N.y`` ``N.z`` normal,
+    ``object_id`` and ``shadow``, all float32). The studio's Save Image and
+    ``crystal-studio render`` both write through here.
+
+    Every file is written to a temp file and fsynced first; only then are they renamed
+    into place, so a failed write (a full disk, a bad AOV) leaves every old file as it
+    was (:func:`crystal_studio.atomic.atomic_paths`).
+
+    Raises
+    ------
+    ImageError
+        An unknown suffix or AOV, or a failed write, naming the file.
+    """
+    p = Path(path)
+    aovs = dict(aovs or {})
+    suffix = p.suffix.lower()
+    if suffix == ".exr":
+        main = _exr_writer(p, rgb, aovs)
+    elif suffix == ".pfm":
+        main = _pfm_writer(p, rgb)
+    elif suffix in WRITE_FORMATS:
+        main = _rgb8_writer(p, to_srgb8(rgb), WRITE_FORMATS, "image")
+    else:
+        raise ImageError(f"unsupported output format '{p.suffix}'; expected one of "
+                         f"{', '.join(sorted(RENDER_FORMATS))}", source=p)
+    jobs = [(p, main)] + [(aov_path(p, name), _array_writer(value))
+                          for name, value in aovs.items()]
+    current = p
+    try:
+        with atomic_paths([target for target, _ in jobs]) as temps:
+            for (target, write), tmp in zip(jobs, temps, strict=True):
+                current = target
+                write(tmp)
+            current = p
+    except (OSError, ValueError) as e:
+        # A failed rename names its target (os.replace's second file name).
+        failed = getattr(e, "filename2", None)
+        if failed is not None and Path(failed) in {target for target, _ in jobs}:
+            current = Path(failed)
+        raise ImageError(f"cannot write: {os_reason(e)}", source=current) from None
     return p

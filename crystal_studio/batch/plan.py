@@ -18,7 +18,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..api import load_scene
+from .. import budget, files
+from ..api import check_render, load_scene
 from ..errors import CrystalStudioError, SceneWarning
 from ..presets import list_presets
 from ..scene import Scene, parse_path
@@ -106,11 +107,15 @@ def _scene_ref(spec: BatchSpec) -> tuple[SceneRef, Scene]:
         ref = SceneRef(preset=src, source=src)
     else:
         path = (base / src).resolve()
-        try:
-            text = path.read_text(encoding="utf-8-sig")
-        except OSError as exc:
+        try:  # a regular file within the JSON cap: a FIFO or /dev/zero never blocks
+            data = files.read_input(path, "scene", files.MAX_JSON_BYTES,
+                                    env="CRYSTAL_STUDIO_MAX_JSON_BYTES")
+            text = data.decode("utf-8-sig")
+        except (CrystalStudioError, UnicodeDecodeError) as exc:
+            reason = exc.message.removeprefix("cannot open: ") if isinstance(
+                exc, CrystalStudioError) else f"not UTF-8 text ({exc.reason})"
             raise BatchError(
-                f"cannot open scene {src!r} ({exc.strerror or exc}); expected a scene JSON "
+                f"cannot open scene {src!r} ({reason}); expected a scene JSON "
                 f"file or a preset name: {', '.join(list_presets())}",
                 source=spec.source, location="scene",
             ) from None
@@ -166,6 +171,8 @@ def _apply(scene: Scene, overrides: dict, spec: BatchSpec, location: str, what: 
 
 def _sweep_frames(spec: BatchSpec, base: Scene) -> tuple[list[dict], int, list[str]]:
     sweep = spec.sweep
+    budget.check_frames(sweep.combinations(), what="sweep combinations", source=spec.source,
+                        location="sweep", error=BatchError)  # before any is made
     if sweep.grid is not None:
         paths = list(sweep.grid)
         # Each value alone first: an error names the exact entry of the grid.
@@ -232,6 +239,12 @@ def plan_batch(spec, *, base_dir=None) -> Plan:
         w = spec.width or scene.image.width
         h = spec.height or scene.image.height
         n = spec.samples or scene.shading.antialiasing.samples
+        try:  # the render limits (crystal_studio.budget), before any frame renders
+            check_render(scene, w, h, n)
+        except CrystalStudioError as exc:
+            where = f"{exc.location}: " if exc.location else ""
+            raise BatchError(f"frame {index} ({label}): {where}{exc.message}",
+                             source=spec.source, location=location) from None
         key = hashlib.sha1(f"{scene.content_hash()} {w}x{h} {n}".encode()).hexdigest()
         jobs.append(FrameJob(
             index=index, name=frame_name(index, len(frames)), scene=ref,

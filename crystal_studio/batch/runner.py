@@ -21,7 +21,7 @@ from pathlib import Path
 from renderer import CancelToken
 
 from ..atomic import atomic_write_bytes
-from .assemble import assemble_outputs
+from .assemble import assemble_outputs, check_outputs
 from .cluster import dask_client
 from .errors import BatchError
 from .manifest import prepare_outdir
@@ -35,6 +35,11 @@ __all__ = ["BatchProgress", "BatchResult", "FrameFailure", "resolve_outdir", "ru
 POLL = 0.1
 #: After a cancel, how long to wait for in-process frames to stop (seconds).
 STOP_WAIT = 30.0
+#: Frames kept submitted at once: this many per worker thread, and at least MIN_WINDOW.
+WINDOW_PER_THREAD = 4
+MIN_WINDOW = 16
+#: How often (seconds) the window is sized again to the workers the scheduler has.
+WINDOW_RECHECK = 10.0
 
 
 @dataclass(frozen=True)
@@ -193,9 +198,12 @@ def run_batch(
         cannot be written, or a scheduler that cannot be reached.
     """
     t_start = time.perf_counter()
-    spec = load_spec(spec, base_dir=base_dir)
-    plan = plan_batch(spec)
+    spec = load_spec(spec, base_dir=base_dir)  # the frame limit too: before any planning
     out = resolve_outdir(spec, outdir)
+    check_outputs(spec, out)  # videos and sheet inside OUTDIR: before anything renders
+    plan = plan_batch(spec)
+    if plan.jobs and (spec.width is None or spec.height is None):
+        check_outputs(spec, out, size=(plan.jobs[0].width, plan.jobs[0].height))
     todo, skipped = prepare_outdir(out, plan)
     result = BatchResult(outdir=out, plan=plan, skipped=[j.name for j in skipped])
     state = {"retried": 0, "t0": time.perf_counter()}
@@ -256,57 +264,105 @@ def _stop(client, in_process: bool, token: CancelToken, pending) -> None:
     client.cancel(list(pending))
 
 
+def _window(client) -> int:
+    """How many frames to keep submitted at once: enough to keep every worker thread busy
+    (and the next frames queued), few enough that memory does not grow with the batch."""
+    try:
+        threads = sum(client.nthreads().values())
+    except Exception:  # noqa: BLE001 - a scheduler that does not say: the floor
+        threads = 0
+    return max(MIN_WINDOW, WINDOW_PER_THREAD * threads)
+
+
 def _submit_and_wait(client, threads: int | None, in_process: bool, run: str,
                      token: CancelToken, todo: list[FrameJob], out: Path,
                      result: BatchResult, state: dict, report, cancel, retries: int,
                      collect: bool) -> None:
-    from distributed import wait
+    """Submit the frames a window at a time and handle each as it completes.
+
+    Memory is flat in the frame count: at most :func:`_window` futures exist at once,
+    each is dropped (and with it the scheduler's task and its result) as soon as it is
+    handled, and a collected PNG is written the moment it arrives. Completion comes
+    through one ``as_completed`` (one waiter a future; ``distributed.wait`` with
+    FIRST_COMPLETED, called in a loop, leaves a waiter per pending future behind at every
+    call, which grew without bound on long batches).
+    """
+    from distributed import as_completed
 
     target = None if collect else os.fspath(out.resolve())
+    completed = as_completed(loop=client.loop)
 
     def submit(job: FrameJob, attempt: int):
-        return client.submit(render_frame, job, target, threads=threads, run=run, pure=False,
-                             key=f"crystal-studio-frame-{run}-{job.index}-{attempt}")
+        fut = client.submit(render_frame, job, target, threads=threads, run=run, pure=False,
+                            key=f"crystal-studio-frame-{run}-{job.index}-{attempt}")
+        pending[fut.key] = (fut, job, attempt)
+        completed.add(fut)
+        return fut
 
     state["t0"] = time.perf_counter()
     report()
-    pending = {submit(job, 1): (job, 1) for job in todo}
+    pending: dict[str, tuple] = {}
+    jobs = iter(todo)
+    window = _window(client)
+    checked = time.monotonic()
+
+    def fill() -> None:
+        nonlocal window, checked
+        if time.monotonic() - checked > WINDOW_RECHECK:  # workers that joined meanwhile
+            window, checked = _window(client), time.monotonic()
+        while len(pending) < window:
+            job = next(jobs, None)
+            if job is None:
+                return
+            submit(job, 1)
+
     with client.as_current():
+        fill()
         while pending:
             if _is_cancelled(cancel):
-                _stop(client, in_process, token, pending)
+                _stop(client, in_process, token, [f for f, _, _ in pending.values()])
+                pending.clear()
                 result.cancelled = True
                 return
-            try:
-                done, _ = wait(list(pending), timeout=POLL, return_when="FIRST_COMPLETED")
-            except TimeoutError:
-                continue
-            for fut in done:
-                job, attempt = pending.pop(fut)
-                if fut.status == "finished":
-                    res = fut.result()
-                    if res.png is not None:
-                        _write(out / job.name, res.png)
-                        res = dataclasses.replace(res, png=None)
-                    result.rendered.append(res)
-                    report(res)
-                    continue
-                if fut.status == "cancelled":
-                    error, details = "CancelledError: the scheduler cancelled the frame", ""
-                else:
-                    exc = fut.exception()
-                    error = _one_line(exc)
-                    details = "".join(traceback.format_exception(
-                        type(exc), exc, fut.traceback()))
-                if attempt <= retries:
+            if not completed.has_ready():
+                with completed.thread_condition:  # notified as a future completes
+                    completed.thread_condition.wait(timeout=POLL)
+            for fut in completed.next_batch(block=False):
+                entry = pending.pop(fut.key, None)
+                if entry is None or entry[0] is not fut:
+                    continue  # not ours any more (cannot happen with unique keys)
+                _, job, attempt = entry
+                outcome = _outcome(fut, job, out)
+                del fut, entry  # ours: once the batch list goes too, the scheduler forgets it
+                if isinstance(outcome, FrameResult):
+                    result.rendered.append(outcome)
+                    report(outcome)
+                elif attempt <= retries:
                     state["retried"] += 1
                     report()  # before the new attempt is submitted
-                    pending[submit(job, attempt + 1)] = (job, attempt + 1)
-                    continue
-                failure = FrameFailure(index=job.index, name=job.name, label=job.label,
-                                       error=error, attempts=attempt, details=details)
-                result.failures.append(failure)
-                report(failure)
+                    submit(job, attempt + 1)
+                else:
+                    error, details = outcome
+                    failure = FrameFailure(index=job.index, name=job.name, label=job.label,
+                                           error=error, attempts=attempt, details=details)
+                    result.failures.append(failure)
+                    report(failure)
+            fill()
+
+
+def _outcome(fut, job: FrameJob, out: Path):
+    """A finished future's FrameResult (its collected PNG written), or (error, details)."""
+    if fut.status == "finished":
+        res = fut.result()
+        if res.png is not None:
+            _write(out / job.name, res.png)
+            res = dataclasses.replace(res, png=None)
+        return res
+    if fut.status == "cancelled":
+        return "CancelledError: the scheduler cancelled the frame", ""
+    exc = fut.exception()
+    details = "".join(traceback.format_exception(type(exc), exc, fut.traceback()))
+    return _one_line(exc), details
 
 
 def _write(path: Path, data: bytes) -> None:

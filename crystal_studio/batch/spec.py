@@ -16,12 +16,24 @@ spec raises one :class:`BatchError` naming the spec file and the JSON path in it
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
+from .. import budget
+from ..files import check_regular
+from ..jsonio import load_json
 from ..scene.base import Direction, Flag, Integer, Number, Vec3
 from ..scene.errors_format import describe_error, json_type_name
 from .errors import BatchError
@@ -38,8 +50,9 @@ __all__ = [
     "MAX_FRAMES",
 ]
 
-#: The most frames one batch may have.
-MAX_FRAMES = 100_000
+#: The most frames one batch may have by default (``CRYSTAL_STUDIO_MAX_FRAMES`` changes it;
+#: :func:`crystal_studio.budget.max_frames`): turntables, camera paths and sweeps alike.
+MAX_FRAMES = budget.DEFAULT_MAX_FRAMES
 #: Video formats by suffix.
 VIDEO_FORMATS = (".mp4", ".gif")
 
@@ -48,10 +61,28 @@ class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, populate_by_name=True)
 
 
+def _frame_count(value: int) -> int:
+    limit = budget.max_frames()
+    if value > limit:
+        raise ValueError(f"expected at most {limit} frames a batch (set {budget.FRAMES_ENV} "
+                         f"to allow more), found {value}")
+    return value
+
+
+def _output_name(value: str, what: str) -> str:
+    # A file the batch writes: a relative path that stays in OUTDIR (checked again, links
+    # followed, once OUTDIR is known: crystal_studio.batch.outputs).
+    p = Path(value)
+    if p.is_absolute() or p.drive or ".." in p.parts or value.strip() in ("", "."):
+        raise ValueError(f"expected a {what} file name inside the output folder, found "
+                         f"{value!r}")
+    return value
+
+
 class Turntable(_Model):
     """The objects turn about an axis (or the camera orbits it) in equal steps."""
 
-    frames: Integer = Field(..., ge=1, le=MAX_FRAMES, description="Number of frames.")
+    frames: Integer = Field(..., ge=1, description="Number of frames (at most MAX_FRAMES).")
     axis: Direction = Field((0.0, 1.0, 0.0), description="Axis of the turn (world space).")
     degrees: Number = Field(360.0, description="Total angle turned, in degrees.")
     center: Vec3 = Field((0.0, 0.0, 0.0), description="A point on the axis.")
@@ -65,6 +96,8 @@ class Turntable(_Model):
         description="Whether the last frame is at the full angle. Default: no for a whole "
         "number of turns (so the loop does not repeat a frame), yes otherwise.",
     )
+
+    _frames = field_validator("frames")(_frame_count)
 
     def includes_end(self) -> bool:
         if self.endpoint is not None:
@@ -84,11 +117,13 @@ class CameraKey(_Model):
 class CameraPath(_Model):
     """The camera moves through keys spaced evenly in time."""
 
-    frames: Integer = Field(..., ge=2, le=MAX_FRAMES, description="Number of frames.")
+    frames: Integer = Field(..., ge=2, description="Number of frames (at most MAX_FRAMES).")
     keys: list[CameraKey] = Field(..., min_length=2, description="At least two camera keys.")
     interpolation: Literal["linear", "smooth"] = Field(
         "smooth", description="Straight lines between keys, or a Catmull-Rom curve through them."
     )
+
+    _frames = field_validator("frames")(_frame_count)
 
 
 class Sweep(_Model):
@@ -116,7 +151,19 @@ class Sweep(_Model):
                     raise ValueError(f"expected at least one value for {path!r} in 'grid'")
         elif not self.overrides:
             raise ValueError("expected at least one override set in 'list'")
+        count = self.combinations()
+        if count > budget.max_frames():
+            sizes = " × ".join(str(len(v)) for v in (self.grid or {}).values())
+            what = f"combinations ({sizes})" if self.grid is not None else "override sets"
+            raise ValueError(f"{count} {what}; expected at most {budget.max_frames()} frames a "
+                             f"batch (set {budget.FRAMES_ENV} to allow more)")
         return self
+
+    def combinations(self) -> int:
+        """How many frames the sweep renders (the grid's product, or the list's length)."""
+        if self.grid is not None:
+            return math.prod(len(v) for v in self.grid.values())
+        return len(self.overrides or ())
 
 
 def _video_input(value: Any) -> Any:
@@ -137,6 +184,7 @@ class Video(_Model):
             raise ValueError(
                 f"expected a .mp4 or .gif file name, found {self.path!r}"
             )
+        _output_name(self.path, "video")
         return self
 
 
@@ -181,6 +229,14 @@ class BatchSpec(_Model):
                 "expected exactly one of 'turntable', 'camera_path' or 'sweep'"
                 + (f", found {' and '.join(given)}" if given else "")
             )
+        if isinstance(self.contact_sheet, ContactSheet):  # here: not inside the union's error
+            path = self.contact_sheet.path
+            try:
+                if Path(path).suffix.lower() != ".png":
+                    raise ValueError(f"expected a .png file name, found {path!r}")
+                _output_name(path, "contact sheet")
+            except ValueError as exc:
+                raise ValueError(f"contact_sheet.path: {exc}") from None
         return self
 
     @property
@@ -229,6 +285,7 @@ def load_spec(source, *, base_dir: str | os.PathLike | None = None) -> BatchSpec
     elif isinstance(source, (str, os.PathLike)):
         path = Path(source)
         label = os.fspath(path)
+        check_regular(path, "batch spec", error=BatchError)  # a FIFO or device never blocks
         data = _read_json(path)
         folder = path.resolve().parent
     else:
@@ -262,7 +319,7 @@ def _read_json(path: Path) -> Any:
         raise BatchError(f"cannot open: {getattr(exc, 'strerror', None) or exc}",
                          source=path) from None
     try:
-        return json.loads(text)
+        return load_json(text, source=path, error=BatchError, what="batch spec")
     except json.JSONDecodeError as exc:
         raise BatchError(f"invalid JSON: {exc.msg} (column {exc.colno})", source=path,
                          location=exc.lineno) from None

@@ -40,13 +40,11 @@ FORMATS = {
 
 
 def write_image(path: Path, rgb) -> Path:
-    """Write by suffix: LDR through the domain's ``save_image``, HDR as float."""
-    from crystal_studio.hdr import HDR_FORMATS, save_hdr
-    from crystal_studio.images import save_image
+    """Write by suffix through the domain's ``save_render`` (the CLI's writer too): 8-bit
+    sRGB PNG / JPEG / TIFF, 32-bit float linear EXR / PFM, atomically."""
+    from crystal_studio.images import save_render
 
-    if path.suffix.lower() in HDR_FORMATS:
-        return save_hdr(path, rgb)
-    return save_image(path, rgb)
+    return save_render(path, rgb)
 
 
 class _ExportThread(QThread):
@@ -65,9 +63,11 @@ class _ExportThread(QThread):
 
     def run(self) -> None:
         from crystal_studio.api import render_progressive
+        from crystal_studio.images import check_render_output
 
         final = None
         try:
+            check_render_output(self.path)  # format, folder, writable: before the render
             for f in render_progressive(self.scene, self.width_, self.height_, self.samples,
                                         cancel=self.token, preview=False):
                 self.progress.emit(f.samples, f.total_samples)
