@@ -527,6 +527,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("crystal-studio: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader of our output went away (`| head`): stop quietly, as Unix tools do,
+        # and keep Python from failing again when it flushes stdout at exit.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE
 
 
 def _warn_line(message, category, filename, lineno, file=None, line=None):

@@ -298,3 +298,17 @@ def test_render_help_names_mesh_files(capsys):
         main(["render", "--help"])
     out = capsys.readouterr().out
     assert ".glb" in out and "mesh" in out
+
+
+def test_output_into_a_closed_pipe_is_not_a_traceback():
+    import subprocess
+
+    # `crystal-studio schema | head -1`: the reader goes away after one line.
+    cli = Path(sys.executable).with_name("crystal-studio")
+    proc = subprocess.Popen([str(cli), "schema"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+    proc.stdout.readline()
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) in (0, 141)
+    assert "Traceback" not in err and "BrokenPipe" not in err
