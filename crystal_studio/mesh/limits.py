@@ -55,3 +55,18 @@ def check_triangles(count: int, src=None, *, at_least: bool = False) -> None:
         raise MeshError(
             f"{n} triangles; at most {MAX_TRIANGLES} are read (reading takes about 650 bytes "
             "of memory a triangle; set CRYSTAL_STUDIO_MAX_TRIANGLES to allow more)", source=src)
+
+
+#: Polygons with more corners than this are refused by the readers
+#: (``CRYSTAL_STUDIO_MAX_POLYGON_CORNERS``): triangulation is fast for any polygon up to it
+#: (at 65 536 corners, a spiky star takes about 4 s; see crystal_studio.mesh.triangulate).
+MAX_POLYGON_CORNERS = int(os.environ.get("CRYSTAL_STUDIO_MAX_POLYGON_CORNERS", 65_536))
+
+
+def check_polygon_corners(corners: int, src=None, location=None) -> None:
+    """A MeshError naming ``location`` (a line number) when a polygon has too many corners."""
+    if corners > MAX_POLYGON_CORNERS:
+        raise MeshError(
+            f"a face with {corners} corners; faces with at most {MAX_POLYGON_CORNERS} corners "
+            "are read (set CRYSTAL_STUDIO_MAX_POLYGON_CORNERS to allow more)",
+            source=src, location=location)

@@ -99,6 +99,11 @@ def vertex_normals(positions, triangles) -> np.ndarray:
     return _normalize(acc).astype(np.float32)
 
 
+#: A vertex with more faces than this in one smoothing class that needs creasing gets
+#: per-polygon normals there instead of a pairwise comparison (k² work and memory).
+MAX_PAIRWISE = 512
+
+
 def _dense(key: np.ndarray, limit: int) -> tuple[np.ndarray, int]:
     """Ids in 0..n-1 for the distinct values of ``key``: the key itself when it is below
     ``limit`` (no sort), else from a sort."""
@@ -147,7 +152,8 @@ def creased_normals(positions, triangles, smooth_class, cos_limit=None, faces=No
 
     Work stays near linear: flat corners sum over their polygon, and a vertex's class
     whose faces all lie within half the crease angle of their mean (so within the angle
-    of each other) sums over all of them; only the rest compare faces pairwise.
+    of each other) sums over all of them; only the rest compare faces pairwise, and a
+    vertex with more than :data:`MAX_PAIRWISE` such faces gets its polygons' normals.
 
     Parameters
     ----------
@@ -215,6 +221,9 @@ def creased_normals(positions, triangles, smooth_class, cos_limit=None, faces=No
             off = np.einsum("ij,ij->i", unit[tri[smooth]], mean) < half
             hard = (np.bincount(g, weights=off.astype(np.float64), minlength=n) > 0)[g]
             acc[smooth[~hard]] = sums[~hard]
+            size = np.bincount(g, minlength=n)[g]
+            huge = hard & (size > MAX_PAIRWISE)
+            hard &= ~huge
             if hard.any():
                 # A group with a face beyond half the angle: compare its faces pairwise.
                 order = np.argsort(g[hard], kind="stable")
@@ -225,6 +234,16 @@ def creased_normals(positions, triangles, smooth_class, cos_limit=None, faces=No
                 key = np.concatenate([grp[:, None], bits], axis=1)
                 _, inv = np.unique(key, axis=0, return_inverse=True)
                 ids[rows] = base + n + inv.reshape(-1)
+                base += n + int(inv.max()) + 1
+            else:
+                base += n
+            if huge.any():
+                # Too many faces at one vertex to compare pairwise (a fan of a huge
+                # polygon, a cone's apex): each polygon's own normal there.
+                rows = smooth[huge]
+                pg, pn = _dense(vert[rows] + n_v * poly[tri[rows]], 0)
+                acc[rows] = _sums(pg, pn, weighted[rows])
+                ids[rows] = base + pg
     face = unit[tri]
     length = np.sqrt(np.einsum("ij,ij->i", acc, acc))
     out = np.where(length[:, None] > 0, acc / np.maximum(length, 1e-300)[:, None], face)

@@ -792,6 +792,8 @@ def _build(d: _ObjData, src: str, smooth_angle_deg: float | None = None) -> Mesh
         chunks.append(g.corners.reshape(-1, 3))
         if single:
             break
+        if c > limits.MAX_POLYGON_CORNERS:  # a face continued over lines
+            limits.check_polygon_corners(c, src, f"face {int(g.face_ids[0]) + 1}")
         local = triangulate(d.positions, g.corners[:, :, 0])  # (n, c - 2, 3)
         dest = tri_start[g.face_ids][:, None] + np.arange(c - 2)
         tri[dest] = offset + (np.arange(n) * c)[:, None, None] + local
@@ -869,6 +871,67 @@ def _normalize_text(data: bytes) -> bytes:
     return data
 
 
+#: Bytes scanned at a time by the pre-checks (bounds their temporaries).
+_SCAN_BLOCK = 1 << 22
+
+
+def _count_face_lines(data: bytes) -> int:
+    """How many lines are face statements: ``f`` and a blank after optional spaces / tabs.
+
+    Normalised text (``\\n`` newlines, one at the end). Without indented lines two byte
+    counts do; otherwise each ``f`` + blank is checked, block by block in NumPy, for a
+    newline (or the start) as the last byte before it that is not a blank.
+    """
+    count = data.count(b"\nf ") + data.count(b"\nf\t") + data.startswith((b"f ", b"f\t"))
+    if b"\n " not in data and b"\n\t" not in data and not data.startswith((b" ", b"\t")):
+        return count
+    count, last_solid = 0, 10  # the start of the data counts as a newline
+    for start in range(0, len(data) - 1, _SCAN_BLOCK):
+        size = min(_SCAN_BLOCK, len(data) - 1 - start)
+        b = np.frombuffer(data, np.uint8, count=size + 1, offset=start)  # + 1 byte ahead
+        solid = np.flatnonzero((b[:size] != 32) & (b[:size] != 9))
+        cand = solid[(b[solid] == 102) & ((b[solid + 1] == 32) | (b[solid + 1] == 9))]
+        k = np.searchsorted(solid, cand) - 1
+        before = np.where(k >= 0, b[solid[np.maximum(k, 0)]], last_solid)
+        count += int((before == 10).sum())
+        if len(solid):
+            last_solid = int(b[solid[-1]])
+    return count
+
+
+def _check_long_faces(data: bytes, src: str) -> None:
+    """Refuse, naming its line, a face line with more corners than the polygon limit.
+
+    Only lines longer than ``2 * limit`` bytes can hold that many corners: windows of
+    that size with no newline find them (a few thousand ``rfind`` calls for 512 MiB),
+    then their tokens are counted in NumPy. A face continued over lines (``\\``) is
+    checked at triangulation instead.
+    """
+    limit = limits.MAX_POLYGON_CORNERS
+    window = 2 * limit + 2  # "f" and limit + 1 corners of one digit, blank separated
+    pos = 0
+    while pos + window < len(data):
+        nl = data.rfind(b"\n", pos, pos + window)
+        if nl >= 0:
+            pos = nl + 1
+            continue
+        end = data.find(b"\n", pos + window)
+        head = data[pos : pos + 64].lstrip(b" \t")
+        if head[:1] == b"f" and head[1:2] in (b" ", b"\t"):
+            hash_at = data.find(b"#", pos, end)
+            stop = end if hash_at < 0 else hash_at
+            corners, blank_before = -1, True  # the "f" is a token, not a corner
+            for s in range(pos, stop, _SCAN_BLOCK):
+                b = np.frombuffer(data, np.uint8, count=min(_SCAN_BLOCK, stop - s), offset=s)
+                blank = (b == 32) | (b == 9)
+                corners += int((~blank[0] & blank_before) + (~blank[1:] & blank[:-1]).sum())
+                blank_before = bool(blank[-1])
+                if corners > limit:
+                    break
+            limits.check_polygon_corners(corners, src, _line_of(data, pos))
+        pos = end + 1
+
+
 def _parse_bytes(data: bytes, src: str = "<obj>", *, fast: bool = True) -> _ObjData:
     """Parse OBJ bytes into the intermediate data (no triangulation).
 
@@ -876,8 +939,8 @@ def _parse_bytes(data: bytes, src: str = "<obj>", *, fast: bool = True) -> _ObjD
     """
     data = _normalize_text(as_utf8(data, src, "OBJ"))
     # Every face is at least one triangle: refuse a huge file before parsing it.
-    faces = data.count(b"\nf ") + data.count(b"\nf\t") + data.startswith((b"f ", b"f\t"))
-    limits.check_triangles(faces, src, at_least=True)
+    limits.check_triangles(_count_face_lines(data), src, at_least=True)
+    _check_long_faces(data, src)
     if fast:
         try:
             return _parse_fast(data, src)

@@ -2,11 +2,24 @@
 
 Polygons are projected onto their best-fit plane (Newell normal); an ear is a
 convex corner whose triangle contains no other corner. Many small polygons are
-clipped at once, vectorised over the polygons.
+clipped at once, vectorised over the polygons; a polygon with more corners than
+:data:`_MANY_LIMIT` goes to ``mapbox_earcut`` (ear clipping in C++ with a z-order
+hash of the corners). That is near-linear on ordinary outlines (100 000 corners of a
+smooth or lobed outline: 0.02 s) but not on every shape: with long thin spikes each
+ear's box holds many corners (100 000 corners, 50 000 spikes reaching halfway to
+the centre: 2.3 s; spikes of random depth: 5.5 s; the ear clipper this replaces
+needed about half an hour, from 52 s at 16 000 corners). Convex polygons are fanned
+in O(n), and a polygon that does not turn once (a tangle, e.g. a point cloud written
+as one face) is fanned without asking earcut, which would spend O(n²) failing on it.
+
+Readers refuse polygons with more than
+:data:`crystal_studio.mesh.limits.MAX_POLYGON_CORNERS` corners, which bounds the spiky
+cases (at 65 536 corners: 1 s and 4 s; timings on 2 loaded cores).
 """
 
 from __future__ import annotations
 
+import mapbox_earcut
 import numpy as np
 
 
@@ -92,7 +105,11 @@ def _ear_clip_many(pts: np.ndarray) -> np.ndarray:
 
 
 def _ear_clip(pts: np.ndarray) -> list[tuple[int, int, int]]:
-    """Ear clipping of one (large) polygon (c, 3); the same rules as _ear_clip_many."""
+    """Ear clipping of one polygon (c, 3); the same rules as _ear_clip_many.
+
+    O(c²) with a Python step per ear: the tests' reference for the vectorised clipper,
+    not used on files (large polygons go to :func:`_earcut`).
+    """
     c = len(pts)
     q, eps, flat = _plane_coords(pts[None])
     q, eps = q[0], eps[0]
@@ -122,7 +139,54 @@ def _ear_clip(pts: np.ndarray) -> list[tuple[int, int, int]]:
     return tris
 
 
-#: Polygons with more corners than this are ear-clipped one at a time.
+def _fan(c: int) -> np.ndarray:
+    return np.stack([np.zeros(c - 2, np.int64), np.arange(1, c - 1), np.arange(2, c)], axis=1)
+
+
+def _earcut(pts: np.ndarray) -> np.ndarray:
+    """Triangles (c - 2, 3) of one polygon (c, 3) by mapbox earcut in its best-fit plane.
+
+    Earcut drops corners that repeat the next one or lie on the line through their
+    neighbours; each run of dropped corners v1..vk between kept corners a and b gets
+    the zero-area fan (a, v1, v2) ... (a, vk, b), which closes the edge a → b that
+    earcut's triangles use, so every polygon edge stays a mesh edge and the count is
+    c - 2. Anything else (no plane, a polygon that does not turn once, one earcut
+    cannot finish) falls back to the fan. Triangles keep the polygon's winding.
+    """
+    c = len(pts)
+    q, _, flat = _plane_coords(pts[None] - pts.mean(axis=0))
+    if flat[0]:
+        return _fan(c)
+    q = q[0]
+    # A simple polygon turns once (+1: the plane basis makes it counter-clockwise); a
+    # tangle (a point cloud written as one face) does not, and earcut would spend O(c²)
+    # failing on it. Doubling-back edges (±π) can shift the sum by a half turn each.
+    e = np.roll(q, -1, axis=0) - q
+    ep = np.roll(e, 1, axis=0)
+    turns = np.arctan2(ep[:, 0] * e[:, 1] - ep[:, 1] * e[:, 0], (ep * e).sum(axis=1)).sum()
+    if abs(turns / (2 * np.pi) - 1) > 0.5:
+        return _fan(c)
+    tri = np.asarray(mapbox_earcut.triangulate_float64(
+        np.ascontiguousarray(q), np.array([c], dtype=np.uint32)), dtype=np.int64).reshape(-1, 3)
+    if len(tri) == 0:
+        return _fan(c)
+    a, b, d = q[tri[:, 0]], q[tri[:, 1]], q[tri[:, 2]]
+    if _turn(a, b, d).sum() < 0:  # the plane basis makes the polygon counter-clockwise
+        tri = tri[:, [0, 2, 1]]
+    if len(tri) != c - 2:
+        used = np.zeros(c, dtype=bool)
+        used[tri.ravel()] = True
+        dropped = np.flatnonzero(~used)
+        # The kept corner before each dropped one (cyclically).
+        last = np.maximum.accumulate(np.where(used, np.arange(c), -1))
+        before = np.where(last >= 0, last, np.flatnonzero(used)[-1])[dropped]
+        tri = np.concatenate([tri, np.stack([before, dropped, (dropped + 1) % c], axis=1)])
+        if len(tri) != c - 2:
+            return _fan(c)
+    return tri
+
+
+#: Polygons with more corners than this are triangulated one at a time by earcut.
 _MANY_LIMIT = 32
 
 
@@ -138,10 +202,11 @@ def triangulate(positions: np.ndarray, vidx: np.ndarray) -> np.ndarray:
     -------
     (n, c - 2, 3) int64
         Corner numbers 0..c-1 of each triangle, winding kept: a fan from corner 0
-        for convex polygons, ear clipping for concave ones.
+        for convex polygons, ear clipping for concave ones (see the module
+        docstring for the cost of a large concave one).
     """
     n, c = vidx.shape
-    fan = np.stack([np.zeros(c - 2, np.int64), np.arange(1, c - 1), np.arange(2, c)], axis=1)
+    fan = _fan(c)
     if c == 3:
         return np.broadcast_to(fan, (n, 1, 3))
     p = positions[vidx]  # (n, c, 3)
@@ -167,7 +232,7 @@ def triangulate(positions: np.ndarray, vidx: np.ndarray) -> np.ndarray:
                 local[f] = _ear_clip_many(p[f])
         else:
             for f in concave.tolist():
-                local[f] = _ear_clip(p[f])
+                local[f] = _earcut(p[f])
     return local
 
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from crystal_studio.errors import CrystalStudioError, MeshError
-from crystal_studio.mesh import Mesh, load_mesh, mesh_stats, read_obj
+from crystal_studio.mesh import Mesh, limits, load_mesh, mesh_stats, read_obj
 from crystal_studio.mesh import obj as obj_module
 from crystal_studio.mesh import triangulate as triangulate_module
 from crystal_studio.mesh.mtl import read_mtl
@@ -880,3 +880,157 @@ def test_lines_and_points_are_skipped_with_a_warning(tmp_path):
                       r"1 point statement\(s\) from line 6: only faces are rendered"):
         mesh = read_obj(write(tmp_path, text))
     assert mesh.triangle_count == 1
+
+
+# ----------------------------------------------------------------------------- huge polygons
+
+
+def _triangulate_polygon(points_2d, frame=TILTED):
+    """Triangles of one polygon placed in 3D by ``frame``, in the frame's 2D coordinates."""
+    pts = np.asarray(points_2d, dtype=np.float64)
+    u, w, o = frame
+    p3 = o + pts[:, :1] * u + pts[:, 1:] * w
+    t0 = time.monotonic()
+    local = triangulate_module.triangulate(p3, np.arange(len(pts))[None])[0]
+    seconds = time.monotonic() - t0
+    return local, pts[local], seconds
+
+
+def _signed_areas(tri2):
+    a, b, c = tri2[:, 0], tri2[:, 1], tri2[:, 2]
+    return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1])
+                  - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+
+
+def _edges_kept(local, n):
+    """Every polygon edge i → i + 1 is an edge of some triangle."""
+    e = np.concatenate([local[:, [0, 1]], local[:, [1, 2]], local[:, [2, 0]]])
+    key = set((np.minimum(e[:, 0], e[:, 1]) * n + np.maximum(e[:, 0], e[:, 1])).tolist())
+    i = np.arange(n)
+    j = (i + 1) % n
+    return all(k in key for k in (np.minimum(i, j) * n + np.maximum(i, j)).tolist())
+
+
+# An O(n²) clipper takes about half an hour on these; the bound only catches that.
+_HUGE_SECONDS = 60
+
+
+def test_huge_convex_polygon_is_fanned_quickly():
+    n = 100_000
+    a = 2 * np.pi * np.arange(n) / n
+    shape = np.stack([np.cos(a), np.sin(a)], 1)
+    local, tri2, seconds = _triangulate_polygon(shape)
+    assert seconds < _HUGE_SECONDS
+    assert local.shape == (n - 2, 3)
+    areas = _signed_areas(tri2)
+    assert (areas > 0).all()
+    assert areas.sum() == pytest.approx(shoelace(shape), rel=1e-9)
+
+
+@pytest.mark.parametrize("clockwise", [False, True], ids=["ccw", "cw"])
+def test_huge_concave_star_polygon_is_triangulated_quickly(clockwise):
+    n = 100_000
+    k = np.arange(n)
+    a = 2 * np.pi * k / n
+    r = np.where(k % 2 == 0, 1.0, 0.5)
+    shape = np.stack([r * np.cos(a), r * np.sin(a)], 1)
+    if clockwise:
+        shape = shape[::-1]
+    local, tri2, seconds = _triangulate_polygon(shape)
+    assert seconds < _HUGE_SECONDS
+    assert local.shape == (n - 2, 3)
+    areas = _signed_areas(tri2)
+    poly_area = shoelace(shape)
+    assert (np.sign(areas) == np.sign(poly_area)).all()  # the polygon's winding
+    assert areas.sum() == pytest.approx(poly_area, rel=1e-9)
+    assert np.abs(areas).sum() == pytest.approx(abs(poly_area), rel=1e-9)  # no overlap
+    assert _edges_kept(local, n)
+
+
+def test_large_polygon_with_collinear_runs_keeps_every_edge():
+    # An L whose edges are runs of corners one unit apart, some repeated: earcut drops
+    # the collinear and repeated ones; they come back as zero-area triangles along
+    # the edges, so every polygon edge stays a mesh edge.
+    scale = 2_500
+    corners = np.asarray(L_SHAPE, dtype=np.float64) * scale
+    runs = []
+    for p, q in zip(corners, np.roll(corners, -1, axis=0), strict=True):
+        steps = int(np.abs(q - p).sum())
+        runs.append(p + np.arange(steps)[:, None] * (q - p) / steps)
+    shape = np.concatenate(runs)
+    shape = np.insert(shape, [10, 10, 5_000, 12_345], shape[[10, 10, 5_000, 12_345]], axis=0)
+    n = len(shape)
+    local, tri2, seconds = _triangulate_polygon(shape)
+    assert seconds < _HUGE_SECONDS
+    assert local.shape == (n - 2, 3)
+    areas = _signed_areas(tri2)
+    poly_area = shoelace(shape)
+    assert (areas >= 0).all() and (areas == 0).any()
+    assert areas.sum() == pytest.approx(poly_area, rel=1e-9)
+    assert _edges_kept(local, n)
+    assert all(inside_polygon(c, corners) for c in tri2[areas > 0].mean(axis=1))
+
+
+def test_polygon_corner_limit_names_the_line(tmp_path, monkeypatch):
+    monkeypatch.setattr(limits, "MAX_POLYGON_CORNERS", 40)
+    k = np.arange(41)
+    shape = np.stack([np.cos(k * 2 * np.pi / 41), np.sin(k * 2 * np.pi / 41)], 1).tolist()
+    text, _ = polygon_obj(shape)
+    path = write(tmp_path, "# a comment\n" + text)
+    for fast in (True, False):
+        with pytest.raises(MeshError) as e:
+            read_obj(path, fast=fast)
+        msg = str(e.value)
+        assert "\n" not in msg
+        assert str(path) in msg and "line 43" in msg
+        assert "41 corners" in msg and "at most 40" in msg
+        assert "CRYSTAL_STUDIO_MAX_POLYGON_CORNERS" in msg
+    # At the limit it reads.
+    monkeypatch.setattr(limits, "MAX_POLYGON_CORNERS", 41)
+    assert read_obj(path).triangle_count == 39
+
+
+def test_polygon_corner_limit_on_a_continued_face_names_the_face(tmp_path, monkeypatch):
+    monkeypatch.setattr(limits, "MAX_POLYGON_CORNERS", 4)
+    text = ("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv -1 0.5 0\n"
+            "f 1 2 3\nf 1 2 \\\n3 4 5\n")
+    with pytest.raises(MeshError, match=r"face 2: a face with 5 corners; faces with at most 4"):
+        read_obj(write(tmp_path, text))
+
+
+def test_indented_face_lines_are_counted_before_parsing(tmp_path, monkeypatch):
+    from crystal_studio.mesh import limits
+
+    data = (b"v 0 0 0\nv 1 0 0\nv 0 1 0\n  f 1 2 3\n\tf 1 2 3\nf 1 2 3\n \t f\t1 2 3\n"
+            b"# f 1 2 3\n  # f 1 2 3\nusemtl leaf f\nf1 2 3\n")
+    assert obj_module._count_face_lines(data) == 4
+    assert obj_module._count_face_lines(b"  f 1 2 3\n") == 1
+    # Across the scan's blocks: the indent before an f is in the block before it.
+    monkeypatch.setattr(obj_module, "_SCAN_BLOCK", 5)
+    assert obj_module._count_face_lines(data) == 4
+    monkeypatch.undo()
+
+    monkeypatch.setattr(limits, "MAX_TRIANGLES", 5)
+    text = GOOD3 + "    f 1 2 3\n" * 3 + "\t\tf 1 2 3\n" * 3
+    calls = []
+    monkeypatch.setattr(obj_module, "_parse_fast", lambda *a: calls.append(a))
+    with pytest.raises(MeshError, match=r"at least 6 triangles; at most 5"):
+        read_obj(write(tmp_path, text))
+    assert not calls  # refused before parsing
+
+
+def test_a_vertex_with_thousands_of_creased_faces_stays_linear():
+    from crystal_studio.mesh.normals import MAX_PAIRWISE, creased_normals
+
+    # A cone whose apex has 4 * MAX_PAIRWISE faces 1 degree apart in turn, creased at
+    # 0.5 degree: too many to compare pairwise, so each face keeps its own normal there.
+    m = 4 * MAX_PAIRWISE
+    a = np.linspace(0, 2 * np.pi, m, endpoint=False)
+    pos = np.vstack([[0, 0, 0.2], np.c_[np.cos(a), np.sin(a), np.zeros(m)]])
+    tri = np.c_[np.zeros(m, int), 1 + np.arange(m), 1 + (np.arange(m) + 1) % m]
+    cn, ids = creased_normals(pos, tri, np.zeros(m, int), np.cos(np.radians(0.5)),
+                              return_ids=True)
+    face = np.cross(pos[tri[:, 1]] - pos[tri[:, 0]], pos[tri[:, 2]] - pos[tri[:, 0]])
+    face /= np.linalg.norm(face, axis=1, keepdims=True)
+    np.testing.assert_allclose(cn[:, 0], face, atol=1e-6)  # the apex corners
+    assert len(np.unique(ids[0::3])) == m
