@@ -24,10 +24,14 @@ The scalar ``@njit(**C.INLINE)`` functions (:func:`perlin2`, :func:`perlin3`,
 :func:`fractal2`, :func:`fractal3`) are meant to be called from other kernels;
 :func:`pnoise2` and :func:`pnoise3` evaluate them over arrays (tests, bakes).
 
-``base`` offsets the permutation index. The package reads past the end of its
-512-entry table when ``base`` ≥ 2 near the top of the lattice; our table holds
-three copies, so any ``base`` in 0…255 is defined here, and equals the package
-wherever the package stays inside its table (always for ``base`` 0 and 1).
+``base`` offsets the permutation index, so indices reach 255 + 255 + base: past the
+end of the package's 512-entry table when ``base`` ≥ 2 (one cell in about 4600 at
+``base`` 2, one in 80 at 16, nearly all at 255; at any octave). There its C code reads
+the bytes that follow the table in memory: in a GCC build (``noise`` installs from
+source) they are the package's next constant, its float32 ``GRAD4`` table. Entries
+512…767 of :data:`PERM` are those bytes (:data:`PAST_TABLE`), so every ``base`` in
+0…255 equals the package, not only 0 and 1. (A build that lays its tables out
+otherwise reads something else there; the tests check the installed build's layout.)
 The lattice wrap is exact for |x| < 2²⁹ · repeat (about 5·10¹¹ with the default
 period), far beyond where float32 coordinates still have a fractional part.
 """
@@ -76,12 +80,31 @@ _P256 = [
     138, 236, 205, 93, 222, 114, 67, 29, 24, 72, 243, 141, 128, 195, 78, 66, 215, 61, 156, 180,
 ]  # fmt: skip
 
-#: The permutation, three times over: indices up to 255 + 255 + base stay in range.
-PERM = np.array(_P256 * 3, dtype=np.int32)
+# The noise package's GRAD4 (4D gradients), the constant a GCC build places right after
+# its permutation table; its first 256 bytes are what an index 512…767 reads there.
+_GRAD4 = [
+    [0, 1, 1, 1], [0, 1, 1, -1], [0, 1, -1, 1], [0, 1, -1, -1],
+    [0, -1, 1, 1], [0, -1, 1, -1], [0, -1, -1, 1], [0, -1, -1, -1],
+    [1, 0, 1, 1], [1, 0, 1, -1], [1, 0, -1, 1], [1, 0, -1, -1],
+    [-1, 0, 1, 1], [-1, 0, 1, -1], [-1, 0, -1, 1], [-1, 0, -1, -1],
+]  # fmt: skip
+#: What the package's C code reads past the end of its 512-entry table (see the module
+#: docstring): little-endian float32 ``GRAD4`` bytes, each 0, 128, 63 or 191.
+PAST_TABLE = np.array(_GRAD4, dtype="<f4").ravel().view(np.uint8).astype(np.int32)
+PAST_TABLE.setflags(write=False)
+#: The permutation twice (the package's table), then what the package reads past it:
+#: indices up to 255 + 255 + base stay in range.
+PERM = np.concatenate([np.array(_P256 * 2, dtype=np.int32), PAST_TABLE])
 PERM.setflags(write=False)
-#: Neighbouring entries packed, PAIR[m] = P[m] | P[m + 1] << 8 (entries are < 256).
-PAIR = PERM[:-1] | (PERM[1:] << 8)
+#: Neighbouring entries packed, PAIR[m] = P[m] | P[m + 1] << 8 (entries are < 256),
+#: then, from :data:`WRAPPED` on, the pairs a step that wraps at 256 reads:
+#: PAIR[WRAPPED + m] = P[m] | P[m - 255] << 8 (see _hashes3_next).
+WRAPPED = len(PERM) - 1
+_M = np.arange(WRAPPED)
+PAIR = np.concatenate([PERM[:-1] | (PERM[1:] << 8),
+                       PERM[:-1] | (PERM[np.where(_M >= 255, _M - 255, _M + 1)] << 8)])
 PAIR.setflags(write=False)
+del _M
 
 #: Gradient directions: the 12 edge midpoints of a cube, then 4 of them again
 #: (so ``h & 15`` picks one). 2D noise uses the first two components.
@@ -236,7 +259,7 @@ def _perlin2(x, y, repeatx, repeaty, base):
 @njit(**C.HELPER)
 def _unwrapped(x, base):
     # _cell's i in its usual case, for a point known to lie in -repeat < x < repeat - 1
-    # (there i' = ((i + 1) & 255) + base, and P[i'] = P[i + 1]: see _hashes3_next).
+    # (there i' = ((i + 1) & 255) + base: i + 1 but where i & 255 = 255, see _hashes3_next).
     return (int(math.floor(x)) & 255) + base
 
 
@@ -254,18 +277,24 @@ def _hashes3(i, ii, j, jj, k, kk):
 
 
 @njit(**C.INLINE)
-def _hashes3_next(i, j, k):
+def _hashes3_next(i, j, k, base):
     # _hashes3 (the same values) for the unwrapped neighbours i' = ((i + 1) & 255) + base
-    # and so on. PERM repeats every 256 entries and every index stays below 767, so
-    # P[m'] = P[m + 1]: the two entries each step needs are neighbours, one PAIR read.
+    # and so on: i' = i + 1 except where i & 255 = 255 (i' = base), so the two entries
+    # each step needs are P[m] and P[m + 1], or P[m] and P[m - 255] where the step's
+    # index wraps: one PAIR read, from the table's second half then. (The first half
+    # would do below 512, where P repeats, not past it, where P holds what the package
+    # reads past its table. i's step reads below 512: i + 1 <= 256 + base.) Selected by
+    # arithmetic, not a branch, so the row loops still vectorise.
+    wj = (j - base == 255) * WRAPPED
+    wk = (k - base == 255) * WRAPPED
     p = PAIR[i]
     a, b = p & 255, p >> 8
-    p = PAIR[a + j]
+    p = PAIR[a + j + wj]
     aa, ab = p & 255, p >> 8
-    p = PAIR[b + j]
+    p = PAIR[b + j + wj]
     ba, bb = p & 255, p >> 8
-    p, q = PAIR[aa + k], PAIR[ba + k]
-    r, t = PAIR[ab + k], PAIR[bb + k]
+    p, q = PAIR[aa + k + wk], PAIR[ba + k + wk]
+    r, t = PAIR[ab + k + wk], PAIR[bb + k + wk]
     return (p & 255, q & 255, r & 255, t & 255, p >> 8, q >> 8, r >> 8, t >> 8)
 
 
@@ -294,7 +323,7 @@ def _lattice3(x, y, z, repeatx, repeaty, repeatz, base):
 def _lattice3_unwrapped(x, y, z, base):
     # _lattice3 (the same values) for a point inside every period's unwrapped range.
     return _fractions3(x, y, z) + _hashes3_next(_unwrapped(x, base), _unwrapped(y, base),
-                                                _unwrapped(z, base))  # fmt: skip
+                                                _unwrapped(z, base), base)  # fmt: skip
 
 
 @njit(**C.INLINE)

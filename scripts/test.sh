@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Set up (see setup.sh), then run every check CI runs:
 #   ruff, the import-linter layer contracts, the core tests with Qt made unimportable,
-#   and the GUI tests (under Xvfb via pytest-xvfb); each test runs once, and each run
-#   ends with its 25 slowest tests.
+#   the tangent and shading tests once more compiled for a generic CPU, and the GUI
+#   tests (under Xvfb via pytest-xvfb); every other test runs once, and each run ends
+#   with its slowest tests.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
@@ -22,5 +23,13 @@ done
 echo "== core tests without Qt" >&2
 CRYSTAL_STUDIO_BLOCK_QT=1 .venv/bin/python -m pytest -q -p no:xvfb -p no:pytest-qt \
   --durations=25 "${CORE[@]}" "$@"
+# The tangent and shading tests again, compiled for a generic x86-64 CPU (no FMA, no
+# AVX): a float path that only this machine's CPU takes shows up here, not on the next
+# machine. Its own cache folder, so the host-CPU kernels are not mixed with these.
+echo "== tangent and shading tests, NUMBA_CPU_NAME=generic" >&2
+CRYSTAL_STUDIO_BLOCK_QT=1 NUMBA_CPU_NAME=generic NUMBA_CACHE_DIR="$NUMBA_CACHE_DIR/generic" \
+  .venv/bin/python -m pytest -q -p no:xvfb -p no:pytest-qt --durations=5 \
+  tests/domain/test_tangents.py tests/domain/test_mikktspace_reference.py \
+  tests/renderer/test_analytic.py "$@"
 echo "== GUI tests (Xvfb)" >&2
 .venv/bin/python -m pytest -q --durations=25 tests/ui "$@"

@@ -4,6 +4,8 @@ against their oracles, the TangentFrames contract and tangent statistics."""
 from __future__ import annotations
 
 import dataclasses
+import math
+import types
 
 import numpy as np
 import pytest
@@ -319,15 +321,28 @@ def mikk_kernel_corners(mesh):
     return gt[g], np.where(ok, gs[g], 1.0), ok
 
 
-def assert_mikk_matches_oracle(mesh, skip_vertices=()):
-    """Kernel == reference per corner; corners of triangles touching ``skip_vertices``
-    are left out (see test_mikktspace_merged_vertices_known_difference)."""
+def oracle_mikktspace(mesh):
+    """The reference, with the kernel's rule for straight corners (mk.MIN_CORNER_ANGLE):
+    a corner angle below it weighs 0, as in float32 MikkTSpace. Without the rule the
+    oracle's float64 angle there is 0 or ~1e-8 by the last bit of a BLAS dot product,
+    which differs between CPUs, and so does whether a group's tangent cancels."""
+    def acos(c):
+        angle = math.acos(c)
+        return 0.0 if angle < mk.MIN_CORNER_ANGLE else angle
+
+    shim = types.SimpleNamespace(**{**vars(math), "acos": acos})
+    real, oracle.math = oracle.math, shim
+    try:
+        return oracle.mikktspace(mesh.positions, mesh.normals, mesh.uvs, mesh.triangles)
+    finally:
+        oracle.math = real
+
+
+def assert_mikk_matches_oracle(mesh):
+    """Kernel == reference per corner."""
     t, s, ok = mikk_kernel_corners(mesh)
-    o_t, o_s, o_ok = oracle.mikktspace(mesh.positions, mesh.normals, mesh.uvs, mesh.triangles)
+    o_t, o_s, o_ok = oracle_mikktspace(mesh)
     np.testing.assert_array_equal(ok, o_ok)
-    if len(skip_vertices):
-        touched = np.isin(mesh.triangles, list(skip_vertices)).any(axis=1)
-        ok = ok & ~np.repeat(touched, 3)
     # float32 rounding, amplified where a face tangent is nearly along the normal
     np.testing.assert_allclose(t[ok], o_t[ok], atol=1e-4)
     np.testing.assert_array_equal(s[ok], o_s[ok])
@@ -338,27 +353,47 @@ def test_mikktspace_kernels_match_the_oracle(k):
     assert_mikk_matches_oracle(list(grid_meshes())[k])
 
 
+def merged_grid(n, jitter, seed, collapse, merge):
+    """bumpy_grid with the indices taken modulo the sheet's triangle / vertex counts."""
+    m, nv = 2 * n * n, (n + 1) ** 2
+    return bumpy_grid(n, jitter, seed, [c % m for c in collapse],
+                      [(a % nv, b % nv) for a, b in merge])
+
+
 @settings(max_examples=25, deadline=None)
 @given(n=st.integers(2, 6), jitter=st.floats(0.0, 0.3), seed=st.integers(0, 10**6),
        collapse=st.lists(st.integers(0, 71), max_size=6),
        merge=st.lists(st.tuples(st.integers(0, 48), st.integers(0, 48)), max_size=3))
 def test_mikktspace_matches_the_oracle_on_random_sheets(n, jitter, seed, collapse, merge):
-    m = 2 * n * n
-    merge = [(a % (n + 1) ** 2, b % (n + 1) ** 2) for a, b in merge]
-    mesh = bumpy_grid(n, jitter, seed, [c % m for c in collapse], merge)
-    assert_mikk_matches_oracle(mesh, skip_vertices={v for pair in merge for v in pair})
+    mesh = merged_grid(n, jitter, seed, collapse, merge)
+    assert_mikk_matches_oracle(mesh)
     assert_orthonormal(tangent_frames(mesh, "mikktspace"))
 
 
-@pytest.mark.xfail(strict=False, reason="known bug: at vertices merged onto one position "
-                   "(zero-area triangles) the kernel and the reference disagree on which "
-                   "corners' tangents cancel to zero (case 2 agrees on some CPUs: the "
-                   "cancellation is a rounding tie)")
+# Vertices merged onto one position leave straight triangles (distinct, collinear
+# corners); groups made only of their end corners have a zero tangent. Case 2's
+# triangle 16 is one: with OPENBLAS_CORETYPE=SkylakeX the bare oracle's angle at its
+# corner 1 was 1.5e-8 rad (a unit tangent), elsewhere 0 (a zero one).
 @pytest.mark.parametrize("case", [(2, 0.0, 27835, [2], [(25, 0)]),
                                   (6, 0.1875, 0, [], [(38, 9)])])
-def test_mikktspace_merged_vertices_known_difference(case):
-    n, jitter, seed, collapse, merge = case
-    assert_mikk_matches_oracle(bumpy_grid(n, jitter, seed, collapse, merge))
+def test_mikktspace_merged_vertices_match_the_oracle(case):
+    mesh = merged_grid(*case)
+    assert_mikk_matches_oracle(mesh)
+    assert_orthonormal(tangent_frames(mesh, "mikktspace"))
+
+
+def test_straight_corners_weigh_nothing():
+    # Case 2's triangle 16 has three distinct, exactly collinear corners (not
+    # degenerate for MikkTSpace): its end corners 0 and 1 have angle 0, each alone in
+    # its group, so their group tangents are zero; the middle one (angle π) is not.
+    mesh = merged_grid(6, 0.1875, 0, [], [(38, 9)])
+    p = mesh.positions.astype(np.float64)[mesh.triangles[16]]
+    assert len({tuple(q) for q in p}) == 3 and not np.cross(p[1] - p[0], p[2] - p[0]).any()
+    cid, gt, _, _ = mk.mikktspace_groups(mesh.positions, mesh.normals, mesh.uvs,
+                                         mesh.triangles)
+    for c in (48, 49):
+        assert cid[c] < len(gt) and not gt[cid[c]].any()
+    assert np.linalg.norm(gt[cid[50]]) == pytest.approx(1.0)
 
 
 @settings(max_examples=30, deadline=None)

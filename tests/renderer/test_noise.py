@@ -187,3 +187,118 @@ def test_array_noise_equals_the_per_point_sum_bit_for_bit(turbulent, gradient):
     np.testing.assert_array_equal(value, want[:, 0])
     if gradient:
         np.testing.assert_array_equal(grad, want[:, 1:])
+
+
+# ----------------------------------------------------------------------------- base ≥ 2
+# With base ≥ 2 the package's lattice indices run past its 512-entry table, where its C
+# code reads the next constant in memory (GRAD4 in a GCC build): renderer.noise holds
+# those bytes as PERM[512:]. These points are chosen where that happens.
+
+
+def _installed_layout_is_gcc() -> bool:
+    """Whether the installed package's binary has PAST_TABLE right after its table."""
+    from noise import _perlin
+
+    blob = open(_perlin.__file__, "rb").read()
+    at = blob.find(bytes(N.PERM[:512].astype(np.uint8)))
+    return at >= 0 and blob[at + 512 : at + 768] == bytes(N.PAST_TABLE.astype(np.uint8))
+
+
+past_table = pytest.mark.skipif(
+    not _installed_layout_is_gcc(),
+    reason="this build of noise lays its tables out otherwise: past its table it reads "
+    "something other than GRAD4",
+)
+
+
+def _runs_past_the_table(x, y, z, octaves, repeat, base, lacunarity=2.0):
+    """Per point: whether some octave of pnoise3 reads the package's PERM at 512 or more."""
+    p = np.array(N._P256 * 3)
+    hit = np.zeros(len(x), dtype=bool)
+    freq = np.float32(1.0)
+    for _ in range(octaves):
+        r = np.float32(repeat) * freq
+        ijk = []
+        for c in (x, y, z):
+            c = np.float32(c) * freq
+            i = np.floor(np.fmod(c, np.float32(int(r)))).astype(np.int64)
+            ii = np.fmod(i + 1, int(r)).astype(np.int64)
+            ijk += [(i & 255) + base, (ii & 255) + base]
+        i, ii, j, jj, k, kk = ijk
+        a, b = p[i], p[ii]
+        second = np.stack([a + j, a + jj, b + j, b + jj])
+        third = np.concatenate([p[np.minimum(second, 767)] + k, p[np.minimum(second, 767)] + kk])
+        hit |= (second >= 512).any(axis=0) | (third >= 512).any(axis=0)
+        freq *= np.float32(lacunarity)
+    return hit
+
+
+def _past_table_points(n, lo, hi, octaves, repeat, base):
+    """``n`` random points (float32-exact) at which the package reads past its table."""
+    rng = np.random.default_rng(base * 1000 + octaves)
+    out = []
+    while sum(len(o) for o in out) < n:
+        x, y, z = (rng.uniform(lo, hi, 200_000).astype(np.float32) for _ in range(3))
+        keep = _runs_past_the_table(x, y, z, octaves, repeat, base)
+        out.append(np.stack([x[keep], y[keep], z[keep]], axis=1))
+    pts = np.concatenate(out)[:n].astype(np.float64)
+    return pts[:, 0], pts[:, 1], pts[:, 2]
+
+
+def test_past_table_is_the_package_gradient4_bytes():
+    assert np.array_equal(N.PERM[:512], N._P256 * 2)
+    assert np.array_equal(N.PERM[512:], N.PAST_TABLE) and len(N.PERM) == 768
+    assert set(N.PAST_TABLE.tolist()) == {0, 63, 128, 191}
+
+
+@past_table
+def test_the_reported_point_matches():
+    kw = dict(octaves=6, repeatx=64, repeaty=64, repeatz=64, base=2)
+    p = (29.55679, -10.56798, -0.6060196)
+    assert _runs_past_the_table(*(np.array([c]) for c in p), 6, 64, 2)[0]
+    want = np.float32(noise.pnoise3(*p, **kw))
+    assert want == pytest.approx(0.0180, abs=1e-4)
+    assert N.pnoise3(*p, **kw) == want
+
+
+@past_table
+@pytest.mark.parametrize("base", [2, 3, 17, 128, 255])
+@pytest.mark.parametrize("octaves, repeat", [(1, 1024), (6, 64), (8, 16), (5, 7)], ids=str)
+def test_pnoise3_past_the_table_matches(base, octaves, repeat):
+    x, y, z = _past_table_points(400, -400.0, 400.0, octaves, repeat, base)
+    kw = dict(octaves=octaves, repeatx=repeat, repeaty=repeat, repeatz=repeat, base=base)
+    want = _reference3(x, y, z, **kw).astype(np.float32)
+    np.testing.assert_array_equal(N.pnoise3(x, y, z, **kw), want)
+    # The array kernel (rows inside the period take the unwrapped path) too.
+    got = N.noise3(*(c.astype(np.float32) for c in (x, y, z)), octaves, 0.5, 2.0, repeat,
+                   repeat, repeat, base)  # fmt: skip
+    np.testing.assert_array_equal(got, want)
+
+
+@past_table
+@pytest.mark.parametrize("base", [2, 40, 255])
+def test_pnoise2_past_the_table_matches(base):
+    x, y = _points(4000, -300.0, 300.0, 2)
+    kw = dict(octaves=6, repeatx=64, repeaty=64, base=base)
+    np.testing.assert_array_equal(N.pnoise2(x, y, **kw), _reference2(x, y, **kw).astype(np.float32))
+
+
+@past_table
+@pytest.mark.parametrize("base", [1, 2, 200])
+def test_unwrapped_rows_where_a_cell_index_wraps_at_256(base):
+    # Inside the period (the unwrapped path) a lattice index still wraps where i & 255 =
+    # 255: y, z in [-1, 0) and [255, 256) (and x, whose first step stays in the table).
+    rng = np.random.default_rng(base)
+    n = 4096
+    x = rng.uniform(-600, 600, n).astype(np.float32)
+    y = np.where(rng.random(n) < 0.5, rng.uniform(-1, 0, n), rng.uniform(255, 256, n))
+    z = rng.uniform(-700, 700, n)
+    z[::3] = rng.uniform(-1, 0, len(z[::3]))
+    x[::5] = rng.uniform(255, 256, len(x[::5]))
+    y, z = y.astype(np.float32), z.astype(np.float32)
+    for octaves in (1, 3):
+        want = _reference3(x, y, z, octaves=octaves, base=base).astype(np.float32)
+        got = N.noise3(x, y, z, octaves, 0.5, 2.0, 1024, 1024, 1024, base)
+        np.testing.assert_array_equal(got, want)
+        value, _ = N.noise3(x, y, z, octaves, 0.5, 2.0, 1024, 1024, 1024, base, gradient=True)
+        np.testing.assert_array_equal(value, want)

@@ -23,6 +23,13 @@ The steps, for a triangle mesh:
    onto the plane of the vertex normal and normalised, weighted by the corner
    angle between the two edges (also projected), then normalised. The sign is
    +1 for orientation preserving groups, else -1: B = sign · (N × T).
+   A corner angle below :data:`MIN_CORNER_ANGLE` weighs 0. MikkTSpace computes the
+   angle in float32, where the cosine of any angle below about 2·10⁻⁴ rounds to 1
+   and the angle to 0; so the end corners of a straight triangle (three distinct
+   but collinear positions, as merged vertices make) add nothing, and a group made
+   of such corners keeps the zero tangent. In float64 those angles are rounding
+   noise around 0 (≈ 10⁻⁸ or exactly 0, by the last bit of a dot product), which
+   decided whether such a group's tangent cancelled.
 6. **Degenerate triangles** copy, per corner, the frame of the first good corner
    at the same welded vertex. Corners left with no group get the normal-only
    fallback frame (mikktspace itself leaves its default (1, 0, 0) there).
@@ -48,6 +55,9 @@ GWA = np.int8(2)  # "group with anything": zero UV area or zero tangent
 DEGEN = np.int8(4)  # two corners at the same position
 #: mikktspace's NotZero(): |x| > FLT_MIN.
 FLT_MIN = np.float32(1.17549435e-38)
+#: Corner angles (radians) below this weigh nothing in a group tangent: MikkTSpace's
+#: float32 angle of them is 0 (see step 5), and ours is rounding noise around 0.
+MIN_CORNER_ANGLE = 1e-4
 
 
 @njit(**JIT)
@@ -288,6 +298,8 @@ def _group_tangent_kernel(pos, nrm, tri, flags, vos, assigned, ng):
             bx, by, bz = _normalize3(bx - d * nx, by - d * ny, bz - d * nz)
             c = min(1.0, max(-1.0, ax * bx + ay * by + az * bz))
             angle = math.acos(c)
+            if angle < MIN_CORNER_ANGLE:
+                continue  # a straight corner: float32 MikkTSpace weighs it 0
             acc[g, 0] += angle * sx
             acc[g, 1] += angle * sy
             acc[g, 2] += angle * sz
