@@ -462,6 +462,7 @@ def _faces(blocks: list[np.ndarray], nv: int, positions: np.ndarray, src: str,
         if c < 3:
             raise MeshError(f"face {start}: expected at least 3 vertex indices, found {c}",
                             source=src, location=where(start))
+        limits.check_polygon_corners(c, src, where(start) or f"face {start}")
         bad = np.flatnonzero(((b < 0) | (b >= nv)).any(axis=1))
         if len(bad):
             row = b[bad[0]]

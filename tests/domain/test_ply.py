@@ -344,3 +344,22 @@ def test_missing_file_and_library_failures_are_our_error(tmp_path, monkeypatch):
     with pytest.raises(MeshError, match="malformed PLY: cannot decode the data "
                                         r"\(RuntimeError: something inside the library\)"):
         read_ply(path)
+
+
+def test_a_face_over_the_polygon_corner_limit_is_refused_with_its_line(tmp_path, monkeypatch):
+    from crystal_studio.mesh import limits
+
+    monkeypatch.setattr(limits, "MAX_POLYGON_CORNERS", 5)
+    a = np.linspace(0, 2 * np.pi, 6, endpoint=False)
+    rows = "\n".join(f"{np.cos(t):.4f} {np.sin(t):.4f} 0" for t in a)
+    path = tmp_path / "hex.ply"
+    path.write_text("ply\nformat ascii 1.0\nelement vertex 6\nproperty float x\n"
+                    "property float y\nproperty float z\nelement face 1\n"
+                    "property list uchar int vertex_indices\nend_header\n"
+                    f"{rows}\n6 0 1 2 3 4 5\n")
+    with pytest.raises(MeshError) as info:
+        read_ply(path)
+    assert info.value.location == 16
+    assert "a face with 6 corners; faces with at most 5 corners are read" in str(info.value)
+    monkeypatch.setattr(limits, "MAX_POLYGON_CORNERS", 6)
+    assert read_ply(path).triangle_count == 4
