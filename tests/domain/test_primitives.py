@@ -221,3 +221,13 @@ def test_list_primitives_describes_controls():
         lows = {k: v["min"] for k, v in desc["parameters"].items() if v["type"] == "int"}
         make_primitive({"primitive": name, **lows})
     make_primitive({"primitive": "icosphere", "subdivisions": 7})
+
+
+def test_a_lathe_profile_of_absurd_numbers_is_one_error_without_overflow():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no NumPy overflow warning before the error
+        with pytest.raises(MeshError, match=r"point 0: expected \[r, y\] with numbers in "
+                           r"-1e\+06\.\.1e\+06"):
+            make_primitive({"primitive": "lathe", "profile": [[1e308, 0], [1, 1]]})

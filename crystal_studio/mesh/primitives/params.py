@@ -16,6 +16,10 @@ import numpy as np
 
 from ...errors import MeshError
 
+#: The largest |r| or |y| of a lathe profile point: primitives are unit sized, and the
+#: scene's own coordinates stop at 1e6 too (so nothing overflows downstream).
+MAX_PROFILE_COORD = 1e6
+
 
 @dataclass(frozen=True)
 class Param:
@@ -145,10 +149,13 @@ class ProfileParam(Param):
             if (isinstance(pt, np.ndarray)):
                 pt = pt.tolist()
             ok = (isinstance(pt, Sequence) and not isinstance(pt, str) and len(pt) == 2
-                  and all(_is_number(c) and math.isfinite(float(c)) for c in pt))
+                  and all(_is_number(c) and math.isfinite(float(c))
+                          and abs(float(c)) <= MAX_PROFILE_COORD for c in pt))
             if not ok or float(pt[0]) < 0:
-                raise MeshError(f"parameter '{key}': point {i}: expected [r, y] with finite "
-                                f"numbers and r >= 0, found {pt!r}", source=src)
+                shown = repr(pt) if len(repr(pt)) <= 80 else repr(pt)[:77] + "..."
+                raise MeshError(f"parameter '{key}': point {i}: expected [r, y] with numbers "
+                                f"in -{MAX_PROFILE_COORD:g}..{MAX_PROFILE_COORD:g} and r >= 0, "
+                                f"found {shown}", source=src)
             out.append([float(pt[0]), float(pt[1])])
         return out
 
