@@ -213,6 +213,15 @@ def test_bad_input_is_refused_in_the_dialog_before_anything_runs(qtbot, studio, 
     assert t.axis_choice.currentText() == "Custom"
     click_render(qtbot, t)
     assert t.isVisible() and "axis: expected a direction" in t.error.text()
+    # A folder where the video would go: refused here, before any frame renders.
+    t.axis[1].setValue(1.0)  # the Y axis again
+    (tmp_path / "busy" / "turntable.mp4").mkdir(parents=True)
+    t.folder.setText(str(tmp_path / "busy"))
+    t.mp4.setChecked(True)
+    click_render(qtbot, t)
+    assert t.isVisible() and t.error.isVisible()
+    assert "turntable.mp4" in t.error.text() and "folder" in t.error.text(), t.error.text()
+    assert not list((tmp_path / "busy").glob("frame_*"))
     t.reject()
 
 

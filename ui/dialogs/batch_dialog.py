@@ -26,6 +26,7 @@ from PySide6.QtWidgets import (
 )
 
 from crystal_studio.batch import BatchError, plan_batch
+from crystal_studio.batch.assemble import check_outputs
 from crystal_studio.batch.cluster import check_scheduler
 from crystal_studio.batch.manifest import MANIFEST, read_manifest
 from crystal_studio.errors import CrystalStudioError
@@ -146,7 +147,9 @@ class BatchDialog(QDialog):
                 "height": self.height_spin.value(), "samples": self.samples.value(),
                 **self.motion()}
         base = os.fspath(self.scene.base_dir or Path.cwd())
-        plan_batch(spec, base_dir=base)  # every frame's overrides, validated
+        plan = plan_batch(spec, base_dir=base)  # every frame's overrides, validated
+        size = (plan.jobs[0].width, plan.jobs[0].height) if plan.jobs else None
+        check_outputs(plan.spec, out, size=size)  # videos, sheet: inside the folder, fit
         return BatchRequest(self.title, spec, out, base, options)
 
     def accept(self) -> None:
