@@ -122,3 +122,21 @@ def test_the_dock_lists_the_file_maps_and_whether_they_were_found(qtbot, studio,
     assert text == "From the file: colour: checker.png — not found, not used"
     dock.picker.setCurrentIndex(dock.picker.findData("BlueGlassBumps"))
     assert dock.findChild(QLabel, "fileMaps").text() == "From the file: normal: bumps_normal.png"
+
+
+@pytest.mark.parametrize("name", ["pipe.json", "pipe.obj", "pipe.glb"])
+def test_opening_a_named_pipe_is_refused_at_once_and_keeps_the_scene(qtbot, studio,
+                                                                     small_scene, tmp_path,
+                                                                     name):
+    import os
+    import time
+
+    w = studio(small_scene())
+    before = w.doc.scene
+    fifo = tmp_path / name
+    os.mkfifo(fifo)
+    t0 = time.monotonic()
+    assert not w.load_path(fifo)  # would block for ever if the file were opened
+    assert time.monotonic() - t0 < 10
+    assert "named pipe (FIFO)" in w.last_error and str(fifo) in w.last_error
+    assert w.doc.scene == before
