@@ -140,3 +140,28 @@ def test_opening_a_named_pipe_is_refused_at_once_and_keeps_the_scene(qtbot, stud
     assert time.monotonic() - t0 < 10
     assert "named pipe (FIFO)" in w.last_error and str(fifo) in w.last_error
     assert w.doc.scene == before
+
+
+def test_the_picker_appears_once_the_mesh_is_loaded_later(qtbot, tmp_path):
+    import shutil
+
+    from PySide6.QtCore import QTimer
+
+    import crystal_studio as cs
+    from crystal_studio.mesh import clear_mesh_cache, load_mesh
+    from ui.docks.material import MaterialDock
+    from ui.docks.object import ObjectSelection
+    from ui.document import QtDocument
+
+    clear_mesh_cache()
+    for name in ("multimat.obj", "multimat.mtl", "checker.png", "bumps_normal.png"):
+        shutil.copy(BLENDER / name, tmp_path / name)
+    spec = {"path": str(tmp_path / "multimat.obj")}
+    doc = QtDocument(cs.load_scene({"objects": [{"name": "m", "mesh": spec}]}))
+    dock = MaterialDock(doc, ObjectSelection())
+    qtbot.addWidget(dock)
+    assert dock.picker is None  # not loaded: "Reading the mesh's materials…"
+    # As the render worker would, a second later (several polls of the dock).
+    QTimer.singleShot(1000, lambda: load_mesh(spec, doc.scene.base_dir))
+    qtbot.waitUntil(lambda: dock.picker is not None, timeout=10000)
+    assert dock.picker.currentData() == "Red"

@@ -154,9 +154,14 @@ class MaterialDock(SceneDock):
                 None if names is None else tuple(names))
 
     def refresh_materials(self) -> None:
-        """Rebuild if the selected object's file materials became known (after a load)."""
+        """Rebuild if the selected object's file materials became known (after a load);
+        look again later while the render worker is still loading the mesh."""
         if self.structure() != self._structure:
             self.rebuild()
+            return
+        objs, i = self.doc.scene.objects, self.selection.index
+        if i < len(objs) and file_material_names(self.doc, i) is None:
+            QTimer.singleShot(300, self.refresh_materials)
 
     def _choice(self, i: int, names: list[str]) -> str:
         obj = self.doc.scene.objects[i]
