@@ -31,6 +31,7 @@ import re
 import warnings
 
 from .errors import CrystalStudioError, SceneError
+from .files import env_limit
 
 __all__ = [
     "DEFAULT_MAX_FRAMES",
@@ -120,21 +121,6 @@ def _physical_memory() -> int | None:
     return total if total and total > 0 else None
 
 
-def _env_count(name: str, default: int) -> int:
-    text = os.environ.get(name)
-    if text is None or not text.strip():
-        return default
-    try:
-        value = int(text.strip().replace("_", ""))
-    except ValueError:
-        value = 0
-    if value < 1:
-        warnings.warn(f"{name}={text!r}: expected a positive whole number; using the "
-                      f"default {default}", RuntimeWarning, stacklevel=3)
-        return default
-    return value
-
-
 def memory_budget() -> tuple[int, str]:
     """The bytes a render may use, and where that figure comes from (for messages)."""
     text = os.environ.get(MEMORY_ENV)
@@ -153,12 +139,12 @@ def memory_budget() -> tuple[int, str]:
 
 def max_objects() -> int:
     """The most objects a scene may have (``CRYSTAL_STUDIO_MAX_OBJECTS``, default 1000)."""
-    return _env_count(OBJECTS_ENV, DEFAULT_MAX_OBJECTS)
+    return env_limit(OBJECTS_ENV, DEFAULT_MAX_OBJECTS)
 
 
 def max_frames() -> int:
     """The most frames a batch may have (``CRYSTAL_STUDIO_MAX_FRAMES``, default 100 000)."""
-    return _env_count(FRAMES_ENV, DEFAULT_MAX_FRAMES)
+    return env_limit(FRAMES_ENV, DEFAULT_MAX_FRAMES)
 
 
 def _renders_geometry(scene) -> bool:

@@ -78,6 +78,7 @@ class MaterialView:
         whole = f"objects[{index}].material"
         key = json.dumps(name, ensure_ascii=False)
         self.prefix = whole if name == WHOLE else f"objects[{index}].materials[{key}]"
+        self._memo: tuple | None = None  # (scene, effective material data)
 
     def __getattr__(self, attr):
         return getattr(self._doc, attr)
@@ -86,7 +87,16 @@ class MaterialView:
         return self._doc.scene.objects[self.index]
 
     def effective(self) -> dict:
-        """The material in effect, as JSON data (texture maps in their object form)."""
+        """The material in effect, as JSON data (texture maps in their object form).
+
+        Worked out once per scene: every editor of the form reads it on each change,
+        and each change makes a new scene object (so an old result is never reused)."""
+        scene = self._doc.scene
+        if self._memo is None or self._memo[0] is not scene:
+            self._memo = (scene, self._effective())
+        return self._memo[1]
+
+    def _effective(self) -> dict:
         obj = self._obj()
         if self.name == WHOLE:
             mat = obj.material if obj.material is not None else Material()
