@@ -14,12 +14,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import CrystalStudioError
+from .errors import CrystalStudioError, MeshError
 from .files import open_input
 from .jsonio import load_json
 from .mesh import SUPPORTED_SUFFIXES, limits, load_mesh
 from .mesh.meshjson import FORMAT as MESH_JSON_FORMAT
 from .scene import Scene
+from .scene.base import MAX_COORD
 from .scene.io import validate_scene_data
 
 __all__ = [
@@ -228,6 +229,28 @@ def _mesh_object(path: Path, mesh, base: Scene | None) -> dict:
     return obj
 
 
+def _check_frame_fits(path: Path, mesh, camera: dict) -> None:
+    """Refuse a mesh whose framing camera would lie outside the scene's coordinate bounds.
+
+    A scene's coordinates are bounded (:data:`MAX_COORD`); a mesh far from the origin or
+    larger than about MAX_COORD / 3 across cannot be framed inside them. The message names
+    the mesh, its size and what to do, not the camera the user never wrote.
+    """
+    reach = max(abs(x) for x in camera["position"] + camera["target"] + [camera["far"]])
+    if reach <= MAX_COORD:
+        return
+    lo, hi = (np.asarray(b, dtype=np.float64) for b in mesh.bounds)
+    raise MeshError(
+        f"{path}: the mesh spans {_g(lo)} … {_g(hi)}; a camera that frames it would stand "
+        f"{reach:.3g} from the origin, beyond the scene's coordinate bound {MAX_COORD:g}; "
+        "expected a model within about ±1e5 units (rescale it in its modelling program, "
+        "or reference it from a scene JSON with objects[i].transform.scale)")
+
+
+def _g(v) -> str:
+    return "(" + ", ".join(f"{float(x):.3g}" for x in v) + ")"
+
+
 def mesh_scene(path: str | os.PathLike, *, width: int | None = None, height: int | None = None,
                base: Scene | None = None) -> Scene:
     """A scene that shows one mesh file, framed by the camera.
@@ -261,6 +284,7 @@ def mesh_scene(path: str | os.PathLike, *, width: int | None = None, height: int
     w, h = _image_size(base, width, height)
     fov = base.camera.fov_y_deg if base is not None else 40.0
     camera = frame_camera(*mesh.bounds, fov_y_deg=fov, aspect=w / h)
+    _check_frame_fits(path, mesh, camera)
     if base is None:
         data = {"image": {"width": w, "height": h, "background": DEFAULT_BACKGROUND},
                 "lights": default_mesh_lights(camera)}

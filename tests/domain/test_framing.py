@@ -217,3 +217,21 @@ def test_bad_mesh_files_raise_our_error_naming_the_file(tmp_path):
     bad.write_text("ply\nformat ascii 1.0\nelement vertex x\nend_header\n", encoding="utf-8")
     with pytest.raises(CrystalStudioError, match="broken.ply"):
         mesh_scene(bad)
+
+
+@pytest.mark.parametrize("far", [1e30, 3e6])
+def test_a_mesh_too_big_to_frame_names_the_mesh_not_the_camera(tmp_path, far):
+    path = tmp_path / "huge.obj"
+    path.write_text(f"v 0 0 0\nv {far} 0 0\nv 0 {far} 0\nf 1 2 3\n", encoding="utf-8")
+    with pytest.raises(CrystalStudioError) as err:
+        mesh_scene(path)
+    text = str(err.value)
+    assert str(path) in text and "the mesh spans" in text and "1e+06" in text, text
+    assert "camera.position" not in text
+
+
+def test_a_mesh_of_1e5_units_still_frames(tmp_path):
+    path = tmp_path / "big.obj"
+    path.write_text("v 0 0 0\nv 1e5 0 0\nv 0 1e5 0\nf 1 2 3\n", encoding="utf-8")
+    scene = mesh_scene(path)
+    assert max(abs(x) for x in scene.camera.position) < 1e6
