@@ -335,6 +335,79 @@ def test_batch_spec_reader_on_hostile_json(folder, data):
         assert str(spec).startswith(f"{path}: ")
 
 
+# --- glTF 2.0 ----------------------------------------------------------------------------
+
+GLTF_DIR = ROOT / "tests/data/blender"
+GLB_SEEDS = [p.read_bytes() for p in (ROOT / "tests/data/trimesh/textured_box.glb",
+                                        GLTF_DIR / "baked_lowpoly.glb")]
+GLTF_SEED = json.loads((GLTF_DIR / "texture_transform.gltf").read_text(encoding="utf-8"))
+
+
+def _split(glb: bytes) -> tuple[dict, bytes]:
+    size = struct.unpack("<I", glb[12:16])[0]
+    doc = json.loads(glb[20:20 + size])
+    rest = glb[20 + size:]
+    return doc, rest
+
+
+def _glb(doc_bytes: bytes, rest: bytes) -> bytes:
+    doc_bytes += b" " * (-len(doc_bytes) % 4)
+    body = struct.pack("<II", len(doc_bytes), 0x4E4F534A) + doc_bytes + rest
+    return b"glTF" + struct.pack("<II", 2, 12 + len(body)) + body
+
+
+GLB_DOCS = [_split(b) for b in GLB_SEEDS]
+
+
+def _check_gltf(path: Path) -> None:
+    """Read a glTF / GLB: a mesh whose embedded textures decode or raise ImageError."""
+    from crystal_studio.images import load_texture_data
+    from crystal_studio.mesh.gltf import read_gltf
+
+    mesh = _outcome("gltf", lambda: read_gltf(path))
+    if isinstance(mesh, CrystalStudioError):
+        assert isinstance(mesh, MeshError), repr(mesh)
+        return
+    _check_mesh(mesh)
+    for material in mesh.materials:
+        for fmap in (material.diffuse_map, material.specular_map, material.normal_map):
+            if fmap is not None:
+                assert all(math.isfinite(x) for x in fmap.uv)
+            if fmap is not None and fmap.data is not None:
+                out = _outcome("gltf-texture", lambda m=fmap: load_texture_data(m.data, "fuzz"))
+                assert not isinstance(out, CrystalStudioError) or isinstance(out, ImageError)
+
+
+@fuzz_settings(1.0)
+@given(mutated(GLB_SEEDS))
+def test_glb_reader_on_mutated_bytes(folder, data):
+    _check_gltf(_write(folder, "fuzz.glb", data))
+
+
+@fuzz_settings(1.0)
+@given(st.sampled_from(range(len(GLB_DOCS))).flatmap(
+    lambda i: st.tuples(st.one_of(json_mutation(GLB_DOCS[i][0]).map(
+                                      lambda d: json.dumps(d).encode()),
+                                  hostile_json_text(GLB_DOCS[i][0]),
+                                  huge_number_mutation(GLB_DOCS[i][0]).map(
+                                      lambda d: json.dumps(d).encode())),
+                        st.just(GLB_DOCS[i][1]))))
+def test_glb_reader_on_mutated_json_chunks(folder, case):
+    _check_gltf(_write(folder, "fuzz.glb", _glb(*case)))
+
+
+@fuzz_settings(1.0)
+@given(st.one_of(json_mutation(GLTF_SEED).map(lambda d: json.dumps(d).encode()),
+                 hostile_json_text(GLTF_SEED),
+                 mutated([json.dumps(GLTF_SEED).encode()])))
+def test_gltf_reader_on_mutated_json(folder, data):
+    # The seed's buffer and textures sit beside it, as the exporter wrote them.
+    for name in ("texture_transform.bin", "quadrants.png"):
+        if not (folder / name).exists():
+            (folder / name).write_bytes((GLTF_DIR / name).read_bytes())
+    _check_gltf(_write(folder, "fuzz.gltf", data))
+
+
 # --- images ----------------------------------------------------------------------------
 
 
