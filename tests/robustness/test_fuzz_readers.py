@@ -258,6 +258,22 @@ def test_mutated_presets_compile_or_raise_our_error(data):
 # --- bounded input: long integers, deep nesting, huge numbers --------------------------
 
 
+def _bounded_scene(scene) -> None:
+    """Every number the scene model holds is finite and bounded; a primitive's own
+    parameters (which the model keeps as given) are bounded by the mesh builder."""
+    from crystal_studio.mesh import load_mesh
+
+    data = scene.model_dump()
+    for obj in data.get("objects", []):
+        mesh = obj.get("mesh") or {}
+        if "primitive" in mesh:
+            built = _outcome("primitive", lambda m=dict(mesh): load_mesh(m))
+            if isinstance(built, CrystalStudioError):
+                assert isinstance(built, MeshError) and len(str(built)) < 400, str(built)
+            obj["mesh"] = {}
+    assert all(math.isfinite(x) and abs(x) <= 1e7 for x in _floats_in(data))
+
+
 def _floats_in(value):
     if isinstance(value, float):
         yield value
@@ -288,7 +304,7 @@ def test_scene_reader_on_hostile_json(folder, data):
         assert isinstance(scene, SceneError)
         _bounded_error(scene, path)
         return
-    assert all(math.isfinite(x) and abs(x) <= 1e7 for x in _floats_in(scene.model_dump()))
+    _bounded_scene(scene)
 
 
 @fuzz_settings(0.7)
@@ -303,7 +319,7 @@ def test_scene_model_on_huge_numbers(data):
         assert isinstance(scene, SceneError)
         assert isinstance(scene.location, str) and scene.location, str(scene)
         return
-    assert all(math.isfinite(x) and abs(x) <= 1e7 for x in _floats_in(scene.model_dump()))
+    _bounded_scene(scene)
 
 
 @fuzz_settings(0.4)

@@ -49,6 +49,13 @@ def _is_number(value) -> bool:
         value, (bool, np.bool_))
 
 
+class _Shown(str):
+    """A value as the message should print it (its repr is the text itself)."""
+
+    def __repr__(self) -> str:
+        return str(self)
+
+
 @dataclass(frozen=True)
 class IntParam(Param):
     """An integer in ``lo..hi`` (an integral float such as 8.0 is accepted)."""
@@ -67,7 +74,9 @@ class IntParam(Param):
         if not _is_number(value) or not isinstance(value, (int, np.integer)):
             self._fail(key, expected, value, src)
         if not self.lo <= value <= self.hi:
-            self._fail(key, expected, int(value), src)
+            # a huge integer (1e298 written as a float) is shown as the number, not its digits
+            shown = int(value) if abs(value) < 10**15 else _Shown(f"{float(value):.3g}")
+            self._fail(key, expected, shown, src)
         return int(value)
 
 
