@@ -272,7 +272,7 @@ def mesh_scene(path: str | os.PathLike, *, width: int | None = None, height: int
         One object with an identity transform and no ``material`` (the file's own
         materials apply per face; a mesh with none keeps base's first object's material),
         and the camera of :func:`frame_camera`. ``base_dir`` is the base's, else the mesh's
-        folder.
+        folder; ``source`` is the mesh file (the document is named after it).
 
     Raises
     ------
@@ -292,7 +292,7 @@ def mesh_scene(path: str | os.PathLike, *, width: int | None = None, height: int
     else:
         data = base.model_dump(mode="json", context={"expand_textures": True})
         data["image"].update(width=w, height=h)
-        base_dir, source = base.base_dir, base.source
+        base_dir, source = base.base_dir, str(path)  # the base's files resolve as before
     data.update(camera=camera, objects=[_mesh_object(path, mesh, base)])
     return validate_scene_data(data, source=source, unknown="error").with_origin(base_dir,
                                                                                   source)

@@ -28,13 +28,16 @@ from PySide6.QtWidgets import (
 
 from crystal_studio.api import load_scene
 from crystal_studio.errors import CrystalStudioError
-from crystal_studio.framing import (
-    is_mesh_json,  # noqa: F401 (moved there; importable here)
-    is_mesh_path,
-    mesh_scene,
-)
 from crystal_studio.mesh import load_mesh
-from crystal_studio.mesh.meshjson import save_mesh_json
+from crystal_studio.opening import (
+    Opened,
+    check_openable,
+    document_name,
+    export_object_mesh,
+    is_image_path,
+    open_path,
+    texture_edit,
+)
 from crystal_studio.presets import DEFAULT_PRESET
 from crystal_studio.scene import Scene, save_scene
 
@@ -57,12 +60,21 @@ from .document import QtDocument
 from .render_panel import RenderPanel
 from .theme import apply_theme
 from .unsaved import ask_to_save
-from .worker import RenderedFrame, RenderWorker
+from .worker import LatestWorker, RenderedFrame, RenderWorker
 
 SCENE_FILTER = ("Scenes and meshes (*.json *.obj *.ply *.stl *.gltf *.glb);;Scene JSON (*.json);;"
                 "Meshes (*.obj *.ply *.stl *.gltf *.glb *.json);;All files (*)")
-IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tga", ".tif", ".tiff", ".bmp")
 MAX_RECENT = 10
+
+
+def _prepare(make, check: bool):
+    """Run in the open worker: make the scene, and compile it once when asked."""
+    result = make()
+    if check:
+        from crystal_studio.compile import compile_scene
+
+        compile_scene(result.scene if isinstance(result, Opened) else result)
+    return result
 
 
 def _import_preview() -> None:
@@ -117,6 +129,12 @@ class MainWindow(QMainWindow):
         scene, scene_path = self._initial_scene(path)
         self.doc = QtDocument(scene, scene_path, self)
         self.selection = ObjectSelection(self)
+        # Opening files, applying presets: made off the GUI thread, newest request wins.
+        self.open_worker = LatestWorker("openWorker", self)
+        self.open_worker.done.connect(self._adopt_ready)
+        self.open_worker.error.connect(self._adopt_failed)
+        self._open_seq = 0
+        self._open_jobs: dict[int, tuple] = {}
 
         # --- central splitter ------------------------------------------------------------
         # The 3D preview (pyvista/VTK: the slow import) is created just after the window
@@ -178,11 +196,14 @@ class MainWindow(QMainWindow):
     # --- start-up ------------------------------------------------------------------------
 
     def _initial_scene(self, path: str | None) -> tuple[Scene, Path | None]:
+        """The scene the window opens on (read before the window exists; the first render
+        reports a file the scene names that cannot be used)."""
         self._startup_error = None
         if path:
             try:
-                scene, scene_path = self._scene_from_path(Path(path), base=None)
-                return scene, scene_path
+                check_openable(path)
+                opened = open_path(path, None, check=False)
+                return opened.scene, opened.path
             except CrystalStudioError as exc:
                 self._startup_error = str(exc)
         return load_scene(DEFAULT_PRESET), None
@@ -414,9 +435,9 @@ class MainWindow(QMainWindow):
     # --- title, settings -----------------------------------------------------------------
 
     def document_name(self) -> str:
-        """The document's name as the title shows it: its file's, or its preset's."""
-        p = self.doc.model.path
-        return p.name if p else (self.doc.scene.source or "untitled")
+        """The document's name as the title shows it: its file's, else its preset's or
+        mesh's."""
+        return document_name(self.doc.model.path, self.doc.scene)
 
     def _update_title(self) -> None:
         name = self.document_name()
@@ -485,61 +506,122 @@ class MainWindow(QMainWindow):
 
     # --- opening -------------------------------------------------------------------------
 
-    def _scene_from_path(self, path: Path, base: Scene | None) -> tuple[Scene, Path | None]:
-        """(scene, path to save it under) for a scene / mesh file or preset name.
+    def adopt_scene(self, make, label: str, *, path=..., undoable: bool = True,
+                    dirty: bool = True, check: bool = True, on_done=None) -> int:
+        """Make a scene off the GUI thread, then swap it in as the document.
 
-        A mesh becomes the only object of ``base`` (its lights, background and shading
-        kept; a new scene of its own at start-up), framed by a new camera and shown with
-        its own materials (see :func:`crystal_studio.framing.mesh_scene`).
+        Parameters
+        ----------
+        make : callable
+            Runs in the open worker: returns a Scene, or an
+            :class:`~crystal_studio.opening.Opened` (whose ``path`` then is where Save
+            writes). It may take seconds (meshes parsed, files read).
+        label : str
+            The undo step's text ("Open teapot.obj", "Apply preset marble-teapot"); the
+            status bar says "<label>…" meanwhile.
+        path : Path or None, optional
+            Where Save writes afterwards (default: unchanged; an Opened's own path wins).
+        undoable : bool
+            One undo step (True), or a fresh document with an empty undo stack.
+        dirty : bool
+            With ``undoable``: False keeps the document clean (nothing the user made is
+            at stake), undo still returns the old scene.
+        check : bool
+            Compile the scene once in the worker (missing meshes / textures are reported
+            now, and the renderer finds its meshes and maps already built).
+        on_done : callable, optional
+            Called on the GUI thread with the adopted scene.
+
+        Returns
+        -------
+        int
+            The request's number; a newer request supersedes an older one still running
+            (its result is dropped). Errors are shown and the scene on screen stays.
         """
-        if is_mesh_path(path):
-            return mesh_scene(path, base=base), None
-        if path.suffix.lower() == ".json" or path.is_file():
-            scene = load_scene(path)
-            from crystal_studio.compile import compile_scene  # Numba: after the window shows
+        self._open_seq += 1
+        key = self._open_seq
+        self._open_jobs[key] = (label, path, undoable, dirty, on_done)
+        self.statusBar().showMessage(f"{label}…")
+        self.open_worker.submit(key, lambda: _prepare(make, check))
+        return key
 
-            compile_scene(scene)  # surfaces missing meshes / textures now
-            return scene, path
-        scene = load_scene(str(path))  # a preset name
-        return scene, None
+    @property
+    def opening(self) -> bool:
+        """True while a scene is being opened / prepared off the GUI thread."""
+        return bool(self._open_jobs)
+
+    def _finish_open(self, key):
+        """Forget request ``key`` and every older one (a pending older job was dropped by
+        the worker); its job if it is still the newest request, else None."""
+        job = self._open_jobs.get(key)
+        for k in [k for k in self._open_jobs if k <= key]:
+            del self._open_jobs[k]
+        return job if key == self._open_seq and not self._closing else None
+
+    def _adopt_ready(self, key, result) -> None:
+        job = self._finish_open(key)
+        if job is None:
+            return  # superseded by a newer open
+        label, path, undoable, dirty, on_done = job
+        scene = result
+        if isinstance(result, Opened):
+            scene, path = result.scene, result.path
+            # A scene file starts a fresh document (its own undo history); a mesh or a
+            # preset opened is one undo step.
+            undoable = undoable and result.kind != "scene"
+        self.doc.replace(scene, label, path=path, undoable=undoable)
+        if undoable and not dirty:
+            self.doc.undo_stack.setClean()
+        self.statusBar().showMessage(label, 4000)
+        if on_done is not None:
+            on_done(scene)
+
+    def _adopt_failed(self, key, message: str) -> None:
+        job = self._finish_open(key)
+        if job is None:
+            return
+        self.show_error("Cannot open" if job[0].startswith("Open") else job[0], message)
 
     def load_path(self, path, *, undoable: bool = True) -> bool:
-        """Open a scene, mesh, or image (as the current object's colour texture)."""
+        """Open a scene, mesh, preset name or image (as the selected object's colour texture).
+
+        A pipe, device or folder is refused at once; the file itself is read off the GUI
+        thread (:meth:`adopt_scene`; :attr:`opening` is True meanwhile). Returns False when
+        refused at once, True when the open started (an error later is shown the same way).
+        """
         p = Path(path)
         try:
-            if p.suffix.lower() in IMAGE_SUFFIXES:
-                return self._apply_texture(p)
-            scene, scene_path = self._scene_from_path(p, base=self.doc.scene)
+            check_openable(p)
         except CrystalStudioError as exc:
             self.show_error("Cannot open", str(exc))
             return False
-        except OSError as exc:
-            self.show_error("Cannot open", f"{p}: {exc.strerror or exc}")
-            return False
-        is_scene = scene_path is not None
-        self.doc.replace(scene, f"Open {p.name}", path=scene_path if is_scene else ...,
-                         undoable=undoable and not is_scene)
-        self.selection.set(0)
-        if self.preview is not None:
-            self.preview.frame_all()
-        self._add_recent(str(p.resolve()))
-        self.log.log("info", f"opened {p}")
+        if is_image_path(p):
+            return self._apply_texture(p)
+        base = self.doc.scene
+
+        def done(scene: Scene) -> None:
+            self.selection.set(0)
+            if self.preview is not None:
+                self.preview.frame_all()
+            self._add_recent(str(p.resolve()))
+            self.log.log("info", f"opened {p}")
+
+        def make() -> Opened:
+            return open_path(p, base, check=True)
+
+        self.adopt_scene(make, f"Open {p.name}", path=None, undoable=undoable, check=False,
+                         on_done=done)
         return True
 
     def _apply_texture(self, p: Path) -> bool:
-        from crystal_studio.images import load_image
-
         try:
-            load_image(p)
+            edit_path, value = texture_edit(self.doc.scene, self.selection.index, p)
         except CrystalStudioError as exc:
             self.show_error("Cannot use image", str(exc))
             return False
-        i = self.selection.index
-        if not self.doc.scene.objects:
-            self.show_error("Cannot use image", f"{p}: the scene has no object to texture")
-            return False
-        self.doc.set(f"objects[{i}].material.texture", str(p.resolve()))
-        self.log.log("info", f"{p.name} is now the colour texture of object {i}")
+        self.doc.set(edit_path, value)
+        self.log.log("info", f"{p.name} is now the colour texture of object "
+                             f"{self.selection.index}")
         return True
 
     def apply_preset(self, key: str, path: Path) -> None:
@@ -702,38 +784,18 @@ class MainWindow(QMainWindow):
     def export_mesh(self, path, mode: str | None = None, index: int | None = None) -> Path | None:
         """Write object ``index``'s mesh (default: the selected one) as mesh JSON with its
         tangent frames in ``mode`` (default: the object's; ``"file"``: the stored ones),
-        atomically. Errors are shown and logged; returns the path or None."""
-        from crystal_studio.mesh.tangents import tangent_frames
-
-        objs = self.doc.scene.objects
+        atomically (:func:`crystal_studio.opening.export_object_mesh`). Errors are shown
+        and logged; returns the path or None."""
         i = self.selection.index if index is None else index
-        if not 0 <= i < len(objs):
-            self.show_error("Cannot export mesh", "the scene has no object to export")
-            return None
-        obj = objs[i]
         target = Path(path)
         QApplication.setOverrideCursor(Qt.CursorShape.WaitCursor)
         try:
-            mesh = load_mesh(obj.mesh.model_dump(mode="json"), self.doc.scene.base_dir)
-            if mode == "file" and not mesh.has_tangents:
-                raise CrystalStudioError("the mesh has no stored tangent frames; choose a "
-                                         "mode", source=target)
-            use = obj.tangents if mode in (None, "file") else mode
-            frames = tangent_frames(mesh, use, use_stored=mode in (None, "file"))
-            if not target.parent.is_dir():
-                raise CrystalStudioError("the folder does not exist", source=target.parent)
-            save_mesh_json(target, mesh, frames)
+            msg = export_object_mesh(self.doc.scene, i, target, mode)
         except CrystalStudioError as exc:
             self.show_error("Cannot export mesh", str(exc))
             return None
-        except OSError as exc:
-            self.show_error("Cannot export mesh", f"{target}: {exc.strerror or exc}")
-            return None
         finally:
             QApplication.restoreOverrideCursor()
-        fm = frames.mesh
-        msg = (f"exported {target} ({fm.vertex_count} vertices, {fm.triangle_count} triangles, "
-               f"tangents {frames.mode})")
         self.log.log("info", msg)
         self.statusBar().showMessage(msg, 6000)
         return target
@@ -774,6 +836,7 @@ class MainWindow(QMainWindow):
         self._render_timer.stop()
         self.autosave.close()
         self.worker.stop()
+        self.open_worker.stop()
         self.panel.stop()
         self.presets_dock.stop()
         self.inspector_dock.stop()

@@ -177,7 +177,8 @@ def test_mesh_scene_keeps_the_base_scenes_lights_background_environment_and_shad
     assert scene.lights == base.lights
     assert scene.image == base.image  # size and background
     assert scene.environment == base.environment and scene.shading == base.shading
-    assert scene.base_dir == base.base_dir and scene.source == base.source
+    assert scene.base_dir == base.base_dir  # the base's own files resolve as before
+    assert scene.source == str(MULTIMAT.resolve())  # the document is named after the mesh
     (obj,) = scene.objects
     assert obj.material is None  # the file has materials: they apply
     assert scene.camera.fov_y_deg == base.camera.fov_y_deg

@@ -137,3 +137,8 @@ def wait_final(qtbot, window, timeout=60000):
                     and window.panel.final_frame.generation == window.worker.generation,
                     timeout=timeout)
     return window.panel.final_frame
+
+
+def wait_opened(qtbot, window, timeout=60000):
+    """Wait until the window has finished opening (files are read off the GUI thread)."""
+    qtbot.waitUntil(lambda: not window.opening, timeout=timeout)

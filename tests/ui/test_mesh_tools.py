@@ -13,6 +13,7 @@ from crystal_studio.mesh.meshjson import read_mesh_json, save_mesh_json
 from crystal_studio.mesh.tangents import face_tangents, tangent_frames
 from renderer.transforms import model_matrix, normal_matrix
 
+from .conftest import wait_opened
 from .test_studio import _drop, qimage_array
 
 
@@ -110,6 +111,7 @@ def test_export_mesh_round_trip_and_errors(qtbot, studio, small_scene, tmp_path)
 
     # Exporting the opened file again "as stored" gives the same file.
     assert w.load_path(out)
+    wait_opened(qtbot, w)
     again = tmp_path / "again.json"
     assert w.export_mesh(again, "file") == again
     assert again.read_bytes() == out.read_bytes()
@@ -177,7 +179,10 @@ def test_open_and_drop_ply_stl_and_mesh_json(qtbot, studio, small_scene, tmp_pat
     for path, triangles in ((ply, 2), (stl, 2), (mj, None)):
         _drop(w, path)
         assert w.doc.scene.objects[0].mesh.path.endswith(path.name), w.last_error
-        assert w.doc.model.path == scene_file  # a mesh opens into the scene
+        # A mesh opens into the scene as an untitled document named after it (Save never
+        # overwrites the scene file that was open before).
+        assert w.doc.model.path is None and w.document_name() == path.name
+        assert path.name in w.windowTitle()
         mesh = _object_mesh(w)
         if triangles:
             assert mesh.triangle_count == triangles
@@ -186,8 +191,12 @@ def test_open_and_drop_ply_stl_and_mesh_json(qtbot, studio, small_scene, tmp_pat
     data = json.loads(mj.read_text(encoding="utf-8"))
     late = tmp_path / "late.json"
     late.write_text(json.dumps({k: data[k] for k in reversed(list(data))}), encoding="utf-8")
-    assert w.load_path(late) and w.doc.scene.objects[0].mesh.path.endswith("late.json")
-    assert w.load_path(scene_file) and w.doc.model.path == scene_file
+    assert w.load_path(late)
+    wait_opened(qtbot, w)
+    assert w.doc.scene.objects[0].mesh.path.endswith("late.json")
+    assert w.load_path(scene_file)
+    wait_opened(qtbot, w)
+    assert w.doc.model.path == scene_file
     assert w.doc.scene.objects[0].mesh.model_dump(mode="json")["primitive"] == "uv_sphere"
 
 
@@ -205,6 +214,7 @@ def test_inspector_shows_every_key_of_mesh_inspect_json(qtbot, studio, small_sce
     assert main(["mesh", "inspect", str(mj), "--json"]) == 0
     cli = json.loads(capsys.readouterr().out)
     assert w.load_path(mj)
+    wait_opened(qtbot, w)
     dock = _wait_inspector(qtbot, w)
     shown = dock.shown_keys()
     assert set(cli) <= set(shown), set(cli) - set(shown)
@@ -248,6 +258,7 @@ def test_uv_view_draws_wire_seams_and_flips(qtbot, studio, small_scene, tmp_path
                    "vt 0 0\nvt 1 0\nvt 1 1\nvt 0.9 0.1\n"
                    "f 1/1 2/2 3/3\nf 2/2 4/4 3/3\n", encoding="utf-8")
     assert w.load_path(obj)
+    wait_opened(qtbot, w)
     qtbot.waitUntil(lambda: dock.result is not None and dock.result.get("key") == dock._key
                     and dock.stats.get("handedness_flips") == 1, timeout=30000)
     assert uv.layout_data.flip_count == 1

@@ -151,6 +151,20 @@ def _drop(window, path: Path) -> None:
     event = QDropEvent(QPointF(100, 100), Qt.DropAction.CopyAction, mime,
                        Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier)
     window.dropEvent(event)
+    _wait_opened(window)
+
+
+def _wait_opened(window, timeout_s: float = 60.0) -> None:
+    """Let the window finish reading what was dropped (files open off the GUI thread)."""
+    import time
+
+    from PySide6.QtWidgets import QApplication
+
+    t0 = time.monotonic()
+    while window.opening and time.monotonic() - t0 < timeout_s:
+        QApplication.processEvents()
+        time.sleep(0.005)
+    assert not window.opening, "still opening after a minute"
 
 
 def test_a_malformed_obj_dropped_shows_an_error_and_keeps_the_scene(qtbot, studio, small_scene,
