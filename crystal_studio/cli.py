@@ -16,7 +16,7 @@ import time
 import warnings
 from pathlib import Path
 
-from .errors import CrystalStudioError
+from .errors import CrystalStudioError, short_name
 
 SUBCOMMANDS = ("render", "batch", "mesh", "presets", "schema", "texture", "open")
 AOVS = ("depth", "normal", "shadow", "object_id")
@@ -532,6 +532,16 @@ def main(argv: list[str] | None = None) -> int:
         # and keep Python from failing again when it flushes stdout at exit.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141  # 128 + SIGPIPE
+    except OSError as e:  # a path the system refuses (name too long, a loop...): one line
+        print(f"crystal-studio: error: {_os_error_text(e)}", file=sys.stderr)
+        return 1
+
+
+def _os_error_text(e: OSError) -> str:
+    """``PATH: reason`` with a path of hundreds of characters cut in the middle."""
+    name = "" if e.filename is None else short_name(os.fsdecode(e.filename))
+    reason = (e.strerror or str(e)).lower()
+    return f"{name}: {reason}" if name else reason
 
 
 def _warn_line(message, category, filename, lineno, file=None, line=None):

@@ -32,7 +32,7 @@ class CrystalStudioError(Exception):
     def _format(self) -> str:
         parts = []
         if self.source:
-            parts.append(self.source)
+            parts.append(short_name(self.source))
         if self.location is not None and self.location != "":
             parts.append(
                 f"line {self.location}" if isinstance(self.location, int) else str(self.location)
@@ -41,6 +41,18 @@ class CrystalStudioError(Exception):
         text = f"{prefix}: {self.message}" if prefix else self.message
         # One line: the CLI prints it as is.
         return " ".join(text.split("\n"))
+
+
+#: Longest file name or URL a message shows whole.
+NAME_LIMIT = 200
+
+
+def short_name(name: str) -> str:
+    """``name``, or for one past :data:`NAME_LIMIT` characters its start and end with the
+    length between, so that a message stays one readable line."""
+    if len(name) <= NAME_LIMIT:
+        return name
+    return f"{name[:100]}…{name[-60:]} ({len(name)} characters)"
 
 
 def os_reason(exc: BaseException) -> str:

@@ -35,6 +35,7 @@ __all__ = [
     "check_regular",
     "env_limit",
     "file_kind",
+    "is_regular",
     "open_input",
     "read_input",
     "size_text",
@@ -72,6 +73,15 @@ _KINDS = (
     (stat.S_ISBLK, "a block device"),
     (stat.S_ISSOCK, "a socket"),
 )
+
+
+def is_regular(path: str | os.PathLike) -> bool:
+    """True when ``path`` is a regular file (links followed); False for anything else,
+    including a name the system refuses (too long, a NUL byte, a link loop)."""
+    try:
+        return stat.S_ISREG(os.stat(path).st_mode)
+    except (OSError, ValueError):
+        return False
 
 
 def file_kind(mode: int) -> str:

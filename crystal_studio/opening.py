@@ -116,7 +116,7 @@ def open_path(path: str | os.PathLike, base: Scene | None = None, *,
     p = Path(path)
     if is_mesh_path(p):
         opened = Opened(mesh_scene(p, base=base), None, "mesh")
-    elif p.suffix.lower() == ".json" or p.is_file():
+    elif p.suffix.lower() == ".json" or files.is_regular(p):
         opened = Opened(load_scene(p), p, "scene")
     else:
         opened = Opened(load_scene(str(p)), None, "preset")

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .errors import SceneError
+from .files import is_regular
 from .jsonio import load_json
 from .resources import PRESETS_DIR
 
@@ -26,7 +27,7 @@ def preset_path(name: str) -> Path:
         For an unknown name; the message lists the known ones.
     """
     p = PRESETS_DIR / f"{name}.json"
-    if not p.is_file():
+    if not is_regular(p):
         raise SceneError(
             f"unknown preset; expected one of {', '.join(list_presets())}", source=name
         )

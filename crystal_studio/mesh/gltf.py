@@ -43,6 +43,7 @@ from urllib.parse import unquote, unquote_to_bytes, urlsplit
 import numpy as np
 
 from ..errors import MeshError, SceneWarning
+from ..files import is_regular
 from ..jsonio import load_json
 from . import limits
 from .model import IDENTITY_UV, FileMap, FileMaterial, Mesh
@@ -153,7 +154,7 @@ class _Gltf:
             raise self.error(f"expected a relative file name or a data: URI, found "
                              f"'{_short(uri)}'", loc)
         path = self.folder / name
-        if not path.is_file():
+        if not is_regular(path):
             raise self.error(f"buffer file '{name}' not found in {self.folder.resolve()}; "
                              "expected it beside the .gltf", loc)
         return limits.read_limited(path)

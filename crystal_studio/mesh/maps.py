@@ -18,6 +18,7 @@ import ntpath
 import os
 from pathlib import Path, PurePosixPath
 
+from ..files import is_regular
 from .model import FileMap, FileMaterial
 
 
@@ -51,6 +52,6 @@ def find_map(fmap: FileMap, material: FileMaterial) -> tuple[Path | None, list[P
     """The first candidate file that exists, and every candidate tried."""
     tried = map_candidates(fmap, material)
     for p in tried:
-        if p.is_file():
+        if is_regular(p):
             return p, tried
     return None, tried

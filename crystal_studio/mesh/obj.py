@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MeshError, SceneWarning
+from ..files import is_regular
 from . import limits
 from .model import FileMaterial, Mesh
 from .mtl import read_mtl
@@ -698,10 +699,10 @@ def _materials(d: _ObjData, src: str) -> tuple[FileMaterial, ...]:
     loaded_any = False
     for args in d.mtllibs:
         names = library_names(args)
-        path = next((base / nm for nm in names if (base / nm).is_file()), None)
+        path = next((base / nm for nm in names if is_regular(base / nm)), None)
         if path is None:
             path = next((base / Path(nm).name for nm in names
-                         if (base / Path(nm).name).is_file()), None)
+                         if is_regular(base / Path(nm).name)), None)
         if path is None:
             warnings.warn(f"{src}: material library '{' '.join(args)}' not found in {base}; "
                           "its materials are ignored", SceneWarning, stacklevel=4)

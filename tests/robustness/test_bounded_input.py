@@ -634,3 +634,29 @@ def test_the_readme_lists_every_limit():
                  "CRYSTAL_STUDIO_MAX_TRIANGLES"):
         assert name in readme, name
 
+
+
+# --- names the system refuses ------------------------------------------------------------
+
+
+@pytest.mark.parametrize("args", [
+    ("mesh", "inspect", "x" * 5000 + ".obj"),
+    ("render", "SCENE", "-o", "x" * 5000 + ".png", "--quiet"),
+    ("render", "x" * 5000 + ".json", "-o", "out.png", "--quiet"),
+])
+def test_a_file_name_too_long_is_one_line(tmp_path, args):
+    scene = scene_file(tmp_path, SCENE)
+    r = cli(*[str(scene) if a == "SCENE" else a for a in args], cwd=tmp_path)
+    line = one_error_line(r)
+    assert len(line) < 400 and "too long" in line and "characters)" in line, line
+
+
+def test_gltf_buffer_named_beyond_the_system_limit(tmp_path):
+    from crystal_studio.mesh.gltf import read_gltf
+
+    doc = json.loads((ROOT / "tests/data/blender/texture_transform.gltf").read_text())
+    doc["buffers"][0]["uri"] = "9" * 5000
+    path = write(tmp_path / "long.gltf", json.dumps(doc))
+    with pytest.raises(MeshError) as err:
+        read_gltf(path)
+    assert "buffers[0].uri" in str(err.value) and "not found" in str(err.value)
