@@ -38,9 +38,10 @@ from pydantic import (
     Strict,
     model_validator,
 )
-from pydantic import ValidationError as _ValidationError
 from pydantic.types import AllowInfNan
 from pydantic_core import PydanticCustomError, core_schema
+
+from ..errors import SceneError
 
 __all__ = [
     "MAX_COLOR",
@@ -70,16 +71,18 @@ __all__ = [
 
 
 class SceneModel(BaseModel):
-    """Base of every scene model.
+    """Base of every scene model: immutable once validated.
 
-    Assignment is validated; a bad value raises
-    :class:`~crystal_studio.errors.SceneError` (not pydantic's error) and leaves
-    the model unchanged.
+    A scene changes in one way only: :func:`crystal_studio.scene.paths.set_by_path` (the
+    studio's document, sweeps and scripts use it) returns a new, fully validated scene,
+    so every holder of the old one (a render in flight, the undo stack) keeps a
+    consistent value. Assigning to a field raises :class:`~crystal_studio.errors.SceneError`
+    saying so.
     """
 
     model_config = ConfigDict(
         extra="forbid",
-        validate_assignment=True,
+        frozen=True,
         allow_inf_nan=False,
     )
 
@@ -95,19 +98,12 @@ class SceneModel(BaseModel):
             _DEPTH.reset(token)
 
     def __setattr__(self, name: str, value: Any) -> None:
-        # pydantic applies the value before running model-level checks and does
-        # not undo it when they fail, so keep what to restore.
-        saved = dict(self.__dict__)
-        fields_set = set(self.__pydantic_fields_set__)
-        try:
+        if name.startswith("_"):  # private state (a scene's origin), not a field
             super().__setattr__(name, value)
-        except _ValidationError as exc:
-            self.__dict__.clear()
-            self.__dict__.update(saved)
-            object.__setattr__(self, "__pydantic_fields_set__", fields_set)
-            from .errors_format import scene_error_from_validation
-
-            raise scene_error_from_validation(exc) from None
+            return
+        raise SceneError(
+            f"{type(self).__name__}.{name}: scene models are immutable; expected "
+            f"set_by_path(scene, \"...{name}\", value), which returns a new scene")
 
 
 _DEPTH: ContextVar[int] = ContextVar("scene_model_validation_depth", default=0)

@@ -11,7 +11,7 @@ from PIL import Image
 
 import crystal_studio as cs
 from crystal_studio import compile as comp
-from crystal_studio.scene import load_scene
+from crystal_studio.scene import load_scene, set_by_path
 from renderer.transforms import model_matrix
 
 
@@ -60,12 +60,12 @@ def test_editing_a_light_does_not_rebuild_geometry():
     scene = load_scene(_scene())
     comp.compile_scene(scene)
     before = dict(comp.stats)
-    scene.lights[0].intensity = 0.5
-    scene.image.background.color = (0.1, 0.2, 0.3)
+    scene = set_by_path(scene, "lights[0].intensity", 0.5)
+    scene = set_by_path(scene, "image.background.color", (0.1, 0.2, 0.3))
     inputs = comp.compile_scene(scene)
     assert comp.stats == before
     assert inputs.lights[0, 1] == pytest.approx(0.5)
-    scene.objects[0].transform.translate = (0.1, 0.0, 0.0)
+    scene = set_by_path(scene, "objects[0].transform.translate", (0.1, 0.0, 0.0))
     comp.compile_scene(scene)
     assert comp.stats["geometry"] == before["geometry"] + 1
 

@@ -8,6 +8,7 @@ import pytest
 from crystal_studio.api import load_scene
 from crystal_studio.compile import compile_scene, kernel_groups
 from crystal_studio.presets import list_presets
+from crystal_studio.scene import set_by_path
 from renderer import warm
 
 
@@ -23,11 +24,9 @@ def test_every_preset_names_the_groups_its_render_needs(name):
 def test_generated_maps_and_switched_off_features_are_read_from_the_scene():
     scene = load_scene("amethyst-teapot")
     assert kernel_groups(scene)[0] == "voronoi"  # the facet map bakes first
-    off = scene.model_copy(deep=True)
-    off.shading.crystal = False
+    off = set_by_path(scene, "shading.crystal", False)
     assert "crystal" in kernel_groups(scene) and "crystal" not in kernel_groups(off)
     marble = load_scene("marble-teapot")
     assert "noise" in kernel_groups(marble) and "shadows" in kernel_groups(marble)
-    marble.shading.noise = False
-    marble.shading.shadows = False
+    marble = set_by_path(set_by_path(marble, "shading.noise", False), "shading.shadows", False)
     assert kernel_groups(marble) == ["frame", "shade"]

@@ -207,37 +207,38 @@ def test_scale_is_a_number_or_three(scale, xyz):
     )
 
 
-# --- assignment -----------------------------------------------------------------------------
+# --- immutability ---------------------------------------------------------------------------
 
 
-def test_assignment_is_validated_and_a_bad_one_changes_nothing():
+@pytest.mark.parametrize("edit", [
+    lambda s: setattr(s.camera, "fov_y_deg", 30),
+    lambda s: setattr(s, "objects", []),
+    lambda s: setattr(s.lights[0], "direction", [0, -1, 0]),
+    lambda s: setattr(s.lights[0], "colour", (1, 0, 0)),
+])
+def test_scene_models_are_immutable_and_say_how_to_change_them(edit):
     scene = Scene()
-    scene.camera.fov_y_deg = 30
-    assert scene.camera.fov_y_deg == 30
+    before = scene.model_dump()
+    with pytest.raises(SceneError, match="immutable; expected set_by_path"):
+        edit(scene)
+    assert scene.model_dump() == before
+
+
+def test_a_change_is_a_new_validated_scene_and_the_old_one_stays():
+    scene = Scene()
+    new = set_by_path(scene, "camera.fov_y_deg", 30)
+    assert new.camera.fov_y_deg == 30 and scene.camera.fov_y_deg == 40
     with pytest.raises(SceneError, match=r"fov_y_deg: expected a number ≤ 179, found 500"):
-        scene.camera.fov_y_deg = 500
-    assert scene.camera.fov_y_deg == 30
-
-
-def test_failed_model_level_check_on_assignment_is_undone():
-    scene = Scene()
+        set_by_path(scene, "camera.fov_y_deg", 500)
     with pytest.raises(SceneError, match=r"far: expected far > near"):
-        scene.camera.near = 500
-    assert scene.camera.near == 0.1
-
-
-def test_assignment_converts_like_loading():
-    scene = Scene()
-    scene.objects = [{"mesh": {"path": "head.obj"}, "material": {"texture": "a.png"}}]
-    assert isinstance(scene.objects[0].mesh, FileMesh)
-    scene.objects[0].material.normal_map = "nm.png"
-    assert scene.objects[0].material.normal_map.path == "nm.png"
-    scene.lights[0].direction = [0, -1, 0]
-    assert scene.lights[0].direction == (0, -1, 0)
-    with pytest.raises(SceneError, match="unknown key 'colour'"):
-        scene.lights[0].colour = (1, 0, 0)
+        set_by_path(scene, "camera.near", 500)
+    new = set_by_path(scene, "objects", [{"mesh": {"path": "head.obj"},
+                                          "material": {"texture": "a.png"}}])
+    assert isinstance(new.objects[0].mesh, FileMesh)
+    new = set_by_path(new, "objects[0].material.normal_map", "nm.png")
+    assert new.objects[0].material.normal_map.path == "nm.png"
     with pytest.raises(SceneError, match="expected a list of 3 numbers"):
-        scene.camera.position = (1, 2)
+        set_by_path(scene, "camera.position", (1, 2))
 
 
 # --- set_by_path ----------------------------------------------------------------------------

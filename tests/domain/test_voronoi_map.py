@@ -61,11 +61,12 @@ def test_bad_values_raise_naming_the_field(kw, word):
         VoronoiMap(**kw)
 
 
-def test_assignment_is_validated_and_leaves_the_model_unchanged():
-    m = VoronoiMap()
-    m.cells = 12
+def test_parameters_are_validated_and_the_model_is_immutable():
     with pytest.raises(CrystalStudioError, match="edge_softness"):
-        m.edge_softness = 0.0
+        VoronoiMap(edge_softness=0.0)
+    m = VoronoiMap(cells=12)
+    with pytest.raises(CrystalStudioError, match="immutable"):
+        m.cells = 13
     assert m.cells == 12 and m.edge_softness == 1.5
 
 
