@@ -1,14 +1,19 @@
 """The render panel: the progressive software render, its status line and a pixel readout.
 
-The image itself is drawn by :class:`~ui.image_view.ImageView` (zoom, pan, fit).
+The image itself is drawn by :class:`~ui.image_view.ImageView` (zoom, pan, fit). The panel
+never passes a stale image for the current one: while the image on screen is not the
+render of the newest request, it is dimmed with the reason over it ("compiling marble/wood
+noise shader (first use)… 12 s", "rendering… 1.2 s") and the seconds tick; the final frame
+of the newest request says "done" with the time from the request.
 """
 
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtWidgets import (
     QHBoxLayout,
     QLabel,
@@ -20,17 +25,25 @@ from PySide6.QtWidgets import (
 
 from renderer.color import to_srgb8
 
+from .compare import ViewTools
 from .image_view import ImageView
-from .worker import LatestWorker, RenderedFrame
+from .worker import LatestWorker, RenderedFrame, group_words
 
 READOUT_HINT = "point at the image: colour, depth, normal, light, object"
+#: A render newer than the image is shown as pending (dimmed) after this long: a quick
+#: re-render or a drag's next coarse frame does not make the image flicker.
+STALE_GRACE_S = 0.4
+#: How often the elapsed seconds of a busy state tick.
+TICK_MS = 250
 
 
 class RenderPanel(QWidget):
     """The progressive render, its status line and the pixel readout.
 
-    ``show_frame`` takes :class:`~ui.worker.RenderedFrame` objects from the
-    worker; frames of an older generation than the newest requested are dropped.
+    ``show_frame`` takes :class:`~ui.worker.RenderedFrame` objects from the worker; a
+    frame older than the one on screen is dropped, one of an older generation than the
+    newest requested is shown (a drag's coarse frames) but counts as stale.
+    :meth:`begin` records each request, :meth:`kernels_pending` what its render waits for.
     """
 
     fitRequested = Signal()
@@ -42,16 +55,28 @@ class RenderPanel(QWidget):
         self.frame: RenderedFrame | None = None
         self.final_frame: RenderedFrame | None = None
         self.object_names: list[str] = []
-        self.generation = 0
+        self.generation = 0  # the newest requested
         self.frames_shown: list[tuple[int, str, int]] = []  # (generation, pass, samples)
+        self._requested: dict[int, float] = {}  # generation → time.monotonic() of the request
+        self._kernels: tuple[int, list] | None = None  # (generation, [(group, since), …])
+        self._failure: tuple[int, str] | None = None
+        #: What the overlay says now ("" while the image is the current render).
+        self.busy_message = ""
+        #: Seconds from the request to the final frame of the last finished render.
+        self.last_total_s: float | None = None
+        self._tick = QTimer(self)
+        self._tick.setInterval(TICK_MS)
+        self._tick.timeout.connect(self._refresh)
 
         bar = QHBoxLayout()
         bar.setContentsMargins(6, 2, 6, 2)
         title = QLabel("<b>Render</b>")
         bar.addWidget(title)
+        bar.addSpacing(10)  # never "Render62 %" in a narrow panel
         bar.addStretch(1)
         self.zoom_label = QLabel("fit")
         self.zoom_label.setMinimumWidth(48)
+        self.zoom_label.setAlignment(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
         bar.addWidget(self.zoom_label)
         for text, tip, slot in (("Fit", "Fit the image to the panel (F)", self.view.fit),
                                 ("1:1", "Show actual pixels", self.view.actual_size)):
@@ -60,6 +85,7 @@ class RenderPanel(QWidget):
             b.setToolTip(tip)
             b.clicked.connect(slot)
             bar.addWidget(b)
+        bar.addWidget(ViewTools(self))  # snapshot A/B, exposure, false colour, histogram
         self.rerender_button = QToolButton(self)
         self.rerender_button.setText("Re-render")
         self.rerender_button.setToolTip("Render the scene again (F5)")
@@ -102,26 +128,87 @@ class RenderPanel(QWidget):
         self.status.setText(text)
 
     def begin(self, generation: int) -> None:
+        """A render of ``generation`` was requested (or started)."""
         # The worker's queued "started" of an older render can arrive after a newer
         # request: never go back.
-        self.generation = max(self.generation, generation)
+        if generation > self.generation:
+            self.generation = generation
+            self._requested[generation] = time.monotonic()
+            for g in [g for g in self._requested if g < generation - 64]:
+                del self._requested[g]
+        self._refresh()
+
+    def kernels_pending(self, generation: int, missing) -> None:
+        """The render of ``generation`` waits for these ``(group, since)`` kernel groups
+        to compile (an empty list: they are ready now)."""
+        if generation >= self.generation:
+            self._kernels = (generation, list(missing))
+            self._refresh()
+
+    def fail(self, generation: int, message: str) -> None:
+        """The render of ``generation`` failed: the image stays, dimmed, saying why."""
+        if generation >= self.generation:
+            self._failure = (generation, message)
+            self._refresh()
+
+    @property
+    def stale(self) -> bool:
+        """The image on screen is not (a pass of) the render of the newest request."""
+        return self.frame is None or self.frame.generation < self.generation
 
     def show_frame(self, f: RenderedFrame) -> None:
-        if f.generation < self.generation:
-            return  # a stale frame of a cancelled render
+        if self.frame is not None and f.generation < self.frame.generation:
+            return  # a late frame of a render older than the one on screen
         self.frame = f
         if f.final:
             self.final_frame = f
+            if f.generation == self.generation and f.generation in self._requested:
+                self.last_total_s = time.monotonic() - self._requested[f.generation]
         self.frames_shown.append((f.generation, f.pass_name, f.samples))
-        self.view.message = ""
         self.view.set_image(f.image)
-        state = "done" if f.final else "rendering…"
-        self.status.setText(
-            f"{f.pass_name:<7} {f.samples:>3}/{f.total_samples} spp  {f.elapsed_ms:7.1f} ms/pass  "
-            f"{f.image.width()}×{f.image.height()}  {state}"
-        )
+        self._refresh()
         if self._hover[0] >= 0:
             self._readout(*self._hover)  # the readout follows the frames under a still cursor
+
+    def _refresh(self) -> None:
+        """Put the truth in the status line and over the image: current, or why not."""
+        now = time.monotonic()
+        g, f = self.generation, self.frame
+        failure = self._failure[1] if self._failure and self._failure[0] == g else None
+        k = self._kernels
+        missing = k[1] if k is not None and k[0] == g else []
+        message, dim = "", False
+        if failure is not None:  # the image is at most part of an earlier render
+            message, dim = f"render failed: {failure}", True
+        elif self.stale and missing:
+            since = min(s for _g, s in missing)
+            message = (f"compiling {group_words(m for m, _s in missing)} (first use)… "
+                       f"{now - since:.0f} s")
+            dim = True
+        elif self.stale:
+            age = now - self._requested.get(g, now)
+            message, dim = f"rendering… {age:.1f} s", age >= STALE_GRACE_S
+        busy = self.stale and failure is None
+        if busy and not self._tick.isActive():
+            self._tick.start()
+        elif not busy:
+            self._tick.stop()
+        self.busy_message = message
+        self.view.dimmed = dim and f is not None
+        self.view.message = message if (dim or f is None) else ""
+        self.view.update()
+        if message or f is None:
+            self.status.setText(message or "waiting for the renderer…")
+            return
+        if f.final:
+            asked = self._requested.get(f.generation)
+            total = f"  done in {self.last_total_s:.2f} s" if asked is not None else "  done"
+        else:
+            total = "  rendering…"
+        self.status.setText(
+            f"{f.pass_name:<7} {f.samples:>3}/{f.total_samples} spp  {f.elapsed_ms:7.1f} ms/pass  "
+            f"{f.image.width()}×{f.image.height()}{total}"
+        )
 
     # --- readout -------------------------------------------------------------------------
     #
@@ -206,8 +293,12 @@ class RenderPanel(QWidget):
         self.readout.setText(text)
 
     def stop(self) -> None:
-        """End the readout's worker thread (before the window goes away)."""
+        """End the readout's worker thread and the busy clock (before the window goes)."""
+        self._tick.stop()
         self.aov_worker.stop()
+        tools = getattr(self, "view_tools", None)
+        if tools is not None:
+            tools.stop()
 
 
 def _copy_aovs(aovs) -> dict:

@@ -22,7 +22,7 @@ import pytest
 from PySide6.QtCore import Qt
 
 import crystal_studio as cs
-from crystal_studio.scene import save_scene
+from crystal_studio.scene import save_scene, set_by_path
 
 from .conftest import wait_final
 from .test_studio import qimage_array
@@ -202,7 +202,7 @@ def test_a_cancelled_render_emits_nothing_after_it_stops(qtbot, small_scene):
         scene = cs.load_scene(small_scene(samples=256, width=200, height=150))
         first = worker.request(scene, 200, 150, 256)
         qtbot.waitUntil(lambda: ("frame", first) in events, timeout=60000)  # in flight
-        second = worker.request(scene.copy_with("objects[0].material.shininess", 9.0),
+        second = worker.request(set_by_path(scene, "objects[0].material.shininess", 9.0),
                                 200, 150, 2)
         qtbot.waitUntil(lambda: ("final", second) in events, timeout=60000)
     finally:
