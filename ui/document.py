@@ -4,7 +4,9 @@
 Every edit is a :class:`SetValueCommand` (one JSON path, old and new value)
 or a :class:`ReplaceSceneCommand` pushed on a ``QUndoStack``; commands that
 share a non-zero *drag id* (one slider drag, one camera orbit) merge into one
-undo step.
+undo step. A step reads as the user named things: "Shininess 40 → 35"
+(:func:`crystal_studio.edit_labels.edit_label`); a merged drag shows its first old
+and its last new value.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from PySide6.QtCore import QObject, Signal
 from PySide6.QtGui import QUndoCommand, QUndoStack
 
 from crystal_studio.document import SceneDocument
+from crystal_studio.edit_labels import edit_label
 from crystal_studio.errors import CrystalStudioError
 from crystal_studio.scene import Scene
 
@@ -30,10 +33,23 @@ def new_drag_id() -> int:
 
 
 class SetValueCommand(QUndoCommand):
-    def __init__(self, doc: QtDocument, path: str, old: Any, new: Any, drag_id: int = 0):
-        super().__init__(f"Set {path}")
+    """One edit: ``path`` from ``old`` to ``new``.
+
+    ``shown`` is what the label names: ``(path, old, new)`` as the user sees them,
+    when the path set differs from the field edited (a file material's patch, the
+    first edit of an omitted material); by default the edit itself.
+    """
+
+    def __init__(self, doc: QtDocument, path: str, old: Any, new: Any, drag_id: int = 0,
+                 shown: tuple[str, Any, Any] | None = None):
+        super().__init__()
         self.doc, self.path, self.old, self.new, self.drag_id = doc, path, old, new, drag_id
+        self.shown = shown if shown is not None else (path, old, new)
         self._first = True
+        self._relabel()
+
+    def _relabel(self) -> None:
+        self.setText(edit_label(self.doc.scene, *self.shown))
 
     def id(self) -> int:
         return _SET_ID if self.drag_id else -1
@@ -44,6 +60,9 @@ class SetValueCommand(QUndoCommand):
         if other.drag_id != self.drag_id or other.path != self.path:
             return False
         self.new = other.new
+        # the drag's first old value, its last new one
+        self.shown = (other.shown[0], self.shown[1], other.shown[2])
+        self._relabel()
         return True
 
     def redo(self) -> None:
@@ -115,8 +134,19 @@ class QtDocument(QObject):
     def get(self, path: str) -> Any:
         return self.model.get(path)
 
-    def set(self, path: str, value: Any, drag_id: int = 0) -> bool:
-        """Apply one edit as an undoable step; False (and ``editFailed``) if rejected."""
+    def set(self, path: str, value: Any, drag_id: int = 0,
+            shown: tuple[str, Any, Any] | None = None) -> bool:
+        """Apply one edit as an undoable step; False (and ``editFailed``) if rejected.
+
+        Parameters
+        ----------
+        path, value
+            The JSON path and its new value.
+        drag_id : int
+            Non-zero: merge with the previous step of the same drag (:func:`new_drag_id`).
+        shown : tuple, optional
+            ``(path, old, new)`` the undo label names instead of the edit itself.
+        """
         try:
             old = self.model.get(path)
         except CrystalStudioError as exc:
@@ -130,7 +160,8 @@ class QtDocument(QObject):
             self.editFailed.emit(str(exc))
             self.changed.emit((path,))  # let the widget show the value that stayed
             return False
-        self.undo_stack.push(SetValueCommand(self, path, old, self.model.get(path), drag_id))
+        new = self.model.get(path)
+        self.undo_stack.push(SetValueCommand(self, path, old, new, drag_id, shown))
         return True
 
     def replace(self, scene: Scene, text: str = "Replace scene", *, path=...,

@@ -11,13 +11,15 @@ without UI code.
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from PySide6.QtCore import QSignalBlocker, Qt, Signal
-from PySide6.QtGui import QColor, QIcon, QImage, QPixmap
+from PySide6.QtCore import QSignalBlocker, Qt, QTimer, Signal
+from PySide6.QtGui import QAction, QColor, QIcon, QImage, QPixmap
 from PySide6.QtWidgets import (
+    QAbstractSpinBox,
     QCheckBox,
     QColorDialog,
     QComboBox,
@@ -28,6 +30,7 @@ from PySide6.QtWidgets import (
     QHBoxLayout,
     QLabel,
     QLineEdit,
+    QMenu,
     QPushButton,
     QSizePolicy,
     QSlider,
@@ -38,6 +41,7 @@ from PySide6.QtWidgets import (
 )
 
 from crystal_studio.document import path_affects
+from crystal_studio.edit_labels import field_title, format_value, same_value
 from crystal_studio.errors import SceneError
 from crystal_studio.scene import field_info
 
@@ -49,13 +53,8 @@ IMAGE_FILTER = "Images (*.png *.jpg *.jpeg *.tga *.tif *.tiff *.bmp *.exr);;All 
 
 
 def label_text(name: str) -> str:
-    """``fov_y_deg`` → ``FOV y``; ``base_color`` → ``Base color``."""
-    words = name.replace("_deg", "").split("_")
-    special = {"fov": "FOV", "aa": "AA", "uv": "UV", "xtoon": "X-Toon", "ior": "IOR",
-               "pcf": "PCF"}
-    out = [special.get(w, w) for w in words]
-    text = " ".join(out)
-    return text[:1].upper() + text[1:]
+    """``fov_y_deg`` → ``FOV y``; ``base_color`` → ``Base colour`` (the undo labels' words)."""
+    return field_title(name)
 
 
 def linear_to_srgb(c: float) -> float:
@@ -68,12 +67,22 @@ def srgb_to_linear(c: float) -> float:
 
 
 class FieldEditor(QWidget):
-    """Base: one JSON path, a ``refresh`` from the document, ``commit`` to it."""
+    """Base: one JSON path, a ``refresh`` from the document, ``commit`` to it.
+
+    Right-click (its label or any part of it) offers "Reset to default (VALUE)", the
+    schema's default, as one undo step (see :mod:`ui.edit_guard`).
+    """
+
+    #: Seconds between wheel ticks that still belong to the same undo step.
+    WHEEL_PAUSE_S = 0.8
 
     def __init__(self, doc: QtDocument, path: str, info: dict | None = None, parent=None):
         super().__init__(parent)
         self.doc, self.path, self.info = doc, path, info or {}
         self._drag_id = 0
+        self._wheel: tuple[int, float] | None = None  # (drag id, time of the last tick)
+        #: Set when the dock that holds this editor rebuilt it away: it follows no more.
+        self.retired = False
         self.setToolTip(self._tooltip())
 
     def _tooltip(self) -> str:
@@ -87,6 +96,8 @@ class FieldEditor(QWidget):
             parts.append("range " + ", ".join(rng))
         if i.get("unit"):
             parts.append(f"unit: {i['unit']}")
+        if self.has_default():
+            parts.append(f"default: {format_value(self.default_value(), i)}")
         parts.append(f"<i>{self.path}</i>")
         return "<br>".join(p for p in parts if p)
 
@@ -99,12 +110,99 @@ class FieldEditor(QWidget):
     def commit(self, value: Any) -> None:
         self.doc.set(self.path, value, self._drag_id)
 
+    # --- reset to default ----------------------------------------------------------------
+
+    def has_default(self) -> bool:
+        """Whether the schema gives this field a default (a required field has none)."""
+        return bool(self.info) and not self.info.get("required") and "default" in self.info
+
+    def default_value(self) -> Any:
+        """The schema's default of this field."""
+        return self.info.get("default")
+
+    def is_default(self) -> bool:
+        return same_value(self.value(), self.default_value())
+
+    def reset_to_default(self) -> None:
+        """Set the schema default (one undo step)."""
+        if self.has_default():
+            self._drag_id = 0
+            self.commit(self.default_value())
+            self.refresh()
+
+    def reset_action(self, parent) -> QAction:
+        """The "Reset to default (VALUE)" action, disabled when the value is the default."""
+        shown = format_value(self.default_value(), self.info)
+        act = QAction(f"Reset to default ({shown})", parent)
+        act.setObjectName("resetToDefault")
+        act.setEnabled(self.isEnabled() and not self.is_default())
+        act.triggered.connect(self.reset_to_default)
+        return act
+
+    def field_menu(self, widget=None) -> QMenu | None:
+        """The right-click menu over ``widget`` (a part of this editor or its label):
+        Reset to default, then a text field's own actions (cut, copy, paste …)."""
+        if not self.has_default():
+            return None
+        return make_field_menu(self, widget, self.reset_action)
+
+    def wheel_step(self) -> None:
+        """A wheel tick over this focused editor: ticks close together merge into one
+        undo step (a drag id that ends once the wheel pauses)."""
+        now = time.monotonic()
+        if self._wheel is None or now - self._wheel[1] > self.WHEEL_PAUSE_S or (
+                self._drag_id not in (0, self._wheel[0])):
+            if self._drag_id:
+                return  # a slider drag is going on: its id wins
+            self._wheel = (new_drag_id(), now)
+        self._wheel = (self._wheel[0], now)
+        self._drag_id = self._wheel[0]
+        QTimer.singleShot(0, self._end_wheel_tick)
+
+    def _end_wheel_tick(self) -> None:
+        if self._wheel is not None and self._drag_id == self._wheel[0]:
+            self._drag_id = 0
+
+    # --- following the document ----------------------------------------------------------
+
     def on_changed(self, paths) -> None:
+        if self.retired:
+            return
         if paths is None or any(path_affects(p, self.path) for p in paths):
             self.refresh()
 
     def refresh(self) -> None:  # pragma: no cover - overridden
         raise NotImplementedError
+
+
+def make_field_menu(owner: QWidget, widget, make_reset) -> QMenu:
+    """A field's right-click menu: ``make_reset(menu)``'s action first, then, over a text
+    field, its own cut / copy / paste (not its text undo: Ctrl+Z undoes the document)."""
+    menu = None
+    edit = widget.lineEdit() if isinstance(widget, (QAbstractSpinBox, QComboBox)) else widget
+    if isinstance(edit, QLineEdit):
+        menu = edit.createStandardContextMenu()
+        for act in menu.actions():
+            if act.objectName() in ("edit-undo", "edit-redo"):
+                menu.removeAction(act)
+        while menu.actions() and menu.actions()[0].isSeparator():
+            menu.removeAction(menu.actions()[0])
+    if menu is None:
+        menu = QMenu(owner)
+    first = menu.actions()[0] if menu.actions() else None
+    menu.insertAction(first, make_reset(menu))
+    if first is not None:
+        menu.insertSeparator(first)
+    return menu
+
+
+def retire(widget: QWidget) -> None:
+    """Stop the editors, forms and groups inside ``widget`` following the document (a
+    dock's content replaced by a rebuild, deleted later): anything with a ``retired``
+    flag."""
+    for child in widget.findChildren(QWidget):
+        if hasattr(child, "retired"):
+            child.retired = True
 
 
 def _bounds(info: dict) -> tuple[float, float]:
@@ -144,6 +242,7 @@ def make_spin(info: dict, lo=None, hi=None) -> QDoubleSpinBox:
     if info.get("unit") and info["unit"] not in ("world",):
         s.setSuffix(" °" if info["unit"] == "deg" else f" {info['unit']}")
     s.setMinimumWidth(56)
+    s.setFocusPolicy(Qt.FocusPolicy.StrongFocus)  # the wheel never focuses (nor edits) it
     return s
 
 
@@ -181,6 +280,7 @@ class FloatEditor(FieldEditor):
             self.slider = QSlider(Qt.Orientation.Horizontal)
             self.slider.setRange(0, SLIDER_STEPS)
             self.slider.setMinimumWidth(80)
+            self.slider.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
             self.slider.sliderPressed.connect(self._press)
             self.slider.sliderReleased.connect(self._release)
             self.slider.valueChanged.connect(self._slid)
@@ -261,6 +361,7 @@ class IntEditor(FieldEditor):
         self.spin = QSpinBox()
         self.spin.setRange(int(max(lo, -2**31 + 1)), int(min(hi, 2**31 - 1)))
         self.spin.setKeyboardTracking(False)
+        self.spin.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
         if info.get("unit"):
             self.spin.setSuffix(f" {info['unit']}")
         lay = QHBoxLayout(self)
@@ -296,6 +397,7 @@ class ChoiceEditor(FieldEditor):
     def __init__(self, doc, path, info, parent=None):
         super().__init__(doc, path, info, parent)
         self.combo = QComboBox()
+        self.combo.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
         for c in info.get("choices") or ():
             self.combo.addItem(str(c).replace("_", " "), c)
         lay = QHBoxLayout(self)
@@ -328,6 +430,7 @@ class StrEditor(FieldEditor):
     def _edited(self) -> None:
         text = self.edit.text()
         self.commit(None if self.optional and not text.strip() else text)
+        self.edit.setModified(False)  # committed: Ctrl+Z now undoes the document
 
     def refresh(self) -> None:
         v = self.value()
@@ -415,6 +518,9 @@ class VectorEditor(FieldEditor):
             lay.setSpacing(2)
             for i in range(n):
                 sub = {**info, "description": f"{info.get('description', '')} ({self.AXES[i]})"}
+                default = info.get("default")
+                if isinstance(default, (list, tuple)) and i < len(default):
+                    sub["default"] = default[i]  # a component resets to its own default
                 ed = FloatEditor(doc, f"{path}[{i}]", sub, self, soft_range=sliders)
                 row = QHBoxLayout()
                 axis = QLabel(self.AXES[i])
@@ -473,6 +579,7 @@ class ColorEditor(FieldEditor):
             s.setKeyboardTracking(False)
             s.setMinimumWidth(44)
             s.setButtonSymbols(QDoubleSpinBox.ButtonSymbols.NoButtons)
+            s.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
             s.valueChanged.connect(self._edited)
             lay.addWidget(s, 1)
             self.spins.append(s)
@@ -788,6 +895,7 @@ class Form(QWidget):
                     self.editors.append(ed)
                     lbl = QLabel(label_text(name))
                     lbl.setToolTip(ed.toolTip())
+                    lbl.setBuddy(ed)  # right-click the label: the field's menu
                     lay.addRow(lbl, ed)
                     continue
                 box = QGroupBox(label_text(name))
@@ -805,7 +913,9 @@ class Form(QWidget):
             self.editors.append(ed)
             lbl = QLabel(label_text(name))
             lbl.setToolTip(ed.toolTip())
+            lbl.setBuddy(ed)  # right-click the label: the field's menu
             lay.addRow(lbl, ed)
+        self.retired = False
         doc.changed.connect(self.on_changed)
 
     def all_editors(self) -> list[FieldEditor]:
@@ -815,6 +925,8 @@ class Form(QWidget):
         return out
 
     def on_changed(self, paths) -> None:
+        if self.retired:
+            return
         for ed in self.editors:
             ed.on_changed(paths)
 

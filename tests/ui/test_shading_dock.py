@@ -78,18 +78,32 @@ def test_each_feature_group_has_its_switch_and_every_parameter(qtbot, studio, sm
     m = "objects[0].material"
     crystal = _paths(dock.groups["crystal"])
     assert {f"{m}.crystal.{n}" for n in Crystal.model_fields} <= crystal
-    assert {f"environment.{n}" for n in Environment.model_fields} <= crystal
+    # the environment crystals reflect is the Lights & Environment dock's: named here
+    assert not any(p.startswith("environment") for p in crystal)
+    assert [p.path for p in dock.groups["crystal"].of_lights] == ["environment"]
+    assert dock.groups["crystal"].lights_summary.text() == (
+        "Environment — set in the Lights & Environment dock")
     assert {f"{m}.facets.{n}" for n in SolidFacets.model_fields} == _paths(
         dock.groups["solid_facets"])
     assert {f"{m}.noise.{n}" for n in NoiseMaterial.model_fields} == _paths(dock.groups["noise"])
-    assert {f"{m}.normal_map", f"{m}.normal_strength", f"{m}.normal_map_convention",
-            "objects[0].tangents"} <= _paths(dock.groups["normal_mapping"])
-    assert f"{m}.texture" in _paths(dock.groups["texture_mapping"])
-    assert f"{m}.specular_map" in _paths(dock.groups["specular_mapping"])
+    # The material's own map fields are the Material dock's: named here, with a link.
+    assert _paths(dock.groups["normal_mapping"]) == {"objects[0].tangents"}
+    assert [p.path for p in dock.groups["normal_mapping"].elsewhere] == [
+        f"{m}.normal_map", f"{m}.normal_strength", f"{m}.normal_map_convention"]
+    assert _paths(dock.groups["texture_mapping"]) == set()
+    assert [p.path for p in dock.groups["texture_mapping"].elsewhere] == [f"{m}.texture"]
+    assert [p.path for p in dock.groups["specular_mapping"].elsewhere] == [f"{m}.specular_map"]
+    material = {e.path for e in w.material_dock.form.all_editors()}
+    assert {f"{m}.texture", f"{m}.normal_map", f"{m}.specular_map",
+            f"{m}.normal_strength", f"{m}.normal_map_convention"} <= material
     casters = {f"lights[{k}].shadows" for k, light in enumerate(scene.lights)
                if light.kind != "ambient"}
     shadow_map = {f"shading.shadow_map.{n}" for n in ShadowMap.model_fields}
-    assert casters and _paths(dock.groups["shadows"]) == casters | shadow_map
+    # each light's switch is the Lights dock's: the group says which lights cast shadows
+    assert _paths(dock.groups["shadows"]) == shadow_map
+    assert casters and {p.path for p in dock.groups["shadows"].of_lights} == casters
+    assert dock.groups["shadows"].lights_summary.text().endswith(
+        "— set in the Lights & Environment dock")
     aa = {e.path for e in dock.other_groups["antialiasing"].all_editors()}
     assert aa == {f"shading.antialiasing.{n}" for n in Antialiasing.model_fields}
 
@@ -129,10 +143,16 @@ def test_per_material_parameters_follow_the_selected_object(qtbot, studio, small
     ior.spin.setValue(1.3)
     assert w.doc.scene.objects[1].material.crystal.ior == 1.3
     assert w.doc.scene.objects[0].material.crystal.ior != 1.3
-    # a light added shows up in the shadows group
+    # a light added shows up in the shadows group's summary
     w.lights_dock.add_light("point")
     k = len(w.doc.scene.lights) - 1
-    assert f"lights[{k}].shadows" in _paths(w.shading_dock.groups["shadows"])
+    shadows = w.shading_dock.groups["shadows"]
+    assert f"lights[{k}].shadows" in {p.path for p in shadows.of_lights}
+    assert f"Light {k} (point)" not in shadows.lights_summary.text()  # off by default
+    w.doc.set(f"lights[{k}].shadows", True)
+    assert f"Light {k} (point)" in w.shading_dock.groups["shadows"].lights_summary.text()
+    w.doc.set(f"lights[{k}].shadows", False)
+    assert f"Light {k} (point)" not in w.shading_dock.groups["shadows"].lights_summary.text()
 
 
 def test_material_dock_leaves_feature_forms_to_the_shading_dock(qtbot, studio, small_scene):
@@ -149,8 +169,7 @@ def test_material_dock_leaves_feature_forms_to_the_shading_dock(qtbot, studio, s
     qtbot.waitUntil(lambda: group.visibleRegion().isEmpty() is False, timeout=3000)
 
 
-def test_background_image_and_environment_file_are_editable(qtbot, studio, small_scene,
-                                                            tmp_path):
+def test_background_image_and_its_file_are_editable(qtbot, studio, small_scene, tmp_path):
     from PIL import Image as PILImage
 
     from ui.fields import FileEditor, OptionalModelEditor
@@ -162,25 +181,23 @@ def test_background_image_and_environment_file_are_editable(qtbot, studio, small
               if e.path == "image.background.image")
     assert bg.form.isHidden() and bg.set_button.isVisibleTo(bg)
     bg.commit({"path": str(png)})
-    w.doc.set("image.background.mode", "image")
+    w.doc.set("image.background.mode", "image")  # the dock rebuilds: its new editor
+    bg = next(e for e in w.camera_dock.findChildren(OptionalModelEditor)
+              if e.path == "image.background.image" and not e.retired)
     assert w.doc.scene.image.background.image.path == str(png)
     assert not bg.form.isHidden()
     fit = next(e for e in bg.form.editors if e.path.endswith(".fit"))
     fit.combo.setCurrentIndex(fit.combo.findData("tile"))
     assert w.doc.scene.image.background.image.fit == "tile"
-    # the environment crystals reflect: a file reference (path, backup URL, checksum)
-    env = next(e for e in w.shading_dock.groups["crystal"].findChildren(OptionalModelEditor)
-               if e.path == "environment.image")
-    assert w.doc.scene.environment.image is None and env.form.isHidden()
-    env.commit({"path": str(png)})
-    assert w.doc.scene.environment.image.path == str(png) and not env.form.isHidden()
-    name = next(e for e in env.form.findChildren(FileEditor)
-                if e.path == "environment.image.path")
+    # a file reference (path, backup URL, checksum): the file's name, Browse
+    name = next(e for e in bg.form.findChildren(FileEditor)
+                if e.path == "image.background.image.path")
     assert name.name.text() == "bg.png"
     other = tmp_path / "studio.png"
     PILImage.new("RGB", (8, 4), (20, 20, 90)).save(other)
     name.commit(str(other))  # what Browse does
-    assert w.doc.scene.environment.image.path == str(other)
+    assert w.doc.scene.image.background.image.path == str(other)
     assert name.name.text() == "studio.png"
-    env.remove.click()
-    assert w.doc.scene.environment.image is None
+    w.doc.set("image.background.mode", "gradient")
+    bg.remove.click()
+    assert w.doc.scene.image.background.image is None

@@ -6,6 +6,8 @@ from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QDockWidget, QScrollArea, QVBoxLayout, QWidget
 
 from ..document import QtDocument
+from ..edit_guard import install_edit_guard
+from ..fields import retire
 
 
 class SceneDock(QDockWidget):
@@ -27,6 +29,7 @@ class SceneDock(QDockWidget):
         self.scroll.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAsNeeded)
         self.setWidget(self.scroll)
         self._structure = None
+        install_edit_guard()  # the wheel edits only a focused field; undo from any field
         doc.changed.connect(self._on_changed)
 
     def structure(self):
@@ -46,6 +49,7 @@ class SceneDock(QDockWidget):
         old = self.scroll.takeWidget()
         self.scroll.setWidget(content)
         if old is not None:
+            retire(old)  # deleted later: until then it must not read the new scene
             old.deleteLater()
 
     def _on_changed(self, paths) -> None:

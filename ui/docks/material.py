@@ -1,4 +1,5 @@
-"""Material dock: colours, coefficients and the texture / normal / specular map slots.
+"""Material dock: colours, coefficients and the texture / normal / specular map slots
+(the only dock with them: the Shading dock's map features point here).
 
 An object whose mesh file defines materials (MTL, glTF) shades each face with its
 own; a picker chooses which one the form edits: "Whole object" (the object's
@@ -16,7 +17,7 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from PySide6.QtCore import QTimer, Signal
+from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtWidgets import QComboBox, QFormLayout, QGroupBox, QLabel, QVBoxLayout
 
 from crystal_studio.errors import SceneError
@@ -84,7 +85,10 @@ class MaterialView:
         return getattr(self._doc, attr)
 
     def _obj(self):
-        return self._doc.scene.objects[self.index]
+        objs = self._doc.scene.objects
+        if not 0 <= self.index < len(objs):  # the scene changed under a form being replaced
+            raise SceneError("no such object", location=f"objects[{self.index}]")
+        return objs[self.index]
 
     def effective(self) -> dict:
         """The material in effect, as JSON data (texture maps in their object form).
@@ -127,16 +131,24 @@ class MaterialView:
 
     def set(self, path: str, value: Any, drag_id: int = 0) -> bool:
         sub = self._sub(path)
-        obj = self._obj()
         if sub is None or not sub:
             return self._doc.set(path, value, drag_id)
+        try:
+            obj = self._obj()
+        except SceneError as exc:
+            self._doc.editFailed.emit(str(exc))
+            return False
+        if self.name == WHOLE and obj.material is not None:
+            return self._doc.set(path, value, drag_id)
+        # The undo label names the field edited, from the value in effect before.
+        shown = (path, self.get(path), value)
         if self.name == WHOLE:
-            if obj.material is not None:
-                return self._doc.set(path, value, drag_id)
-            return self._doc.set(self.prefix, _set_in(self.effective(), sub, value), drag_id)
+            return self._doc.set(self.prefix, _set_in(self.effective(), sub, value), drag_id,
+                                 shown=shown)
         patches = {n: obj.material_patch(n) for n in obj.materials}
         patches[self.name] = _set_in(patches.get(self.name, {}), sub, value)
-        return self._doc.set(f"objects[{self.index}].materials", patches, drag_id)
+        return self._doc.set(f"objects[{self.index}].materials", patches, drag_id,
+                             shown=shown)
 
 
 class MaterialDock(SceneDock):
@@ -152,12 +164,29 @@ class MaterialDock(SceneDock):
         self.form: Form | None = None
         self.picker: QComboBox | None = None
         self.view: MaterialView | None = None
+        #: The group titled with the edited object's name ("Material of “ball”").
+        self.header: QGroupBox | None = None
         self.rebuild()
+
+    def _index(self) -> int:
+        """The selected object, kept inside the scene (a scene with fewer objects may
+        have come in, by undo or a preset, before the selection is told)."""
+        n = len(self.doc.scene.objects)
+        return min(max(self.selection.index, 0), n - 1) if n else -1
+
+    def header_text(self) -> str:
+        objs, i = self.doc.scene.objects, self._index()
+        return f"Material of “{objs[i].name}”" if i >= 0 else "Material"
+
+    def _on_changed(self, paths) -> None:
+        super()._on_changed(paths)
+        if self.header is not None:  # a rename without a rebuild: the title follows
+            self.header.setTitle(self.header_text())
 
     def structure(self):
         objs = self.doc.scene.objects
-        i = self.selection.index
-        if i >= len(objs):
+        i = self._index()
+        if i < 0:
             return (len(objs), i)
         names = file_material_names(self.doc, i)
         return (len(objs), i, objs[i].name, objs[i].material is None,
@@ -169,8 +198,8 @@ class MaterialDock(SceneDock):
         if self.structure() != self._structure:
             self.rebuild()
             return
-        objs, i = self.doc.scene.objects, self.selection.index
-        if i < len(objs) and file_material_names(self.doc, i) is None:
+        i = self._index()
+        if i >= 0 and file_material_names(self.doc, i) is None:
             QTimer.singleShot(300, self.refresh_materials)
 
     def _choice(self, i: int, names: list[str]) -> str:
@@ -182,8 +211,18 @@ class MaterialDock(SceneDock):
 
     def pick(self, name: str) -> None:
         """Edit the file material ``name`` ("" for the whole object's material)."""
-        self.picked[self.selection.index] = name
+        self.picked[self._index()] = name
         self.rebuild()
+
+    def show_field(self, name: str) -> None:
+        """Bring the dock forward with the editor of material field ``name`` in view."""
+        self.show()
+        self.raise_()
+        ed = next((e for e in (self.form.editors if self.form else ())
+                   if e.path.rsplit(".", 1)[-1] == name), None)
+        if ed is not None:
+            self.scroll.ensureWidgetVisible(ed, 0, 20)
+            ed.setFocus(Qt.FocusReason.OtherFocusReason)
 
     def _file_maps(self, i: int, name: str) -> str:
         """A line on the maps the file names for material ``name`` and whether each was
@@ -210,15 +249,18 @@ class MaterialDock(SceneDock):
 
     def build(self, layout) -> None:
         objs = self.doc.scene.objects
-        i = self.selection.index
+        i = self._index()
         self.picker = None
-        if i >= len(objs):
-            layout.addWidget(QLabel("No object selected."))
+        self.header = None
+        if i < 0:
+            layout.addWidget(QLabel("The scene has no objects."))
             self.form = None
             return
         names = file_material_names(self.doc, i)
         choice = self._choice(i, names or [])
-        box = QGroupBox(f"Material of “{objs[i].name}”")
+        box = QGroupBox(self.header_text())
+        box.setObjectName("materialHeader")
+        self.header = box
         lay = QVBoxLayout(box)
         if names:
             row = QFormLayout()

@@ -1,5 +1,7 @@
 """Object dock: which object, its mesh source (primitive + parameters, or a file),
-transform (XYZ rotation sliders with spin boxes) and tangent mode."""
+transform (XYZ rotation sliders with spin boxes), name and visibility. An object's
+fields that are parameters of a shading feature (its tangent mode, for normal mapping)
+are edited beside that feature's switch in the Shading dock, not here too."""
 
 from __future__ import annotations
 
@@ -7,6 +9,7 @@ import math
 from pathlib import Path
 
 from PySide6.QtCore import QObject, QSignalBlocker, Signal
+from PySide6.QtGui import QAction
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -23,10 +26,11 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from crystal_studio.edit_labels import format_value, same_value
 from crystal_studio.mesh import list_primitives
 from crystal_studio.scene import SceneObject, Transform, field_info
 
-from ..fields import Form, label_text
+from ..fields import Form, label_text, make_field_menu
 from .base import SceneDock
 
 MESH_FILTER = "Meshes (*.obj *.ply *.stl *.json);;All files (*)"
@@ -123,6 +127,21 @@ class PrimitiveParam(QWidget):
         spec[self.name] = value
         self.doc.set(self.mesh_path, spec)
 
+    def field_menu(self, widget=None):
+        """Right-click: "Reset to default (VALUE)", the primitive's default (one step)."""
+        default = self.spec.get("default")
+        if self.kind not in ("int", "float", "bool", "profile") or default is None:
+            return None
+
+        def make(menu):
+            act = QAction(f"Reset to default ({format_value(default)})", menu)
+            act.setObjectName("resetToDefault")
+            act.setEnabled(not same_value(self.value(), default))
+            act.triggered.connect(lambda: self._set(default))
+            return act
+
+        return make_field_menu(self, widget, make)
+
     def _profile(self, value) -> None:
         if value is not None:
             self._set(value)
@@ -204,8 +223,10 @@ class ObjectDock(SceneDock):
                                          overrides={"rotate_deg": {"sliders": (-180, 180)}}))
         layout.addWidget(tbox)
         other = QGroupBox("Object")
+        in_shading = tuple(fi["name"] for fi in field_info(SceneObject) if fi.get("feature"))
         QVBoxLayout(other).addWidget(
-            Form(self.doc, SceneObject, prefix, skip=("mesh", "transform", "material")))
+            Form(self.doc, SceneObject, prefix,
+                 skip=("mesh", "transform", "material", *in_shading)))
         layout.addWidget(other)
 
     def _mesh_group(self, prefix: str) -> QGroupBox:
@@ -232,6 +253,7 @@ class ObjectDock(SceneDock):
                 self.params[pname] = ed
                 lbl = QLabel(label_text(pname))
                 lbl.setToolTip(ed.editor.toolTip())
+                lbl.setBuddy(ed)  # right-click the label: reset to default
                 form.addRow(lbl, ed)
         else:
             row = QHBoxLayout()
