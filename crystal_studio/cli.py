@@ -320,7 +320,7 @@ def cmd_render(args) -> int:
         progress.update(frame)
         final = frame
     progress.done()
-    save_render(out, final.rgb, {name: final.aovs[name] for name in aovs})
+    save_render(out, final.rgb, {name: final.aovs[name] for name in aovs}, alpha=final.alpha)
     if not args.quiet:
         print(f"wrote {out}", file=sys.stderr)
     return 0

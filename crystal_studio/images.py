@@ -404,11 +404,16 @@ def _float_rgb(rgb, source) -> np.ndarray:
     return a
 
 
-def _exr_writer(p: Path, rgb: np.ndarray, aovs: dict):
+def _exr_writer(p: Path, rgb: np.ndarray, aovs: dict, alpha=None):
     openexr = _openexr(p)
     a = _float_rgb(rgb, p)
     h, w = a.shape[:2]
     channels = {c: np.ascontiguousarray(a[:, :, k]) for k, c in enumerate("RGB")}
+    if alpha is not None:
+        cover = np.asarray(alpha, dtype=np.float32)
+        if cover.shape != (h, w):
+            raise ImageError(f"alpha has shape {cover.shape}; expected {h}×{w}", source=p)
+        channels["A"] = np.ascontiguousarray(cover)
     for name, value in aovs.items():
         names = EXR_AOV_CHANNELS.get(name)
         if names is None:
@@ -447,14 +452,33 @@ def _pfm_writer(p: Path, rgb: np.ndarray):
     return write
 
 
-def save_render(path: str | os.PathLike, rgb: np.ndarray, aovs: dict | None = None) -> Path:
+def save_render(path: str | os.PathLike, rgb: np.ndarray, aovs: dict | None = None, *,
+                alpha: np.ndarray | None = None, sidecars: bool = True) -> Path:
     """Save a render: the image by suffix and each AOV as ``OUT.NAME.npy``, all or nothing.
 
     PNG, TIFF and JPEG are 8-bit sRGB; EXR (32-bit float, ZIP) and PFM keep the linear
     radiance as it is. An EXR also holds the AOVs as channels beside ``R``, ``G``,
     ``B`` (:data:`EXR_AOV_CHANNELS`: ``Z`` depth, ``N.x`` ``N.y`` ``N.z`` normal,
-    ``object_id`` and ``shadow``, all float32). The studio's Save Image and
-    ``crystal-studio render`` both write through here.
+    ``object_id`` and ``shadow``, all float32) and, given ``alpha``, an ``A`` channel.
+    The studio's Save Image and ``crystal-studio render`` both write through here.
+
+    Parameters
+    ----------
+    path : path-like
+        The image; its suffix picks the format (:data:`RENDER_FORMATS`).
+    rgb : numpy.ndarray
+        Linear float H×W×3, the background composited (``Frame.rgb``).
+    aovs : dict, optional
+        AOV name → H×W (or H×W×3) array: channels of an EXR and, with ``sidecars``,
+        ``OUT.NAME.npy`` files beside any format.
+    alpha : numpy.ndarray, optional
+        H×W coverage (``Frame.alpha``: 1 where a surface covers the pixel, 0 on
+        background), written as the EXR's ``A`` channel (other formats ignore it).
+        RGB keeps the background composited, so with a black background RGBA is
+        premultiplied and composites over a plate as it is.
+    sidecars : bool
+        Write each AOV as ``OUT.NAME.npy`` too (the CLI's ``--aov`` contract); the
+        studio's EXR keeps its layers in the one file.
 
     Every file is written to a temp file and fsynced first; only then are they renamed
     into place, so a failed write (a full disk, a bad AOV) leaves every old file as it
@@ -469,7 +493,7 @@ def save_render(path: str | os.PathLike, rgb: np.ndarray, aovs: dict | None = No
     aovs = dict(aovs or {})
     suffix = p.suffix.lower()
     if suffix == ".exr":
-        main = _exr_writer(p, rgb, aovs)
+        main = _exr_writer(p, rgb, aovs, alpha)
     elif suffix == ".pfm":
         main = _pfm_writer(p, rgb)
     elif suffix in WRITE_FORMATS:
@@ -478,7 +502,7 @@ def save_render(path: str | os.PathLike, rgb: np.ndarray, aovs: dict | None = No
         raise ImageError(f"unsupported output format '{p.suffix}'; expected one of "
                          f"{', '.join(sorted(RENDER_FORMATS))}", source=p)
     jobs = [(p, main)] + [(aov_path(p, name), _array_writer(value))
-                          for name, value in aovs.items()]
+                          for name, value in aovs.items() if sidecars]
     current = p
     try:
         with atomic_paths([target for target, _ in jobs]) as temps:

@@ -6,6 +6,7 @@ Y, then Z, so R = Rz · Ry · Rx (see :func:`renderer.transforms.rotation_xyz`).
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -13,6 +14,7 @@ import numpy as np
 from renderer.transforms import rotation_xyz
 
 from ..scene import Scene
+from .errors import BatchError
 from .spec import CameraPath, Turntable
 
 __all__ = [
@@ -20,6 +22,7 @@ __all__ = [
     "camera_path_overrides",
     "compose_euler",
     "euler_xyz",
+    "still_objects",
     "turntable_angles",
     "turntable_overrides",
 ]
@@ -95,8 +98,37 @@ def _rotate_point(m: np.ndarray, p, center) -> list[float]:
     return _vec(c + m @ (np.asarray(p, dtype=np.float64) - c))
 
 
-def turntable_overrides(scene: Scene, t: Turntable) -> list[dict]:
-    """One ``{JSON path: value}`` dict per frame of the turntable."""
+def still_objects(scene: Scene, t: Turntable, *, source=None) -> set[int]:
+    """The indices of the objects ``t.still`` names (every object of a given name).
+
+    Raises
+    ------
+    BatchError
+        An index past the last object or a name no object has, naming
+        ``turntable.still[k]`` and the scene's objects.
+    """
+    names = [o.name for o in scene.objects]
+    out: set[int] = set()
+    for k, ref in enumerate(t.still):
+        if isinstance(ref, int):
+            found = {ref} if ref < len(names) else set()
+        else:
+            found = {i for i, n in enumerate(names) if n == ref}
+        if not found:
+            listed = ", ".join(f"{i}: {n!r}" for i, n in enumerate(names)) or "none"
+            raise BatchError(f"no object {json.dumps(ref)} in the scene; its objects are "
+                             f"{listed}", source=source, location=f"turntable.still[{k}]")
+        out |= found
+    return out
+
+
+def turntable_overrides(scene: Scene, t: Turntable, *, source=None) -> list[dict]:
+    """One ``{JSON path: value}`` dict per frame of the turntable.
+
+    Objects named in ``t.still`` get no override: they stay as the scene has them.
+    ``source`` (the spec file) is for messages.
+    """
+    still = still_objects(scene, t, source=source)
     frames = []
     for angle in turntable_angles(t):
         if t.rotate == "camera":  # orbit the other way: the view turns like the objects would
@@ -111,6 +143,8 @@ def turntable_overrides(scene: Scene, t: Turntable) -> list[dict]:
         m = axis_rotation(t.axis, angle)
         out = {}
         for i, obj in enumerate(scene.objects):
+            if i in still:
+                continue
             tr = obj.transform
             out[f"objects[{i}].transform.rotate_deg"] = list(
                 compose_euler(tr.rotate_deg, t.axis, angle)

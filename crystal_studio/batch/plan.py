@@ -24,6 +24,7 @@ from ..errors import CrystalStudioError, SceneWarning
 from ..presets import list_presets
 from ..scene import Scene, parse_path
 from ..scene import load_scene as load_scene_data
+from ..scene.paths import set_by_path
 from .errors import BatchError
 from .motion import camera_path_overrides, turntable_angles, turntable_overrides
 from .spec import BatchSpec, load_spec
@@ -93,7 +94,7 @@ def frame_scene(job: FrameJob) -> Scene:
     """The scene of one frame: the base scene with the job's overrides applied."""
     scene = job.scene.load()
     for path, value in job.overrides:
-        scene = scene.copy_with(path, value)
+        scene = set_by_path(scene, path, value)
     return scene
 
 
@@ -161,7 +162,7 @@ def _label(overrides: dict, names: dict[str, str]) -> str:
 def _apply(scene: Scene, overrides: dict, spec: BatchSpec, location: str, what: str) -> Scene:
     for path, value in overrides.items():
         try:
-            scene = scene.copy_with(path, value)
+            scene = set_by_path(scene, path, value)
         except CrystalStudioError as exc:
             where = f"{exc.location}: " if exc.location else ""
             raise BatchError(f"{what}{where}{exc.message}", source=spec.source,
@@ -216,7 +217,7 @@ def plan_batch(spec, *, base_dir=None) -> Plan:
         columns = math.ceil(math.sqrt(spec.turntable.frames if spec.turntable
                                       else spec.camera_path.frames))
     if spec.turntable is not None:
-        frames = turntable_overrides(base, spec.turntable)
+        frames = turntable_overrides(base, spec.turntable, source=spec.source)
         angles = turntable_angles(spec.turntable)
         labels = [f"{a:.4g}°" for a in angles]
         where = "turntable"

@@ -5,7 +5,7 @@ A spec is a small JSON file (or dict)::
     {
       "scene": "crystal-sphere",
       "width": 512, "height": 512, "samples": 4,
-      "turntable": {"frames": 36, "axis": [0, 1, 0], "degrees": 360},
+      "turntable": {"frames": 36, "axis": [0, 1, 0], "degrees": 360, "still": ["floor"]},
       "video": {"path": "turntable.mp4", "fps": 24}
     }
 
@@ -96,8 +96,35 @@ class Turntable(_Model):
         description="Whether the last frame is at the full angle. Default: no for a whole "
         "number of turns (so the loop does not repeat a frame), yes otherwise.",
     )
+    still: list[int | str] = Field(
+        default_factory=list,
+        description="Objects that do not turn (a floor): names or 0-based indices into the "
+        "scene's objects. Only with rotate 'objects' (an orbiting camera moves the view of "
+        "every object).",
+    )
 
     _frames = field_validator("frames")(_frame_count)
+
+    @field_validator("still", mode="before")
+    @classmethod
+    def _still_input(cls, value: Any) -> Any:
+        if not isinstance(value, list):
+            raise ValueError(f"expected a list of object names or indices, found "
+                             f"{json_type_name(value)}")
+        for k, v in enumerate(value):
+            ok = (isinstance(v, int) and not isinstance(v, bool) and v >= 0) or (
+                isinstance(v, str) and v.strip() != "")
+            if not ok:
+                raise ValueError(f"expected object names or indices 0, 1, …; found "
+                                 f"{json.dumps(v)} at [{k}]")
+        return value
+
+    @model_validator(mode="after")
+    def _still_turns_objects(self) -> Turntable:
+        if self.still and self.rotate == "camera":
+            raise ValueError("still: expected rotate 'objects' (an orbiting camera moves the "
+                             "view of every object, so none can stay still)")
+        return self
 
     def includes_end(self) -> bool:
         if self.endpoint is not None:

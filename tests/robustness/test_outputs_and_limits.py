@@ -252,8 +252,10 @@ def test_cli_writes_exr_with_the_aovs_as_channels(tmp_path):
     frame = cs.render(cs.load_scene("teapot-shadows"), width=40, height=30, samples=1)
     with openexr.File(str(out), separate_channels=True) as f:
         ch = {k: v.pixels for k, v in f.channels().items()}
-    assert sorted(ch) == ["B", "G", "N.x", "N.y", "N.z", "R", "Z", "object_id", "shadow"]
+    assert sorted(ch) == ["A", "B", "G", "N.x", "N.y", "N.z", "R", "Z", "object_id", "shadow"]
     assert all(v.dtype == np.float32 and v.shape == (30, 40) for v in ch.values())
+    np.testing.assert_array_equal(ch["A"], frame.alpha)  # coverage: 1 on surfaces, 0 off
+    assert set(np.unique(ch["A"])) >= {0.0, 1.0}
     rgb = np.stack([ch["R"], ch["G"], ch["B"]], axis=-1)
     np.testing.assert_array_equal(rgb, frame.rgb)  # linear float, not sRGB bytes
     np.testing.assert_array_equal(ch["Z"], frame.aovs["depth"])

@@ -34,6 +34,7 @@ from crystal_studio.scene import Scene
 from crystal_studio.scene.io import scene_to_dict
 
 from .batch_job import BatchDoneDialog, BatchJob, BatchRequest
+from .save_image import document_stem, user_output_dir
 
 __all__ = ["BatchDialog", "open_batch_dialog", "unused_folder"]
 
@@ -57,7 +58,7 @@ class BatchDialog(QDialog):
 
     title = "batch"
 
-    def __init__(self, scene: Scene, default_dir: str = "", parent=None):
+    def __init__(self, scene: Scene, default_dir: str = "", parent=None, name: str | None = None):
         super().__init__(parent)
         self.scene = scene
         self.request: BatchRequest | None = None
@@ -77,8 +78,13 @@ class BatchDialog(QDialog):
         self.samples.setRange(1, 4096)
         self.samples.setValue(scene.shading.antialiasing.samples)
         self.samples.setSuffix(" spp")
-        stem = Path(scene.source or "scene").stem or "scene"
-        self.folder = QLineEdit(os.fspath(unused_folder(Path(default_dir or ".").resolve(),
+        # <user output folder>/<document name>-turntable (never the asset folder); the
+        # document's name is the window's (its file, or the preset / mesh it came from)
+        if name is None and callable(getattr(parent, "document_name", None)):
+            name = parent.document_name()
+        stem = document_stem(name or scene.source, "scene")
+        parent_dir = Path(default_dir).expanduser() if default_dir else user_output_dir()
+        self.folder = QLineEdit(os.fspath(unused_folder(parent_dir.resolve(),
                                                         f"{stem}-{self.title}")))
         self.folder.setObjectName("outputFolder")
         browse = QPushButton("Browse…")
@@ -193,12 +199,13 @@ class BatchDialog(QDialog):
 def open_batch_dialog(window, cls: type[BatchDialog]) -> BatchDialog:
     """Open ``cls`` over the main window for its current scene; run the batch on accept.
 
-    The started :class:`BatchJob` joins ``window.exports`` (so closing the studio stops
-    it) and is kept as ``window.last_batch``; when it ends the outcome is logged and shown
-    (a summary with the contact sheet, or the error).
+    The output folder it suggests is ``<user output folder>/<document name>-<title>``
+    (:func:`~ui.dialogs.save_image.user_output_dir`). The started :class:`BatchJob` joins
+    ``window.exports`` (so closing the studio stops it) and is kept as
+    ``window.last_batch``; when it ends the outcome is logged and shown (a summary with
+    the contact sheet, or the error).
     """
-    last_dir = getattr(window, "_last_dir", lambda: "")()
-    d = cls(window.doc.scene, last_dir, window)
+    d = cls(window.doc.scene, os.fspath(user_output_dir()), window)
     d.accepted.connect(lambda: start_batch(window, d.request))
     d.open()
     return d

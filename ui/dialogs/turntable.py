@@ -1,12 +1,19 @@
-"""Render turntable…: frames, axis, degrees, what turns, and an optional MP4 / GIF."""
+"""Render turntable…: frames, axis, degrees, what turns, what stays still (the floor), and an
+optional MP4 / GIF."""
 
 from __future__ import annotations
 
+import re
+
+from PySide6.QtCore import Qt
 from PySide6.QtWidgets import (
+    QAbstractItemView,
     QCheckBox,
     QComboBox,
     QDoubleSpinBox,
     QHBoxLayout,
+    QListWidget,
+    QListWidgetItem,
     QSpinBox,
 )
 
@@ -16,10 +23,18 @@ from crystal_studio.scene import Scene
 
 from .batch_dialog import BatchDialog
 
-__all__ = ["AXES", "TurntableDialog"]
+__all__ = ["AXES", "TurntableDialog", "is_floor"]
 
 #: Axis choices → direction (world space).
 AXES = {"Y (up)": (0.0, 1.0, 0.0), "X": (1.0, 0.0, 0.0), "Z": (0.0, 0.0, 1.0)}
+#: Object names that are checked "still" when the dialog opens.
+_FLOOR_NAME = re.compile(r"\b(floor|ground|lawn|table|stage|backdrop)\b", re.IGNORECASE)
+
+
+def is_floor(obj) -> bool:
+    """An object the turntable keeps still unless told otherwise: a ground-like name,
+    or a flat ``plane`` primitive."""
+    return bool(_FLOOR_NAME.search(obj.name)) or getattr(obj.mesh, "primitive", None) == "plane"
 
 
 class TurntableDialog(BatchDialog):
@@ -58,6 +73,24 @@ class TurntableDialog(BatchDialog):
         self.rotate.addItem("the objects (lights and camera stay)", "objects")
         self.rotate.addItem("the camera (orbits the other way)", "camera")
         self.form.addRow("Turn", self.rotate)
+        # Checked objects do not turn (a floor under a spinning object).
+        self.still = QListWidget()
+        self.still.setObjectName("stillObjects")
+        self.still.setSelectionMode(QAbstractItemView.SelectionMode.NoSelection)
+        self.still.setToolTip("Checked objects stay still while the others turn "
+                              "(only when the objects turn)")
+        for i, obj in enumerate(scene.objects):
+            item = QListWidgetItem(f"{i}: {obj.name}")
+            item.setData(Qt.ItemDataRole.UserRole, i)
+            item.setFlags(Qt.ItemFlag.ItemIsUserCheckable | Qt.ItemFlag.ItemIsEnabled)
+            item.setCheckState(Qt.CheckState.Checked if is_floor(obj)
+                               else Qt.CheckState.Unchecked)
+            self.still.addItem(item)
+        rows = max(1, min(len(scene.objects), 5))
+        self.still.setFixedHeight(self.still.sizeHintForRow(0) * rows
+                                  + 2 * self.still.frameWidth() + 2)
+        self.rotate.currentIndexChanged.connect(self._rotate_changed)
+        self.form.addRow("Keep still", self.still)
         self.mp4 = QCheckBox("MP4")
         self.gif = QCheckBox("GIF")
         self.mp4.setChecked(True)
@@ -74,6 +107,26 @@ class TurntableDialog(BatchDialog):
         self.sheet = QCheckBox("contact sheet PNG of every frame")
         self.form.addRow("", self.sheet)
         self.finish_form()
+
+    def _rotate_changed(self) -> None:
+        self.still.setEnabled(self.rotate.currentData() == "objects")
+
+    def still_indices(self) -> list[int]:
+        """The checked objects' indices (what the spec's ``turntable.still`` gets)."""
+        out = []
+        for k in range(self.still.count()):
+            item = self.still.item(k)
+            if item.checkState() == Qt.CheckState.Checked:
+                out.append(int(item.data(Qt.ItemDataRole.UserRole)))
+        return out
+
+    def set_still(self, indices) -> None:
+        """Check exactly the objects at ``indices``."""
+        wanted = set(indices)
+        for k in range(self.still.count()):
+            item = self.still.item(k)
+            on = int(item.data(Qt.ItemDataRole.UserRole)) in wanted
+            item.setCheckState(Qt.CheckState.Checked if on else Qt.CheckState.Unchecked)
 
     def _axis_chosen(self, index: int) -> None:
         label = self.axis_choice.itemText(index)
@@ -95,6 +148,9 @@ class TurntableDialog(BatchDialog):
         out: dict = {"turntable": {"frames": self.frames.value(), "axis": axis,
                                    "degrees": self.degrees.value(),
                                    "rotate": self.rotate.currentData()}}
+        still = self.still_indices()
+        if still and self.rotate.currentData() == "objects":
+            out["turntable"]["still"] = still
         video = [{"path": f"turntable{suffix}", "fps": self.fps.value()}
                  for box, suffix in ((self.mp4, ".mp4"), (self.gif, ".gif")) if box.isChecked()]
         if video:
