@@ -45,6 +45,7 @@ import crystal_studio as cs
 from crystal_studio.batch import plan_batch, run_batch
 from crystal_studio.batch.cluster import local_cluster, render_threads
 from crystal_studio.images import save_image
+from crystal_studio.scene import set_by_path
 
 
 def sequential(spec: dict, outdir: Path) -> float:
@@ -55,7 +56,7 @@ def sequential(spec: dict, outdir: Path) -> float:
     for job in plan.jobs:
         scene = base
         for path, value in job.overrides:
-            scene = scene.copy_with(path, value)
+            scene = set_by_path(scene, path, value)
         frame = cs.render(scene, width=job.width, height=job.height, samples=job.samples)
         save_image(outdir / job.name, frame.rgb)
     return time.perf_counter() - t0

@@ -29,6 +29,7 @@ import time
 from _common import warm_all
 
 import crystal_studio as cs
+from crystal_studio.scene import set_by_path
 from renderer.threads import N_THREADS
 
 GOAL_MS = 150.0
@@ -63,8 +64,8 @@ class Probe:
 
 def edited(scene: cs.Scene, k: int) -> cs.Scene:
     if k % 2:
-        return scene.copy_with("objects[0].transform.rotate_deg", [0.0, 0.7 * k, 0.0])
-    return scene.copy_with("objects[0].material.shininess", 300.0 + k % 200)
+        return set_by_path(scene, "objects[0].transform.rotate_deg", [0.0, 0.7 * k, 0.0])
+    return set_by_path(scene, "objects[0].material.shininess", 300.0 + k % 200)
 
 
 def main() -> int:

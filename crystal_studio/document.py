@@ -2,7 +2,7 @@
 
 This is the Qt-free half of the studio's model (napari style): widgets read
 values by JSON path, change the scene only through :meth:`SceneDocument.set`
-(which validates with :meth:`Scene.copy_with` and replaces the scene), and
+(which validates with :func:`~crystal_studio.scene.set_by_path` and replaces the scene), and
 subscribe to :attr:`SceneDocument.changed`. Undo lives in the UI layer, which
 records ``(path, old, new)`` and calls :meth:`set` again.
 
@@ -21,6 +21,7 @@ from typing import Any
 
 from .errors import SceneError
 from .scene import Scene, parse_path
+from .scene.paths import set_by_path
 
 __all__ = ["EventEmitter", "SceneDocument", "get_by_path", "plain", "path_affects"]
 
@@ -123,7 +124,7 @@ class SceneDocument:
 
     def set(self, path: str, value: Any) -> None:
         """Validate and apply one change (raises SceneError, leaving the scene as it was)."""
-        new = self._scene.copy_with(path, value)
+        new = set_by_path(self._scene, path, value)
         self._apply(new, (path,))
 
     def replace(self, scene: Scene, *, path: str | Path | None = ..., dirty: bool = True) -> None:

@@ -280,12 +280,3 @@ class Scene(SceneModel):
             allow_nan=False,
         )
         return hashlib.sha1(text.encode("ascii")).hexdigest()
-
-    def copy_with(self, path: str, value: Any) -> Scene:
-        """A new validated scene with the value at ``path`` replaced.
-
-        See :func:`crystal_studio.scene.paths.set_by_path`.
-        """
-        from .paths import set_by_path
-
-        return set_by_path(self, path, value)

@@ -20,6 +20,7 @@ from crystal_studio.batch import plan_batch, run_batch
 from crystal_studio.batch.assemble import SHEET_BACKGROUND
 from crystal_studio.batch.manifest import MANIFEST
 from crystal_studio.cli import main
+from crystal_studio.scene import set_by_path
 from renderer.color import to_srgb8
 
 from .conftest import turntable_spec
@@ -33,7 +34,7 @@ def sequential(job_overrides, scene="crystal-sphere", size=(48, 48), samples=1):
     """The frame a user gets from the public API, one render after another."""
     s = cs.load_scene(scene)
     for path, value in job_overrides:
-        s = s.copy_with(path, value)
+        s = set_by_path(s, path, value)
     return cs.render(s, width=size[0], height=size[1], samples=samples).rgb
 
 

@@ -15,6 +15,7 @@ import pytest
 import crystal_studio as cs
 from crystal_studio import autosave as A
 from crystal_studio.errors import SceneError
+from crystal_studio.scene import set_by_path
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -49,7 +50,7 @@ def test_a_live_session_is_not_an_orphan_and_a_clean_close_removes_it(data_dir):
 
 
 def test_saving_clearing_and_reloading_round_trip(data_dir, tmp_path):
-    scene = cs.load_scene("crystal-sphere").copy_with("objects[0].material.shininess", 123.0)
+    scene = set_by_path(cs.load_scene("crystal-sphere"), "objects[0].material.shininess", 123.0)
     s = A.AutosaveSession()
     s.save(scene, tmp_path / "gem.json")
     s.clear()
@@ -118,7 +119,7 @@ def test_a_failing_autosave_write_keeps_the_previous_autosave(data_dir, monkeypa
 
     monkeypatch.setattr(os, "fsync", full_disk)
     with pytest.raises(SceneError, match="No space left"):
-        s.save(first.copy_with("objects[0].material.shininess", 5.0), None)
+        s.save(set_by_path(first, "objects[0].material.shininess", 5.0), None)
     monkeypatch.undo()
     assert s.path.read_bytes() == before
     assert not [p for p in s.folder.iterdir() if p.name.endswith(".tmp")]
@@ -129,8 +130,9 @@ CHILD = textwrap.dedent("""
     import sys, time
     import crystal_studio as cs
     from crystal_studio.autosave import AutosaveSession
+    from crystal_studio.scene import set_by_path
     s = AutosaveSession()
-    s.save(cs.load_scene("crystal-sphere").copy_with("camera.fov_y_deg", 33.0), sys.argv[1])
+    s.save(set_by_path(cs.load_scene("crystal-sphere"), "camera.fov_y_deg", 33.0), sys.argv[1])
     print(s.folder, flush=True)
     time.sleep(600)
 """)

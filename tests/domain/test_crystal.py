@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import crystal_studio as cs
+from crystal_studio.scene import set_by_path
 from renderer.crystal import f0_from_ior, schlick
 from renderer.facets import JITTER, _point
 
@@ -234,7 +235,7 @@ def test_solid_facets_work_on_a_mesh_without_uvs(tmp_path):
         "objects": [{"mesh": {"path": str(tmp_path / "cube.stl")}, "material": mat}],
     })
     n = cs.render(scene, samples=1).aovs["normal"][24:40, 24:40].reshape(-1, 3)
-    plain = cs.render(scene.copy_with("shading.solid_facets", False), samples=1)
+    plain = cs.render(set_by_path(scene, "shading.solid_facets", False), samples=1)
     m = plain.aovs["normal"][24:40, 24:40].reshape(-1, 3)
     lean = np.degrees(np.arccos(np.clip(np.sum(n * m, axis=1), -1, 1)))
     assert lean.max() <= 20 + 1e-2 and np.percentile(lean, 90) > 2  # facets lean, ≤ tilt

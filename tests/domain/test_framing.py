@@ -14,7 +14,7 @@ from crystal_studio.errors import CrystalStudioError
 from crystal_studio.framing import frame_camera, is_mesh_json, is_mesh_path, mesh_scene
 from crystal_studio.mesh import load_mesh
 from crystal_studio.mesh.meshjson import save_mesh_json
-from crystal_studio.scene import Camera
+from crystal_studio.scene import Camera, set_by_path
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "blender"
 MULTIMAT = DATA / "multimat.obj"
@@ -166,12 +166,12 @@ def test_mesh_scene_alone_has_the_file_its_materials_a_framed_camera_and_default
 
 def test_mesh_scene_keeps_the_base_scenes_lights_background_environment_and_shading(tmp_path):
     base = cs.load_scene("crystal-sphere")
-    base = base.copy_with("lights", [{"kind": "point", "position": [1, 5, 2], "intensity": 3},
+    base = set_by_path(base, "lights", [{"kind": "point", "position": [1, 5, 2], "intensity": 3},
                                      {"kind": "ambient", "intensity": 0.3}])
-    base = base.copy_with("image.background", {"color": [0.2, 0.1, 0.05]})
-    base = base.copy_with("environment.intensity", 2.5)
-    base = base.copy_with("shading.toon", True)
-    base = base.copy_with("image", {**base.image.model_dump(mode="json"), "width": 300,
+    base = set_by_path(base, "image.background", {"color": [0.2, 0.1, 0.05]})
+    base = set_by_path(base, "environment.intensity", 2.5)
+    base = set_by_path(base, "shading.toon", True)
+    base = set_by_path(base, "image", {**base.image.model_dump(mode="json"), "width": 300,
                                     "height": 200})
     scene = mesh_scene(MULTIMAT, base=base)
     assert scene.lights == base.lights

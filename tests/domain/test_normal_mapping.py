@@ -9,6 +9,7 @@ import pytest
 from PIL import Image
 
 import crystal_studio as cs
+from crystal_studio.scene import set_by_path
 from renderer.vertex import transform_tangents
 
 THETA = 0.35  # the map tilts every normal by this angle toward +u
@@ -72,7 +73,7 @@ def test_mirrored_transform_keeps_the_bitangent_handedness():
 def test_normal_mapping_flag_and_strength(tmp_path):
     scene = _scene(tmp_path, "mikktspace")
     mapped = cs.render(scene, samples=1).aovs["normal"]
-    off = cs.render(scene.copy_with("shading.normal_mapping", False), samples=1).aovs["normal"]
-    zero = cs.render(scene.copy_with("objects[0].material.normal_strength", 0.0), samples=1)
+    off = cs.render(set_by_path(scene, "shading.normal_mapping", False), samples=1).aovs["normal"]
+    zero = cs.render(set_by_path(scene, "objects[0].material.normal_strength", 0.0), samples=1)
     np.testing.assert_array_equal(zero.aovs["normal"], off)
     assert np.abs(mapped - off).max() > 0.2

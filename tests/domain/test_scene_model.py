@@ -251,7 +251,7 @@ def test_set_by_path_returns_a_new_validated_scene():
     assert scene.objects[0].material.shininess == 32
     assert new.base_dir == scene.base_dir
     assert set_by_path(scene, "camera.position[2]", 7).camera.position == (0, 0, 7)
-    assert scene.copy_with("lights[1].intensity", 0.5).lights[1].intensity == 0.5
+    assert set_by_path(scene, "lights[1].intensity", 0.5).lights[1].intensity == 0.5
     tex = set_by_path(scene, "objects[0].material.texture.scale", [3, 3]).objects[0].material
     assert tex.texture.scale == (3, 3) and tex.texture.path == "diffuse.tga"
     light = set_by_path(scene, "lights[0]", PointLight(position=(1, 2, 3))).lights[0]

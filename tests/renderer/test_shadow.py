@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import crystal_studio as cs
+from crystal_studio.scene import set_by_path
 from renderer import layout as L
 from renderer.shadow import bounding_sphere, light_frame, shadow_maps, visibility
 from tests.renderer.oracles import camera_rays, ray_sphere
@@ -145,15 +146,15 @@ def test_shadowed_pixels_keep_ambient_only():
     lit = cs.render(_scene((0, -1, 0), pcf="off"), samples=1)
     dark = lit.aovs["shadow"] == 0
     assert dark.sum() > 300
-    no_sun = _scene((0, -1, 0), pcf="off").copy_with("lights[0].intensity", 0.0)
+    no_sun = set_by_path(_scene((0, -1, 0), pcf="off"), "lights[0].intensity", 0.0)
     ambient_only = cs.render(no_sun, samples=1)
     assert np.allclose(lit.rgb[dark], ambient_only.rgb[dark], atol=1e-6)
     assert np.all(lit.rgb[dark] > 0)  # ambient stays
 
 
 def test_shadows_off_or_light_without_shadows_leave_all_lit():
-    a = cs.render(_scene((0, -1, 0)).copy_with("shading.shadows", False), samples=1)
-    b = cs.render(_scene((0, -1, 0)).copy_with("lights[0].shadows", False), samples=1)
+    a = cs.render(set_by_path(_scene((0, -1, 0)), "shading.shadows", False), samples=1)
+    b = cs.render(set_by_path(_scene((0, -1, 0)), "lights[0].shadows", False), samples=1)
     for f in (a, b):
         s = f.aovs["shadow"]
         assert np.all(s[np.isfinite(s)] == 1.0)
@@ -315,7 +316,7 @@ def test_depth_only_raster_equals_the_general_pipeline(size):
     from renderer.shadow import render_depth
     from renderer.shadow_raster import render_depth_ortho
 
-    inputs = compile_scene(_scene((0.6, -1, 0.3)).copy_with(
+    inputs = compile_scene(set_by_path(_scene((0.6, -1, 0.3)),
         "objects[0].mesh", {"primitive": "teapot", "level": 6}))
     c, r = bounding_sphere(inputs.positions)
     view, proj, far, _ = light_frame((0.6, -1, 0.3), c, r, size)

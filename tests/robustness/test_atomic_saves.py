@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 
 from crystal_studio.errors import CrystalStudioError
+from crystal_studio.scene import set_by_path
 
 ROOT = Path(__file__).resolve().parents[2]
 OLD = b"the old file, which must survive\n"
@@ -41,7 +42,7 @@ def _savers():
     mesh = make_primitive({"primitive": "icosphere", "subdivisions": 2})
     return {
         "scene.json": lambda p: save_scene(scene, p),
-        "preset.json": lambda p: save_scene(scene.copy_with("description", "my look"), p),
+        "preset.json": lambda p: save_scene(set_by_path(scene, "description", "my look"), p),
         "image.png": lambda p: save_image(p, rgb),
         "image.tif": lambda p: save_image(p, rgb),
         "image.jpg": lambda p: save_image(p, rgb),
