@@ -1,7 +1,7 @@
 """The UV layout view of the mesh inspector.
 
 Islands drawn flat (triangle wireframe over a faint fill), UV seam edges in
-yellow (both sides of every seam, from :func:`ui.tbn.seam_half_edges`),
+yellow (both sides of every seam, from :func:`crystal_studio.glyphs.seam_half_edges`),
 left-handed triangles (tangent sign -1, mirrored UVs) tinted magenta, over the
 object's normal map or colour texture placed as the renderer samples it (the
 map's scale / offset / rotation, tiled when it repeats). Wheel zooms about the
@@ -33,9 +33,8 @@ from PySide6.QtGui import (
 )
 from PySide6.QtWidgets import QWidget
 
+from crystal_studio import glyphs
 from crystal_studio.mesh import Mesh
-
-from . import tbn
 
 SEAM = QColor("#ffd60a")
 FLIP = QColor(255, 45, 212, 120)
@@ -113,7 +112,7 @@ class UVLayout:
 
 def uv_layout(mesh: Mesh, frames=None) -> UVLayout | None:
     """The layout of a mesh's UVs (None without UVs). ``frames``: its TangentFrames,
-    for the left-handed triangles (see :func:`ui.tbn.flipped_triangles`)."""
+    for the left-handed triangles (see :func:`crystal_studio.glyphs.flipped_triangles`)."""
     if mesh.uvs is None:
         return None
     q = mesh.uvs.astype(np.float64).copy()
@@ -124,12 +123,12 @@ def uv_layout(mesh: Mesh, frames=None) -> UVLayout | None:
     n = max(len(q), 1)
     e = np.unique(e[:, 0] * n + e[:, 1])
     e = np.stack([e // n, e % n], axis=1)
-    half = tbn.seam_half_edges(mesh)
+    half = glyphs.seam_half_edges(mesh)
     f, c = np.nonzero(half)
     seams = np.stack([q[tri[f, c]], q[tri[f, (c + 1) % 3]]], axis=1)
     flip = np.zeros(len(tri), bool)
     if frames is not None:
-        flip[tbn.flipped_triangles(frames)] = True
+        flip[glyphs.flipped_triangles(frames)] = True
     corners = q[tri]
     if len(q):
         lo, hi = q.min(axis=0), q.max(axis=0)
@@ -137,7 +136,7 @@ def uv_layout(mesh: Mesh, frames=None) -> UVLayout | None:
     else:
         bounds = (0.0, 0.0, 1.0, 1.0)
     return UVLayout(np.stack([q[e[:, 0]], q[e[:, 1]]], axis=1), seams, corners[flip],
-                    corners[~flip], bounds, int(len(tri)), int(len(tbn.uv_seam_edges(mesh))),
+                    corners[~flip], bounds, int(len(tri)), int(len(glyphs.uv_seam_edges(mesh))),
                     int(flip.sum()))
 
 

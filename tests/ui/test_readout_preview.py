@@ -78,9 +78,10 @@ def test_preview_redraws_only_what_an_edit_changes(qtbot, studio, small_scene):
     mesh0, light0 = pv.plotter.actors["mesh0"], pv.plotter.actors["light0"]
     renders, rebuilds = pv.vtk_renders, pv.rebuild_count
 
-    # Material edits other than colour do not touch the preview at all.
+    # Material edits the preview does not show (crystal, facets, noise; it shows colour,
+    # colour texture, diffuse and specular) do not touch it at all.
     for k in range(5):
-        w.doc.set("objects[0].material.specular", 0.1 + 0.1 * k)
+        w.doc.set("objects[0].material.crystal.sparkle", 0.5 + 0.1 * k)
     w.doc.set("objects[0].material.crystal.ior", 1.9)
     qtbot.wait(200)
     assert pv.rebuild_count == rebuilds and pv.vtk_renders == renders

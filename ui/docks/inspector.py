@@ -29,10 +29,10 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from crystal_studio import glyphs
 from crystal_studio.errors import CrystalStudioError
 from crystal_studio.mesh import load_mesh, mesh_stats
 
-from .. import tbn
 from ..flow import FlowLayout
 from ..uv_view import UVView, layout_paths, map_placement, uv_layout
 from ..worker import LatestWorker
@@ -122,7 +122,7 @@ def analyse(spec: dict, base_dir, mode: str, maps: dict) -> dict:
     """Everything the dock shows of one object (runs off the GUI thread)."""
     mesh = load_mesh(spec, base_dir)
     stats = mesh_stats(mesh)
-    frames = tbn.frames_of(mesh, mode)
+    frames = glyphs.frames_of(mesh, mode)
     from crystal_studio.mesh.tangents import tangent_stats  # Numba, on first use
 
     stats.update(tangent_stats(mesh, frames))

@@ -1,9 +1,11 @@
-"""What the preview and the UV view draw of a mesh's tangent frames, seams and flips.
+"""Tangent-frame glyphs, UV seams and mirrored triangles of a mesh, as plain arrays.
 
-Everything here comes from the domain: :func:`crystal_studio.mesh.tangents.tangent_frames`
-(the frames the renderer uses, in the object's chosen mode) and the position-space
-topology of :mod:`crystal_studio.mesh.topology` (so the seams drawn are the seams
-``crystal-studio mesh inspect`` counts). No Qt or VTK here: plain arrays.
+What the studio's 3D preview and UV view draw of a mesh's tangent frames, seams and
+flips (moved here from ``ui/tbn.py``: none of it needs Qt or VTK). Everything comes
+from the domain: :func:`crystal_studio.mesh.tangents.tangent_frames` (the frames the
+renderer uses, in the object's chosen mode) and the position-space topology of
+:mod:`crystal_studio.mesh.topology` (so the seams drawn are the seams
+``crystal-studio mesh inspect`` counts).
 
 Where glyphs sit:
 
@@ -15,6 +17,9 @@ Where glyphs sit:
     interpolated normal. ``at="centroids"`` shows that frame at each triangle's
     centroid (the normal interpolated there); ``at="vertices"`` shows the seed
     vertex frames, which is what a mesh JSON export of this mode stores.
+
+:func:`segments` packs line segments as points and index pairs, so the preview's
+worker thread hands the GUI thread arrays ready to draw.
 """
 
 from __future__ import annotations
@@ -23,13 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from crystal_studio.mesh import Mesh
-from crystal_studio.mesh.tangents import (
-    TangentFrames,
-    face_tangents,
-    tangent_frames,
-)
-from crystal_studio.mesh.topology import position_classes
+from .mesh import Mesh
+from .mesh.tangents import TangentFrames, face_tangents, tangent_frames
+from .mesh.topology import position_classes
 
 #: Where per_fragment glyphs are placed (see the module docstring).
 PLACEMENTS = ("centroids", "vertices")
@@ -115,7 +116,7 @@ def centroid_frames(mesh: Mesh) -> tuple[np.ndarray, ...]:
     t = _unit_rows(t)
     bad = degenerate | (np.linalg.norm(t, axis=1) == 0)
     if bad.any():
-        from crystal_studio.mesh.tangents import fallback_tangents  # Numba, on first use
+        from .mesh.tangents import fallback_tangents  # Numba, on first use
 
         t[bad] = fallback_tangents(n[bad])
     signs = np.where(np.einsum("ij,ij->i", np.cross(n, t), dpdv) >= 0, 1.0, -1.0)
@@ -224,3 +225,23 @@ def flipped_triangles(frames: TangentFrames) -> np.ndarray:
     if len(tri) == 0:
         return np.zeros(0, np.int64)
     return np.flatnonzero(frames.signs[tri].sum(axis=1) < 0)
+
+
+# --- line segments -----------------------------------------------------------------------
+
+
+def segments(starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Segments ``starts[k]`` → ``ends[k]`` as (points (2K, 3) float32, pairs (K, 2)
+    int64): segment k joins points 2k and 2k + 1 (VTK line cells, ready to wrap)."""
+    starts = np.asarray(starts, np.float32).reshape(-1, 3)
+    ends = np.asarray(ends, np.float32).reshape(-1, 3)
+    n = len(starts)
+    pts = np.empty((2 * n, 3), np.float32)
+    pts[0::2], pts[1::2] = starts, ends
+    return pts, np.arange(2 * n, dtype=np.int64).reshape(n, 2)
+
+
+def subset(g: Glyphs, idx: np.ndarray) -> Glyphs:
+    """The glyphs ``idx`` of ``g`` (same mode and placement)."""
+    return Glyphs(g.origins[idx], g.tangents[idx], g.bitangents[idx], g.normals[idx],
+                  g.signs[idx], g.mode, g.placement, g.fallback_count)
