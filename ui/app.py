@@ -14,10 +14,13 @@ def run(path: str | None = None, argv: list[str] | None = None) -> int:
     app = QApplication.instance() or QApplication(argv if argv is not None else sys.argv[:1])
     app.setOrganizationName("crystal-studio")
     app.setApplicationName("Crystal Studio")
+    from .edit_guard import install_edit_guard
     from .main_window import MainWindow
 
+    install_edit_guard(app)  # before any widget: the wheel edits only a focused field
+
     win = MainWindow(path)
-    win.show()
+    win.show_initial()  # its last geometry, else maximised
     win.log.log("info", f"window shown {time.perf_counter() - t0:.2f} s after start")
     return app.exec()
 

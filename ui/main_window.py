@@ -39,7 +39,7 @@ from crystal_studio.opening import (
     texture_edit,
 )
 from crystal_studio.presets import DEFAULT_PRESET
-from crystal_studio.scene import Scene, save_scene
+from crystal_studio.scene import Scene, save_scene, set_by_path
 
 from .autosave import Autosaver
 from .dialogs import ExportMeshDialog, ExportPresetDialog, ImageExport, SaveImageDialog
@@ -60,11 +60,13 @@ from .document import QtDocument
 from .render_panel import RenderPanel
 from .theme import apply_theme
 from .unsaved import ask_to_save
-from .worker import LatestWorker, RenderedFrame, RenderWorker
+from .worker import DRAG_THROTTLE_S, FunctionThread, LatestWorker, RenderedFrame, RenderWorker
 
 SCENE_FILTER = ("Scenes and meshes (*.json *.obj *.ply *.stl *.gltf *.glb);;Scene JSON (*.json);;"
                 "Meshes (*.obj *.ply *.stl *.gltf *.glb *.json);;All files (*)")
 MAX_RECENT = 10
+#: Screens narrower or shorter than this get the compact (laptop) dock layout.
+COMPACT_WIDTH, COMPACT_HEIGHT = 1500, 900
 
 
 def _prepare(make, check: bool):
@@ -135,6 +137,8 @@ class MainWindow(QMainWindow):
         self.open_worker.error.connect(self._adopt_failed)
         self._open_seq = 0
         self._open_jobs: dict[int, tuple] = {}
+        self._jobs: list = []  # one-off background jobs (mesh export) still running
+        self._scene_digest = scene.content_hash()  # of the last whole scene adopted
 
         # --- central splitter ------------------------------------------------------------
         # The 3D preview (pyvista/VTK: the slow import) is created just after the window
@@ -170,12 +174,17 @@ class MainWindow(QMainWindow):
         self._default_layout = True
 
         # --- worker ----------------------------------------------------------------------
-        self.worker = RenderWorker(self, warm_up=warm_up)
+        # A request during a drag lets the running render show its coarse frame first
+        # (at most DRAG_THROTTLE_S), so a continuous drag keeps showing coarse frames.
+        self.worker = RenderWorker(self, warm_up=warm_up, throttle_s=DRAG_THROTTLE_S)
         self.worker.warming.connect(self._warming)
         self.worker.warmedUp.connect(self._warmed)
+        self.worker.kernelsPending.connect(self.panel.kernels_pending)
         self.worker.renderStarted.connect(self.panel.begin)
         self.worker.frameReady.connect(self._frame)
         self.worker.failed.connect(self._render_failed)
+        # Edits within 15 ms make one request (the timer is not restarted by each edit,
+        # so a stream of edits still requests every 15 ms; the last edit always renders).
         self._render_timer = QTimer(self, singleShot=True, interval=15)
         self._render_timer.timeout.connect(self.request_render)
 
@@ -184,6 +193,7 @@ class MainWindow(QMainWindow):
         self.doc.dirtyChanged.connect(lambda _d: self._update_title())
         self.doc.editFailed.connect(lambda m: self.show_error("Invalid value", m, modal=False))
         self.presets_dock.presetChosen.connect(self.apply_preset)
+        self.presets_dock.partChosen.connect(self._preset_part_chosen)
         self._install_warning_hook()
 
         self._restore_settings()
@@ -211,7 +221,15 @@ class MainWindow(QMainWindow):
     def _create_preview_after_paint(self) -> None:
         """Create the preview once the window has been painted and VTK imported (in a
         background thread): both take seconds on a loaded machine, and meanwhile the user
-        sees the window, its "loading" placeholder and the first render."""
+        sees the window, its "loading" placeholder and the first render.
+
+        The first call (right after the window is shown, before it is painted) gives the
+        window the OpenGL surface the VTK widget needs (ui.gl_surface): done later, the
+        window would be re-created, black, while VTK starts up."""
+        if not self._closing:
+            from .gl_surface import prepare_window
+
+            prepare_window(self)
         self._preview_tries += 1
         if self.panel.view.painted and "painted" not in self.startup:
             self._mark("painted")
@@ -237,10 +255,14 @@ class MainWindow(QMainWindow):
     def _create_preview(self) -> None:
         if self.preview is not None or self._closing:
             return
+        from .gl_surface import prepare_window
         from .preview import PreviewWidget
 
+        prepare_window(self)  # done already unless the window was never shown
         sizes = self.splitter.sizes()
-        self.preview = PreviewWidget(self.doc, self)
+        # Built off screen (a new child of a shown window stays hidden), then shown in the
+        # placeholder's place: the placeholder stays painted until the preview's first frame.
+        self.preview = PreviewWidget(self.doc, self, selection=self.selection)
         self.preview.status.connect(lambda m: self.statusBar().showMessage(m, 4000))
         self.splitter.replaceWidget(0, self.preview)
         self._preview_placeholder.deleteLater()
@@ -280,7 +302,12 @@ class MainWindow(QMainWindow):
         self.splitDockWidget(self.object_dock, self.material_dock, Qt.Orientation.Vertical)
         self.tabifyDockWidget(self.object_dock, self.camera_dock)
         self.tabifyDockWidget(self.camera_dock, self.lights_dock)
-        self.addDockWidget(right, self.shading_dock)
+        if self._compact_screen():
+            # A laptop screen (1280×800): Shading joins Material's column as a tab, so the
+            # preview and the render share the width the right column took.
+            self.tabifyDockWidget(self.material_dock, self.shading_dock)
+        else:
+            self.addDockWidget(right, self.shading_dock)
         self.addDockWidget(bottom, self.presets_dock)
         self.splitDockWidget(self.presets_dock, self.inspector_dock, Qt.Orientation.Horizontal)
         self.tabifyDockWidget(self.inspector_dock, self.log)
@@ -288,16 +315,30 @@ class MainWindow(QMainWindow):
             d.setFloating(False)
             d.show()
         self.object_dock.raise_()
+        self.material_dock.raise_()
         self.inspector_dock.raise_()
         self.setCorner(Qt.Corner.BottomLeftCorner, left)
         self.setCorner(Qt.Corner.BottomRightCorner, right)
 
+    def _compact_screen(self) -> bool:
+        """True on a screen narrower than 1500 px (or shorter than 900): a laptop layout."""
+        screen = self.screen() or QApplication.primaryScreen()
+        if screen is None:
+            return False
+        free = screen.availableGeometry()
+        return free.width() < COMPACT_WIDTH or free.height() < COMPACT_HEIGHT
+
     def _size_docks(self) -> None:
-        self.resizeDocks([self.object_dock, self.shading_dock], [340, 360],
-                         Qt.Orientation.Horizontal)
-        self.resizeDocks([self.object_dock, self.material_dock], [440, 560],
+        """Dock sizes as shares of the window: the render and preview get at least half
+        the width and about two thirds of the height on any screen."""
+        w, h = max(self.width(), 800), max(self.height(), 600)
+        side = int(min(360, max(250, 0.22 * w)))
+        docks = [self.object_dock] + ([] if self._compact_screen() else [self.shading_dock])
+        self.resizeDocks(docks, [side] * len(docks), Qt.Orientation.Horizontal)
+        self.resizeDocks([self.object_dock, self.material_dock], [int(0.42 * h), int(0.58 * h)],
                          Qt.Orientation.Vertical)
-        self.resizeDocks([self.presets_dock], [300], Qt.Orientation.Vertical)
+        self.resizeDocks([self.presets_dock], [int(min(300, max(180, 0.26 * h)))],
+                         Qt.Orientation.Vertical)
         self.resizeDocks([self.presets_dock, self.inspector_dock], [290, 1000],
                          Qt.Orientation.Horizontal)
         self.splitter.setSizes([10000, 10000])  # preview and render half and half
@@ -315,13 +356,14 @@ class MainWindow(QMainWindow):
             QTimer.singleShot(0, lambda: self.show_error("Cannot open", msg))
 
     def _warming(self, message: str) -> None:
-        self.panel.view.message = message
-        self.panel.view.update()
-        self.panel.set_status(message.split("…")[0] + "…")
+        # The render panel shows the wait itself (worker.kernelsPending); this is the log's.
+        self.log.log("info", message)
 
-    def _warmed(self, seconds: float) -> None:
-        self.log.log("info", f"renderer kernels ready in {seconds:.1f} s")
-        self.panel.view.message = ""
+    def _warmed(self, seconds: float, what: str) -> None:
+        if seconds < 0:  # the background warm-up of every bundled preset's kernels is done
+            self.log.log("info", what)
+        else:
+            self.log.log("info", f"renderer kernels ready in {seconds:.1f} s ({what})")
 
     # --- actions -------------------------------------------------------------------------
 
@@ -387,10 +429,12 @@ class MainWindow(QMainWindow):
                      tip="Every combination of scene values by JSON path; a contact sheet")
 
         h = mb.addMenu("&Help")
-        self._action(h, "&About", lambda: QMessageBox.about(
-            self, "Crystal Studio",
-            "Crystal Studio — design and render crystal-like materials.<br>"
-            "Preview: PyVista; render: our Numba software renderer."))
+        from .dialogs import about  # the shortcut list is read from the actions on open
+
+        self._action(h, "&Keyboard shortcuts…", lambda: about.ShortcutsDialog(self).open(),
+                     QKeySequence("F1"), "Every action's shortcut")
+        self._action(h, "&About", lambda: about.show_about(self),
+                     tip="Crystal Studio's version")
         self.panel.rerender_button.clicked.connect(self.rerender)
         self._refresh_recent()
 
@@ -414,22 +458,28 @@ class MainWindow(QMainWindow):
         self.request_render()
 
     def _frame(self, f: RenderedFrame) -> None:
-        if f.generation != self.worker.generation:
-            return
+        # A frame of an older request is shown too (a drag's coarse frames): the panel
+        # marks it stale and never goes back to an older one.
         self._mark("first_frame")
-        if f.final:
+        if f.final and f.generation == self.worker.generation:
             self._mark("final_frame")
         self.panel.show_frame(f)
 
     def _render_failed(self, generation: int, message: str) -> None:
         if generation == self.worker.generation:
-            self.panel.set_status(f"render failed: {message}")
+            self.panel.fail(generation, message)
             self.log.log("error", message)
             self.statusBar().showMessage(message, 8000)
 
     def _doc_changed(self, paths) -> None:
         self.panel.object_names = [o.name for o in self.doc.scene.objects]
-        self._render_timer.start()
+        if paths is None:  # a new scene (preset, file): its render starts fitted
+            digest = self.doc.scene.content_hash()
+            if digest != self._scene_digest:  # not the same scene saved and read back
+                self.panel.view.fit()
+            self._scene_digest = digest
+        if not self._render_timer.isActive():
+            self._render_timer.start()
         self._update_title()
 
     # --- title, settings -----------------------------------------------------------------
@@ -447,14 +497,24 @@ class MainWindow(QMainWindow):
     def _restore_settings(self) -> None:
         s = self.settings
         geo, state = s.value("window/geometry"), s.value("window/state")
-        if geo is not None:
-            self.restoreGeometry(geo)
+        self.restored_geometry = geo is not None and self.restoreGeometry(geo)
         if state is not None:
             self._default_layout = not self.restoreState(state)
         split = s.value("window/splitter")
         if split is not None:
             self.splitter.restoreState(split)
         self.dark_action.setChecked(self._dark_setting())
+
+    def show_initial(self) -> None:
+        """Show the window as a desktop tool opens: at its last geometry, else maximised on
+        the screen's free area (a 1920×1080 screen gets all of it, not 1600×1000)."""
+        if self.restored_geometry:
+            self.show()
+            return
+        screen = self.screen() or QApplication.primaryScreen()
+        if screen is not None:  # also where no window manager maximises (Xvfb, kiosks)
+            self.setGeometry(screen.availableGeometry())
+        self.showMaximized()
 
     def _dark_setting(self) -> bool:
         return self.settings.value("view/dark", True) in (True, "true", "1", 1)
@@ -625,22 +685,73 @@ class MainWindow(QMainWindow):
         return True
 
     def apply_preset(self, key: str, path: Path) -> None:
-        """Apply a preset at once (undoable); the scene keeps its file name."""
-        try:
-            scene = load_scene(path)
-            if key.startswith("bundled:"):
-                scene = load_scene(key.split(":", 1)[1])
-            from crystal_studio.compile import compile_scene
+        """Apply a whole preset (one undo step, made off the GUI thread); the scene keeps
+        its file name.
 
-            compile_scene(scene)
-        except CrystalStudioError as exc:
-            self.show_error("Cannot apply preset", str(exc))
-            return
-        self.doc.replace(scene, f"Apply preset {path.stem}")
-        self.selection.set(0)
-        if self.preview is not None and self.preview.sync.isChecked():
-            self.preview.apply_scene_camera()
-        self.log.log("info", f"applied preset {path.stem}")
+        An untitled document without unsaved edits is simply replaced: it stays clean (undo
+        still returns the old scene). A document with a file or unsaved edits is changed,
+        and marked unsaved.
+        """
+        self.apply_preset_part(key, path, "scene")
+
+    def apply_preset_part(self, key: str, path, part: str = "scene", *,
+                          targets: str | int = "selected", source_object: int = 0,
+                          material_of: str | None = None) -> int | None:
+        """Apply one part of a preset to the current scene (:mod:`crystal_studio.preset_parts`):
+        ``"scene"`` (the whole preset), ``"material"``, ``"lighting"`` or ``"render"``.
+
+        ``targets`` picks the objects taking a material: "selected" (the selected object),
+        "all", or an object index; ``source_object`` the preset object giving it
+        (``material_of`` names it in the undo label). Each apply is one undo step
+        ("Apply marble-teapot material to teapot"); a part is always an edit (the document
+        becomes unsaved). The preset is read and the scene made and checked off the GUI
+        thread (:meth:`adopt_scene`); returns its request number, None when refused at once.
+        """
+        from crystal_studio.preset_parts import PARTS, apply_part, part_label
+
+        path = Path(path)
+        name = path.stem
+        current = self.doc.scene
+        objs = current.objects
+        chosen: str | int = 0
+        to = None
+        if part not in PARTS:
+            self.show_error("Cannot apply preset", f"{name}: unknown part {part!r}; expected "
+                            f"one of {', '.join(PARTS)}")
+            return None
+        if part == "material":
+            if not objs:
+                self.show_error("Cannot apply preset", f"{name}: the scene has no object to "
+                                "give the material to")
+                return None
+            if targets == "all":
+                chosen, to = "all", "all objects" if len(objs) > 1 else objs[0].name
+            else:
+                i = self.selection.index if targets == "selected" else int(targets)
+                chosen = min(max(i, 0), len(objs) - 1)
+                to = objs[chosen].name
+        label = part_label(name, part, to=to, material_of=material_of)
+        # Nothing the user made is at stake: a whole preset over an untitled, unedited
+        # document keeps it clean.
+        clean = part == "scene" and self.doc.model.path is None and not self.doc.model.dirty
+        preset_source = key.split(":", 1)[1] if key.startswith("bundled:") else path
+
+        def make():
+            preset = load_scene(preset_source)
+            return apply_part(current, preset, part, targets=chosen,
+                              source_object=source_object, name=name)
+
+        def done(_scene) -> None:
+            if part == "scene":
+                self.selection.set(0)
+                if self.preview is not None and self.preview.sync.isChecked():
+                    self.preview.apply_scene_camera()
+            self.log.log("info", label[0].lower() + label[1:])
+
+        return self.adopt_scene(make, label, dirty=not clean, on_done=done)
+
+    def _preset_part_chosen(self, key: str, path, part: str, options: dict) -> None:
+        self.apply_preset_part(key, path, part, **options)
 
     def open_dialog(self) -> None:
         name, _ = QFileDialog.getOpenFileName(self, "Open", self._last_dir(), SCENE_FILTER)
@@ -730,22 +841,33 @@ class MainWindow(QMainWindow):
             self.exports.remove(job)
         if ok:
             self.log.log("info", f"saved image {message}")
-            self.statusBar().showMessage(f"saved image {message}", 6000)
+            # "Saved NAME — Show in folder", non-modal, at the right of the status bar
+            notice = getattr(self, "saved_notice", None)
+            if notice is None:
+                from .dialogs.save_image import SavedNotice
+
+                notice = self.saved_notice = SavedNotice(self)
+                self.statusBar().addPermanentWidget(notice)
+            notice.show_saved(message)
         elif message != "cancelled":
             self.show_error("Cannot save image", message)
 
-    def save_image_dialog(self) -> None:
-        d = SaveImageDialog(self.doc.scene, self._last_dir(), self)
-        if d.exec():
-            path, w, h, n = d.values()
-            self.save_image(path, w, h, n)
+    def save_image_dialog(self) -> SaveImageDialog:
+        """Save Image…: suggests ``<user output folder>/<document name>.png`` and the last
+        size, samples, format and folder (window-modal; the render starts on Save)."""
+        d = SaveImageDialog(self.doc.scene, Path(self.document_name()).stem, self.settings,
+                            self)
+        d.accepted.connect(lambda: self.save_image(*d.values()))
+        d.finished.connect(d.deleteLater)
+        d.open()
+        return d
 
     def export_preset(self, name: str, description: str, path=None) -> Path | None:
         """Write the scene as a preset (user folder by default), atomically."""
         target = Path(path) if path else user_preset_dir() / f"{slug(name)}.json"
         try:
             target.parent.mkdir(parents=True, exist_ok=True)
-            scene = self.doc.scene.copy_with("description", description)
+            scene = set_by_path(self.doc.scene, "description", description)
             save_scene(scene, target)
         except (CrystalStudioError, OSError) as exc:
             self.show_error("Cannot export preset", str(exc))
@@ -781,40 +903,58 @@ class MainWindow(QMainWindow):
                 return
         self.export_preset(d.name.text() or "preset", d.description.text(), path)
 
-    def export_mesh(self, path, mode: str | None = None, index: int | None = None) -> Path | None:
+    def export_mesh(self, path, mode: str | None = None, index: int | None = None):
         """Write object ``index``'s mesh (default: the selected one) as mesh JSON with its
         tangent frames in ``mode`` (default: the object's; ``"file"``: the stored ones),
-        atomically (:func:`crystal_studio.opening.export_object_mesh`). Errors are shown
-        and logged; returns the path or None."""
+        atomically, off the GUI thread (:func:`crystal_studio.opening.export_object_mesh`).
+
+        Returns the running job (a :class:`~ui.worker.FunctionThread`): ``done(summary)``
+        when written (logged, in the status bar), ``error(message)`` (shown and logged).
+        """
         i = self.selection.index if index is None else index
-        target = Path(path)
-        QApplication.setOverrideCursor(Qt.CursorShape.WaitCursor)
-        try:
-            msg = export_object_mesh(self.doc.scene, i, target, mode)
-        except CrystalStudioError as exc:
-            self.show_error("Cannot export mesh", str(exc))
-            return None
-        finally:
-            QApplication.restoreOverrideCursor()
-        self.log.log("info", msg)
-        self.statusBar().showMessage(msg, 6000)
-        return target
+        scene, target = self.doc.scene, Path(path)
+        return self._background(lambda: export_object_mesh(scene, i, target, mode),
+                                f"exporting {target.name}…", self._mesh_exported,
+                                "Cannot export mesh")
+
+    def _mesh_exported(self, summary: str) -> None:
+        self.log.log("info", summary)
+        self.statusBar().showMessage(summary, 6000)
+
+    def _background(self, fn, busy: str, done, error_title: str):
+        """Run ``fn`` in its own thread; ``done(result)`` or an error box on the GUI thread."""
+        job = FunctionThread(fn, self)
+        self._jobs.append(job)
+
+        def finish(*_args) -> None:
+            if job in self._jobs:
+                self._jobs.remove(job)
+
+        job.done.connect(done)
+        job.error.connect(lambda message: self.show_error(error_title, message))
+        job.finished.connect(finish)
+        self.statusBar().showMessage(busy)
+        job.start()
+        return job
 
     def export_mesh_dialog(self) -> None:
+        """Ask where and with which tangent frames (the mesh is read off the GUI thread
+        first: the dialog offers "as stored" only when the file has frames)."""
         objs = self.doc.scene.objects
         if not objs:
             self.show_error("Cannot export mesh", "the scene has no object to export")
             return
-        obj = objs[self.selection.index]
-        try:
-            mesh = load_mesh(obj.mesh.model_dump(mode="json"), self.doc.scene.base_dir)
-        except CrystalStudioError as exc:
-            self.show_error("Cannot export mesh", str(exc))
-            return
-        d = ExportMeshDialog(obj.name, obj.tangents, mesh.has_tangents, self._last_dir(), self)
-        if d.exec():
-            path, mode = d.values()
-            self.export_mesh(path, mode)
+        obj, base = objs[self.selection.index], self.doc.scene.base_dir
+
+        def ask(mesh) -> None:
+            d = ExportMeshDialog(obj.name, obj.tangents, mesh.has_tangents, self._last_dir(),
+                                 self)
+            if d.exec():
+                path, mode = d.values()
+                self.export_mesh(path, mode)
+
+        self._background(lambda: load_mesh(obj.mesh.model_dump(mode="json"), base),
+                         f"reading {obj.name}…", ask, "Cannot export mesh")
 
     # --- closing -------------------------------------------------------------------------
 
@@ -842,6 +982,8 @@ class MainWindow(QMainWindow):
         self.inspector_dock.stop()
         for job in list(self.exports):
             job.stop()
+        for job in list(self._jobs):  # mesh exports: a few seconds at most, then done
+            job.wait(30000)
         if self._error_box is not None:
             self._error_box.close()
         if getattr(self, "_old_showwarning", None) is not None:

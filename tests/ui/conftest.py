@@ -20,6 +20,8 @@ def _user_dirs(tmp_path, monkeypatch):
     monkeypatch.setenv("CRYSTAL_STUDIO_USER_PRESETS", str(tmp_path / "user-presets"))
     # the user data folder (autosaves): never the real one
     monkeypatch.setenv("CRYSTAL_STUDIO_DATA", str(tmp_path / "user-data"))
+    # the user output folder (Save Image, turntables): never ~/Pictures
+    monkeypatch.setenv("CRYSTAL_STUDIO_OUTPUT_DIR", str(tmp_path / "user-output"))
 
 
 @pytest.fixture(autouse=True)

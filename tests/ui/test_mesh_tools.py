@@ -94,12 +94,18 @@ def test_glyphs_are_the_objects_tangent_frames_transformed_like_the_mesh(qtbot, 
     assert "seed vertex frames" in w.statusBar().currentMessage()
 
 
+def _exported(qtbot, job) -> None:
+    """Wait for a mesh export job to end (and its queued result to be handled)."""
+    qtbot.waitUntil(job.isFinished, timeout=60000)
+    qtbot.wait(50)
+
+
 def test_export_mesh_round_trip_and_errors(qtbot, studio, small_scene, tmp_path):
     w = studio(small_scene())
     w.doc.set("objects[0].mesh", {"primitive": "teapot", "level": 4})
     mesh = _object_mesh(w)
     out = tmp_path / "teapot.json"
-    assert w.export_mesh(out, "mikktspace") == out
+    _exported(qtbot, w.export_mesh(out, "mikktspace"))
     frames = tangent_frames(mesh, "mikktspace")
     back = read_mesh_json(out)
     for got, want in ((back.positions, frames.mesh.positions), (back.normals, frames.mesh.normals),
@@ -113,12 +119,12 @@ def test_export_mesh_round_trip_and_errors(qtbot, studio, small_scene, tmp_path)
     assert w.load_path(out)
     wait_opened(qtbot, w)
     again = tmp_path / "again.json"
-    assert w.export_mesh(again, "file") == again
+    _exported(qtbot, w.export_mesh(again, "file"))
     assert again.read_bytes() == out.read_bytes()
 
     # A folder that does not exist: an error shown and logged, nothing written.
     bad = tmp_path / "missing" / "x.json"
-    assert w.export_mesh(bad, "seed") is None
+    _exported(qtbot, w.export_mesh(bad, "seed"))
     assert w.last_error and "missing" in w.last_error
     assert not bad.exists()
     assert w.log.entries[-1][0] == "error"
@@ -263,8 +269,8 @@ def test_uv_view_draws_wire_seams_and_flips(qtbot, studio, small_scene, tmp_path
                     and dock.stats.get("handedness_flips") == 1, timeout=30000)
     assert uv.layout_data.flip_count == 1
     assert _count(uv.render_image(300, 300), (136, 38, 118), tol=30) > 200
-    w.preview.rebuild()
-    assert len(w.preview.drawn_flips[0]) == 1
+    # The preview computes its arrays in a worker thread: wait for the new mesh's.
+    qtbot.waitUntil(lambda: len(w.preview.drawn_flips.get(0, ())) == 1, timeout=20000)
 
 
 def test_uv_view_background_is_the_normal_map(qtbot, studio, small_scene, tmp_path):

@@ -15,7 +15,7 @@ from PySide6.QtGui import QDropEvent
 import crystal_studio as cs
 from renderer.color import to_srgb8
 
-from .conftest import wait_final
+from .conftest import wait_final, wait_opened
 
 ARTIFACTS = Path(os.environ.get("CRYSTAL_STUDIO_ARTIFACTS", "out/test-artifacts"))
 
@@ -85,6 +85,8 @@ def test_clicking_a_preset_applies_it_at_once(qtbot, studio, small_scene):
     rect = lst.visualItemRect(item)
     gen = w.worker.generation
     qtbot.mouseClick(lst.viewport(), Qt.MouseButton.LeftButton, pos=rect.center())
+    assert w.opening  # read and checked off the GUI thread
+    wait_opened(qtbot, w)
     assert w.doc.scene == cs.load_scene("crystal-sphere")
     qtbot.waitUntil(lambda: w.worker.generation > gen, timeout=5000)  # rendering it now
     assert w.doc.model.dirty
@@ -273,20 +275,34 @@ def test_lights_add_remove_and_export_preset(qtbot, studio, small_scene):
                - shown.pixelColor(shown.width() // 2, shown.height() // 2).red()) < 40
 
 
-def test_dock_layout_is_saved_and_restored(qtbot, studio, small_scene):
+@pytest.mark.parametrize("wide", [True, False])
+def test_dock_layout_is_saved_and_restored(qtbot, studio, small_scene, monkeypatch, wide):
+    """A wide screen has Shading in its own right column; a laptop screen (the test's
+    800×600 Xvfb screen) has it as a tab beside Material, so the render gets the width."""
     from PySide6.QtWidgets import QDockWidget
+
+    import ui.main_window as mw
+
+    if wide:
+        monkeypatch.setattr(mw, "COMPACT_WIDTH", 100)
+        monkeypatch.setattr(mw, "COMPACT_HEIGHT", 100)
+
+    def default_place(win) -> bool:
+        if wide:
+            return win.dockWidgetArea(win.shading_dock) == Qt.DockWidgetArea.RightDockWidgetArea
+        return win.shading_dock in win.tabifiedDockWidgets(win.material_dock)
 
     w = studio(small_scene())
     names = [d.objectName() for d in w.findChildren(QDockWidget)]
     assert len(names) == len(set(names)) == len(w.docks) and all(names)
-    assert w.dockWidgetArea(w.shading_dock) == Qt.DockWidgetArea.RightDockWidgetArea
-    w.addDockWidget(Qt.DockWidgetArea.LeftDockWidgetArea, w.shading_dock)
+    assert default_place(w)
+    w.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, w.shading_dock)
     w.log.toggleViewAction().trigger()
     assert not w.log.toggleViewAction().isChecked()
     w.close()  # saves the layout in the (test's own) QSettings
     again = studio(small_scene())
-    assert again.dockWidgetArea(again.shading_dock) == Qt.DockWidgetArea.LeftDockWidgetArea
+    assert again.dockWidgetArea(again.shading_dock) == Qt.DockWidgetArea.BottomDockWidgetArea
     assert not again.log.toggleViewAction().isChecked()
     again.reset_layout()
-    assert again.dockWidgetArea(again.shading_dock) == Qt.DockWidgetArea.RightDockWidgetArea
+    assert default_place(again)
     assert all(d.toggleViewAction().isChecked() for d in again.docks)
