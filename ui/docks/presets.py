@@ -76,6 +76,23 @@ def store_thumbnail(scene_hash: str, image: QImage) -> Path | None:
     return png
 
 
+
+def _cached_render(png: Path, make):
+    """The image cached at ``png``, else ``make()``'s frame (None: cancelled) as a QImage,
+    stored there for next time (a cache that cannot be written is only slower)."""
+    if png.exists():
+        return QImage(str(png))
+    frame = make()
+    if frame is None:
+        return None
+    img = rgb_to_qimage(frame.rgb)
+    try:
+        png.parent.mkdir(parents=True, exist_ok=True)
+        img.save(str(png))
+    except OSError:
+        pass
+    return img
+
 class ThumbnailThread(QThread):
     """Renders small previews of presets one after the other; ``ready(key, QImage)``."""
 
@@ -103,20 +120,12 @@ class ThumbnailThread(QThread):
             try:
                 scene = load_scene(path)
                 png = cache / f"{scene.content_hash()}_{THUMB}.png"
-                if png.exists():
-                    self.ready.emit(key, QImage(str(png)))
-                    continue
-                frame = render(scene, THUMB, THUMB, 1, cancel=self.token)
+                img = _cached_render(png, lambda s=scene: render(s, THUMB, THUMB, 1,
+                                                                 cancel=self.token))
             except CrystalStudioError:
                 continue
-            if frame is None:
+            if img is None:
                 return
-            img = rgb_to_qimage(frame.rgb)
-            try:
-                cache.mkdir(parents=True, exist_ok=True)
-                img.save(str(png))
-            except OSError:
-                pass
             self.ready.emit(key, img)
 
 
@@ -177,20 +186,11 @@ class LibraryThread(QThread):
             try:
                 scene = swatch_scene(preset, index, size=THUMB)
                 png = cache / f"swatch_{scene.content_hash()}_{THUMB}.png"
-                if png.exists():
-                    self.swatch.emit(ident, QImage(str(png)))
-                    continue
-                frame = render(scene, cancel=self.token)
+                img = _cached_render(png, lambda s=scene: render(s, cancel=self.token))
             except CrystalStudioError:
                 continue
-            if frame is None:
+            if img is None:
                 return
-            img = rgb_to_qimage(frame.rgb)
-            try:
-                cache.mkdir(parents=True, exist_ok=True)
-                img.save(str(png))
-            except OSError:
-                pass
             self.swatch.emit(ident, img)
 
 
