@@ -10,13 +10,17 @@ without UI code.
 
 from __future__ import annotations
 
+import contextlib
+import functools
+import json
 import math
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from PySide6.QtCore import QSignalBlocker, Qt, QTimer, Signal
+from PySide6.QtCore import QObject, QSignalBlocker, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QColor, QIcon, QImage, QPixmap
 from PySide6.QtWidgets import (
     QAbstractSpinBox,
@@ -650,10 +654,8 @@ class ScaleEditor(FieldEditor):
             self.uniform.setValue(float(v[0]) if per else float(v or 1.0))
 
 
-def _pil_pixmap(path) -> QPixmap | None:
-    import numpy as np
+def _pil_image(path) -> QImage | None:
     from PIL import Image
-    from PySide6.QtGui import QImage
 
     try:
         with Image.open(path) as im:
@@ -662,11 +664,11 @@ def _pil_pixmap(path) -> QPixmap | None:
     except (OSError, ValueError):
         return None
     h, w, _ = rgb.shape
-    return QPixmap.fromImage(QImage(rgb.data, w, h, 3 * w, QImage.Format.Format_RGB888).copy())
+    return QImage(rgb.data, w, h, 3 * w, QImage.Format.Format_RGB888).copy()
 
 
-def voronoi_thumbnail(params: dict, size: int = 48) -> QPixmap | None:
-    """A small bake of a generated Voronoi normal map, as its PNG would look."""
+def voronoi_thumbnail(params: dict, size: int = 48) -> QImage | None:
+    """A small bake of a generated Voronoi normal map, as its PNG would look (any thread)."""
     from crystal_studio.errors import CrystalStudioError
     from crystal_studio.textures import VoronoiMap, bake_voronoi_map, encode_normal_map
 
@@ -677,11 +679,12 @@ def voronoi_thumbnail(params: dict, size: int = 48) -> QPixmap | None:
         return None
     h, w, _ = rgb.shape
     img = QImage(rgb.data, w, h, 3 * w, QImage.Format.Format_RGB888).copy()
-    return QPixmap.fromImage(img).scaled(size, size)
+    return img.scaled(size, size)
 
 
-def thumbnail(path: str | None, base_dir=None, size: int = 48) -> QPixmap | None:
-    """A small pixmap of an image file (None if it cannot be read)."""
+def thumbnail(path: str | None, base_dir=None, size: int = 48) -> QImage | None:
+    """A small image of an image file, None if it cannot be read (any thread: a QImage,
+    not a QPixmap, so it can be made in the thumbnail worker)."""
     if not path:
         return None
     from crystal_studio.errors import CrystalStudioError
@@ -691,13 +694,40 @@ def thumbnail(path: str | None, base_dir=None, size: int = 48) -> QPixmap | None
         p = resolve_path(path, base_dir, what="texture")
     except CrystalStudioError:
         return None
-    pm = QPixmap(str(p))
-    if pm.isNull():  # formats Qt lacks a plugin for (TGA variants …): through Pillow
-        pm = _pil_pixmap(p)
-    if pm is None or pm.isNull():
+    img = QImage(str(p))
+    if img.isNull():  # formats Qt lacks a plugin for (TGA variants …): through Pillow
+        img = _pil_image(p)
+    if img is None or img.isNull():
         return None
-    return pm.scaled(size, size, Qt.AspectRatioMode.KeepAspectRatio,
-                     Qt.TransformationMode.SmoothTransformation)
+    return img.scaled(size, size, Qt.AspectRatioMode.KeepAspectRatio,
+                      Qt.TransformationMode.SmoothTransformation)
+
+
+#: One thread makes every map slot's thumbnail (a 4k texture decodes in ~0.3 s, a Voronoi
+#: bake may compile its kernel first): never the GUI thread.
+_THUMBNAILS: ThreadPoolExecutor | None = None
+
+
+def _thumbnail_pool() -> ThreadPoolExecutor:
+    global _THUMBNAILS
+    if _THUMBNAILS is None:
+        _THUMBNAILS = ThreadPoolExecutor(max_workers=1, thread_name_prefix="map-thumbnails")
+    return _THUMBNAILS
+
+
+class _ThumbnailRelay(QObject):
+    """Carries a finished thumbnail to its slot on the GUI thread (a queued signal)."""
+
+    ready = Signal(object, object)  # (key, QImage or None)
+
+
+def _make_thumbnail(relay: _ThumbnailRelay, key, make) -> None:
+    try:
+        image = make()
+    except Exception:  # a bug: the slot shows "?" rather than nothing
+        image = None
+    with contextlib.suppress(RuntimeError):  # the slot went away meanwhile
+        relay.ready.emit(key, image)
 
 
 class TextureSlotEditor(FieldEditor):
@@ -708,6 +738,9 @@ class TextureSlotEditor(FieldEditor):
     def __init__(self, doc, path, info, parent=None):
         super().__init__(doc, path, info, parent)
         self.thumb = QLabel()
+        self._thumb_key = None  # what the thumbnail shows (or is being made of)
+        self._relay = _ThumbnailRelay(self)
+        self._relay.ready.connect(self._thumbnail_ready)
         self.thumb.setFixedSize(48, 48)
         self.thumb.setAlignment(Qt.AlignmentFlag.AlignCenter)
         self.thumb.setStyleSheet("border: 1px solid #555; background: #222; color: #888;")
@@ -772,19 +805,37 @@ class TextureSlotEditor(FieldEditor):
                 self.name.setText("Voronoi (generated)")
                 params = v.get("voronoi") or {}
                 self.name.setToolTip(", ".join(f"{k} {x}" for k, x in params.items()))
-                pm = voronoi_thumbnail(params)
+                key = ("voronoi", json.dumps(params, sort_keys=True))
+                make = functools.partial(voronoi_thumbnail, params)
             else:
                 self.name.setText(Path(v["path"]).name)
                 self.name.setToolTip(v["path"])
-                pm = thumbnail(v["path"], self.doc.scene.base_dir)
-            if pm is not None:
-                self.thumb.setPixmap(pm)
-            else:
-                self.thumb.setText("?")
+                base = self.doc.scene.base_dir
+                key = ("file", v["path"], str(base))
+                make = functools.partial(thumbnail, v["path"], base)
+            self._request_thumbnail(key, make)
         else:
+            self._thumb_key = None
             self.name.setText("<i>none</i>")
             self.thumb.clear()
             self.thumb.setText("—")
+
+    def _request_thumbnail(self, key, make) -> None:
+        """Make the thumbnail in the thumbnail thread unless this one is shown already."""
+        if key == self._thumb_key:
+            return
+        self._thumb_key = key
+        self.thumb.clear()
+        self.thumb.setText("…")
+        _thumbnail_pool().submit(_make_thumbnail, self._relay, key, make)
+
+    def _thumbnail_ready(self, key, image) -> None:
+        if key != self._thumb_key:
+            return  # made for a map the slot no longer shows
+        if image is None:
+            self.thumb.setText("?")
+        else:
+            self.thumb.setPixmap(QPixmap.fromImage(image))
 
     def on_changed(self, paths) -> None:
         super().on_changed(paths)
