@@ -326,6 +326,7 @@ class KernelCompiler:
         self._listeners: list[Callable[[], None]] = []
         self._thread: threading.Thread | None = None
         self._stopped = False
+        self._held = False  # background compiles wait (see hold_background)
         self._folder: str | None = None
         #: (group, seconds) of each compile that finished; failures: group → message.
         self.compiled: list[tuple[str, float]] = []
@@ -334,6 +335,16 @@ class KernelCompiler:
         self.on_all_ready: Callable[[str], None] | None = None
 
     # --- any thread ------------------------------------------------------------------
+
+    def hold_background(self, held: bool = True) -> None:
+        """Keep background compiles from starting (True) or let them go (False).
+
+        The studio holds them until its first final frame: on two cores they would
+        otherwise take a core from the first render's own compiles and passes.
+        """
+        with self._cond:
+            self._held = held
+            self._cond.notify_all()
 
     def add_listener(self, fn: Callable[[], None]) -> None:
         """``fn()`` is called (from the compile thread) whenever a compile ends."""
@@ -448,6 +459,10 @@ class KernelCompiler:
                 if self._stopped:
                     return
                 self._fill(self._slots())
+                if not self._running and not self._urgent and self._background \
+                        and self._held:
+                    self._cond.wait()  # until released, wanted or stopped
+                    continue
                 if not self._running and not self._urgent and not self._background:
                     if not announced:
                         announced = True
@@ -472,7 +487,8 @@ class KernelCompiler:
     def _fill(self, slots: int) -> None:
         # (Under the lock.) Start compiles, wanted groups first; stop a background compile
         # to make room for a wanted group.
-        while (self._urgent or self._background) and len(self._running) < slots:
+        while (self._urgent or (self._background and not self._held)) \
+                and len(self._running) < slots:
             urgent = bool(self._urgent)
             g = (self._urgent if urgent else self._background).pop(0)
             if g in self._ready or g in self._running:
@@ -651,6 +667,7 @@ class RenderWorker(LatestLoop):
         if self.compiler is not None:
             self.compiler.add_listener(self._wake)
             self.compiler.on_all_ready = lambda message: self.warmedUp.emit(-1.0, message)
+            self.compiler.hold_background()  # until the first final frame (see _render)
             self.compiler.start(background=bundled_groups)
 
     def _handle(self, job: RenderJob) -> None:
@@ -693,6 +710,11 @@ class RenderWorker(LatestLoop):
         self.warmedUp.emit(time.monotonic() - t0, group_words(groups))
         return True
 
+    def _release_background(self) -> None:
+        """A render has ended (its final frame, or an error): background compiles may go."""
+        if self.compiler is not None:
+            self.compiler.hold_background(False)
+
     def _render(self, job: RenderJob) -> None:
         from crystal_studio.api import render_progressive
 
@@ -727,15 +749,19 @@ class RenderWorker(LatestLoop):
                 if token.cancelled:
                     break
         except CrystalStudioError as exc:
+            self._release_background()
             self.failed.emit(job.generation, str(exc))
             return
         except Exception as exc:  # a bug: report it instead of killing the thread
             traceback.print_exc()
+            self._release_background()
             self.failed.emit(job.generation, f"internal error: {type(exc).__name__}: {exc}")
             return
         finally:
             with self._cond:
                 self._token = None
+        if final_seen:
+            self._release_background()
         if not final_seen:
             self.cancelled.emit(job.generation)
 
