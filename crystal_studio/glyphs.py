@@ -30,7 +30,7 @@ import numpy as np
 
 from .mesh import Mesh
 from .mesh.tangents import TangentFrames, face_tangents, tangent_frames
-from .mesh.topology import position_classes
+from .mesh.topology import half_edges, position_classes
 
 #: Where per_fragment glyphs are placed (see the module docstring).
 PLACEMENTS = ("centroids", "vertices")
@@ -172,15 +172,7 @@ def seam_half_edges(mesh: Mesh) -> np.ndarray:
     m = mesh.triangle_count
     if mesh.uvs is None or m == 0:
         return np.zeros((m, 3), dtype=bool)
-    pid, _ = position_classes(mesh.positions)
-    tri = mesh.triangles.astype(np.int64)
-    va = tri.ravel()
-    vb = tri[:, [1, 2, 0]].ravel()
-    a, b = pid[va], pid[vb]
-    real = a != b
-    forward = a < b
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    key = lo * (int(pid.max(initial=0)) + 1) + hi
+    va, vb, real, forward, key = half_edges(mesh)
     key = np.where(real, key, -1 - np.arange(len(key)))  # collapsed edges: each alone
     uv = mesh.uvs
     v_lo, v_hi = np.where(forward, va, vb), np.where(forward, vb, va)

@@ -667,10 +667,9 @@ class MainWindow(QMainWindow):
             self.log.log("info", f"opened {p}")
 
         def make() -> Opened:
-            return open_path(p, base, check=True)
+            return open_path(p, base, check=False)  # adopt_scene compiles it, once
 
-        self.adopt_scene(make, f"Open {p.name}", path=None, undoable=undoable, check=False,
-                         on_done=done)
+        self.adopt_scene(make, f"Open {p.name}", path=None, undoable=undoable, on_done=done)
         return True
 
     def _apply_texture(self, p: Path) -> bool:

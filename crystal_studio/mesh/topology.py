@@ -19,6 +19,8 @@ second for a million triangles.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from .model import Mesh
@@ -68,6 +70,40 @@ def position_classes(positions) -> tuple[np.ndarray, int]:
     return _row_ids(np.asarray(positions).reshape(-1, 3))
 
 
+class HalfEdges(NamedTuple):
+    """Every triangle's half-edges, corner k → k+1, in position space (see :func:`half_edges`).
+
+    Attributes
+    ----------
+    va, vb : ndarray, (3M,) int64
+        Start and end vertex of each half-edge (triangle-major, corner order).
+    real : ndarray, (3M,) bool
+        False where both ends are at one position (a collapsed edge: not an edge).
+    forward : ndarray, (3M,) bool
+        The half-edge goes from the lower position class to the higher.
+    key : ndarray, (3M,) int64
+        One integer per unordered position edge (lo · count + hi).
+    """
+
+    va: np.ndarray
+    vb: np.ndarray
+    real: np.ndarray
+    forward: np.ndarray
+    key: np.ndarray
+
+
+def half_edges(mesh: Mesh) -> HalfEdges:
+    """The half-edges of ``mesh`` keyed by their position edge (vertices grouped by exact
+    position, :func:`position_classes`): what the seam, boundary and winding counts group."""
+    pid, _ = position_classes(mesh.positions)
+    tri = mesh.triangles.astype(np.int64)
+    va = tri.ravel()
+    vb = tri[:, [1, 2, 0]].ravel()
+    a, b = pid[va], pid[vb]
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    return HalfEdges(va, vb, a != b, a < b, lo * (int(pid.max(initial=0)) + 1) + hi)
+
+
 def topology_stats(mesh: Mesh) -> dict:
     """Seam, boundary and manifold counts of a mesh in position space.
 
@@ -86,17 +122,8 @@ def topology_stats(mesh: Mesh) -> dict:
         non-manifold edge). Edges of a triangle whose two ends are at one
         position (a collapsed edge) are not edges and are left out.
     """
-    pid, _ = position_classes(mesh.positions)
-    tri = mesh.triangles.astype(np.int64)
-    # Half-edges: corner k -> corner k + 1 of every triangle.
-    va = tri.ravel()
-    vb = tri[:, [1, 2, 0]].ravel()
-    a, b = pid[va], pid[vb]
-    real = a != b
-    va, vb, a, b = va[real], vb[real], a[real], b[real]
-    forward = a < b
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    key = lo * (int(pid.max(initial=0)) + 1) + hi
+    h = half_edges(mesh)
+    va, vb, forward, key = h.va[h.real], h.vb[h.real], h.forward[h.real], h.key[h.real]
     order = np.argsort(key)
     key = key[order]
     n = len(key)

@@ -93,7 +93,20 @@ def _cached_render(png: Path, make):
         pass
     return img
 
-class ThumbnailThread(QThread):
+class _RenderThread(QThread):
+    """A thread rendering small images one after the other; :meth:`stop` cancels it."""
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.token = CancelToken()
+        LIVE_THREADS.add(self)
+
+    def stop(self) -> None:
+        self.token.cancel()
+        self.wait(10000)
+
+
+class ThumbnailThread(_RenderThread):
     """Renders small previews of presets one after the other; ``ready(key, QImage)``."""
 
     ready = Signal(str, object)
@@ -101,12 +114,6 @@ class ThumbnailThread(QThread):
     def __init__(self, items: list[tuple[str, Path]], parent=None):
         super().__init__(parent)
         self.items = items
-        self.token = CancelToken()
-        LIVE_THREADS.add(self)
-
-    def stop(self) -> None:
-        self.token.cancel()
-        self.wait(10000)
 
     def run(self) -> None:
         cache = thumbnail_cache_dir()
@@ -134,7 +141,7 @@ def load_preset(key: str, path) -> object:
     return load_scene(key.split(":", 1)[1] if key.startswith("bundled:") else Path(path))
 
 
-class LibraryThread(QThread):
+class LibraryThread(_RenderThread):
     """Finds the presets' materials, then renders a sphere swatch of each (cached on disk).
 
     ``entry(dict)`` once per distinct material, in preset order: ``key``, ``path``,
@@ -149,12 +156,6 @@ class LibraryThread(QThread):
     def __init__(self, presets: list[tuple[str, str, Path]], parent=None):
         super().__init__(parent)
         self.presets = presets
-        self.token = CancelToken()
-        LIVE_THREADS.add(self)
-
-    def stop(self) -> None:
-        self.token.cancel()
-        self.wait(10000)
 
     def run(self) -> None:
         todo, seen = [], set()
